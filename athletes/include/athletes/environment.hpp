@@ -1,0 +1,89 @@
+#pragma once
+// A batched ("tensorised") environment: one object steps `num_envs` copies at once, with
+// Gymnasium's semantics (terminated vs truncated, time limits, same-step auto-reset).
+#include <ATen/core/Tensor.h>
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "athletes/config/types.hpp"
+#include "athletes/space.hpp"
+#include "athletes/tensor_map.hpp"
+
+namespace athletes {
+
+class Physics;
+
+ATHLETES_ENUM(ObservationLayout, gymnasium, generalized)
+
+/// Generalised coordinates q of a physical system; the state is (q, q̇).
+struct Coordinates {
+  std::vector<std::string> names;  // of q
+  std::vector<bool> is_angle;      // networks see sin/cos of angles; angle losses wrap
+  std::size_t size() const { return names.size(); }
+};
+
+struct EnvironmentSpec {
+  std::string id;  // registered name, e.g. "CartPole-v1"
+  std::int64_t num_envs = 1;
+  std::int64_t max_episode_steps = 0;  // 0: no time limit
+  double dt = 0;                       // physical time per step
+  Space observation_space;
+  Space action_space;
+  std::vector<std::string> observation_names;
+  ObservationLayout layout = ObservationLayout::gymnasium;
+  Coordinates coordinates;               // empty for a non-physical environment
+  std::vector<double> action_forces;     // Discrete: the physical input of each action value
+  std::optional<double> reward_threshold;  // "solved" (Gymnasium's registration)
+};
+
+/// The environment's reply to an action. Tensors are on the CPU and are reused: a result stays
+/// valid until the second-next call of step/reset (copy what must live longer).
+struct StepResult {
+  at::Tensor observation;        // [B, obs] float32 (after auto-reset for finished sub-envs)
+  at::Tensor reward;             // [B] float64
+  at::Tensor terminated;         // [B] bool
+  at::Tensor truncated;          // [B] bool
+  at::Tensor final_observation;  // [B, obs]: rows of finished sub-envs hold the last observation
+  at::Tensor episode_return;     // [B] float64: the finished episode's return (rows of finished envs)
+  at::Tensor episode_length;     // [B] int64: its length
+};
+
+/// How far each sub-environment is into its episode.
+struct EpisodeProgress {
+  at::Tensor elapsed_steps;   // [B] int64
+  at::Tensor episode_return;  // [B] float64
+};
+
+class Environment {
+ public:
+  virtual ~Environment() = default;
+  virtual const EnvironmentSpec& spec() const = 0;
+
+  /// Resets every sub-environment. Sub-environment i is seeded with seed + i (as Gymnasium's
+  /// vector environments do); without a seed their random streams continue.
+  virtual StepResult reset(std::optional<std::uint64_t> seed = std::nullopt) = 0;
+  /// Discrete: int64 [B]; Box: [B, *shape] (any float dtype). Finished sub-environments reset
+  /// in the same step; their last observation is in `final_observation`.
+  virtual StepResult step(const at::Tensor& action) = 0;
+
+  /// The generalised state (q, q̇), [B, 2N] float64. Throws for a non-physical environment.
+  virtual at::Tensor state() const = 0;
+  /// Continues every sub-environment from `state` ([B, 2N]); the observation it implies is
+  /// returned (as after a reset, without finishing any episode).
+  virtual StepResult set_state(const at::Tensor& state) = 0;
+  virtual EpisodeProgress progress() const = 0;
+  virtual void set_progress(const EpisodeProgress& progress) = 0;
+
+  /// The differentiable definition of the dynamics, shared with the real step (null if none).
+  virtual std::shared_ptr<const Physics> physics() const { return nullptr; }
+
+  /// Everything needed to continue exactly: states, RNGs, counters.
+  virtual void save(TensorMap& out, const std::string& prefix) const = 0;
+  virtual void load(const TensorMap& in, const std::string& prefix) = 0;
+};
+
+}  // namespace athletes

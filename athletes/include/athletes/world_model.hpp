@@ -1,0 +1,42 @@
+#pragma once
+// A world model predicts the next generalised state x' = (q', q̇') from x and an action's
+// physical input, differentiably (the dreaming update backpropagates through it).
+#include <ATen/core/Tensor.h>
+
+#include <memory>
+#include <string>
+
+#include "athletes/metrics.hpp"
+#include "athletes/tensor_map.hpp"
+
+namespace athletes {
+
+class Agent;
+
+/// The actor inside a world model (LNNc in full mode evaluates it at every integrator stage):
+/// the physical input u(x) with gradient.
+class Actor {
+ public:
+  virtual ~Actor() = default;
+  virtual at::Tensor physical_input(const at::Tensor& x) const = 0;
+};
+
+class TransitionBuffer;
+
+class WorldModel {
+ public:
+  virtual ~WorldModel() = default;
+  /// x [B, 2N], u [B, U] -> x' [B, 2N]; `actor` may be null.
+  virtual at::Tensor dynamics(const at::Tensor& x, const at::Tensor& u, const Actor* actor = nullptr) const = 0;
+  /// Predicted reward [B] of x --u--> x_next.
+  virtual at::Tensor reward(const at::Tensor& x, const at::Tensor& u, const at::Tensor& x_next) const = 0;
+  /// Probability [B] that the episode continues after reaching x_next.
+  virtual at::Tensor continues(const at::Tensor& x_next) const = 0;
+  /// Fits the model to recorded transitions; nothing to learn for ground truth.
+  virtual Metrics update(const TransitionBuffer& data, const Actor* actor) = 0;
+
+  virtual void save(TensorMap& out, const std::string& prefix) const = 0;
+  virtual void load(const TensorMap& in, const std::string& prefix) = 0;
+};
+
+}  // namespace athletes

@@ -1,0 +1,43 @@
+#pragma once
+// The subcommands of `athletes`. Each adds itself to the app and runs when selected.
+#include <CLI/CLI.hpp>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace athletes::cli {
+
+/// Exit codes of the command (also in the README).
+enum Exit : int {
+  kOk = 0,
+  kFailure = 1,      // a runtime error while running
+  kBadInput = 2,     // bad config, override, plugin or command line: nothing ran
+  kCheckFailed = 3,  // check-env found values beyond tolerance
+  kNonFinite = 4,    // training stopped on non-finite numbers
+  kInterrupted = 130,
+};
+
+struct GlobalOptions {
+  std::string log_level = "info";
+  std::vector<std::string> plugins;
+};
+
+struct Command {
+  CLI::App* app;             // the subcommand
+  std::function<int()> run;  // runs it once parsed; returns the exit code
+};
+
+Command add_train(CLI::App& app, GlobalOptions& global);
+Command add_config(CLI::App& app, GlobalOptions& global);
+Command add_list(CLI::App& app, GlobalOptions& global);
+Command add_check_env(CLI::App& app, GlobalOptions& global);
+
+/// Loads the --plugin libraries given before the subcommand.
+void load_global_plugins(const GlobalOptions& global);
+
+/// Splits `[CONFIG] [overrides...]`: the first argument that is not an override is the config.
+void split_config_and_overrides(const std::vector<std::string>& args, std::string& config,
+                                std::vector<std::string>& overrides);
+
+}  // namespace athletes::cli

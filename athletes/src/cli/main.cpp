@@ -1,0 +1,58 @@
+// athletes: train, inspect and check components from the command line.
+#include <spdlog/spdlog.h>
+
+#include <iostream>
+
+#include "athletes/config/error.hpp"
+#include "athletes/log.hpp"
+#include "athletes/plugin.hpp"
+#include "athletes/registry.hpp"
+#include "commands.hpp"
+
+using namespace athletes;
+
+int main(int argc, char** argv) {
+  if (!registration_errors().empty()) {
+    for (const auto& e : registration_errors()) std::cerr << "athletes: " << e << "\n";
+    return cli::kFailure;
+  }
+  CLI::App app{"Athletes: physics-informed model-based reinforcement learning (LBPO, Dyna, PPO)", "athletes"};
+  app.require_subcommand(1);
+  app.set_help_all_flag("--help-all", "Print help for every subcommand");
+  cli::GlobalOptions global;
+  app.add_option("--log-level", global.log_level, "trace, debug, info, warn, error, off")->capture_default_str();
+  app.add_option("--plugin", global.plugins, "Load a shared library that registers components (repeatable)");
+
+  std::vector<cli::Command> commands = {cli::add_train(app, global), cli::add_config(app, global),
+                                        cli::add_list(app, global)};
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    int code = app.exit(e);
+    return code == 0 ? cli::kOk : cli::kBadInput;
+  }
+  try {
+    set_log_level(global.log_level);
+  } catch (const std::exception& e) {
+    std::cerr << "athletes: " << e.what() << "\n";
+    return cli::kBadInput;
+  }
+  try {
+    cli::load_global_plugins(global);
+    for (auto& c : commands)
+      if (c.app->parsed()) return c.run();
+  } catch (const config::ConfigError& e) {
+    std::cerr << "athletes: bad config: " << e.what() << "\n";
+    return cli::kBadInput;
+  } catch (const UnknownComponent& e) {
+    std::cerr << "athletes: " << e.what() << "\n";
+    return cli::kBadInput;
+  } catch (const PluginError& e) {
+    std::cerr << "athletes: " << e.what() << "\n";
+    return cli::kBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "athletes: error: " << e.what() << "\n";
+    return cli::kFailure;
+  }
+  return cli::kOk;
+}

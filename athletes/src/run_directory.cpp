@@ -1,0 +1,149 @@
+#include "athletes/run_directory.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+
+#include "athletes/tensor_map.hpp"
+
+namespace fs = std::filesystem;
+
+namespace athletes {
+namespace {
+
+std::string number(double v) {
+  if (!std::isfinite(v)) return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
+  std::ostringstream s;
+  s << std::setprecision(10) << v;
+  return s.str();
+}
+
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  return number(v);
+}
+
+std::string escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    if (c == '\n') {
+      out += "\\n";
+      continue;
+    }
+    out += c;
+  }
+  return out;
+}
+
+std::vector<std::string> split_csv_header(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string item;
+  while (std::getline(ss, item, ',')) out.push_back(item);
+  return out;
+}
+
+}  // namespace
+
+std::string to_json(const Metrics& m) {
+  std::string out = "{";
+  bool first = true;
+  for (const auto& [k, v] : m) {
+    if (!first) out += ", ";
+    first = false;
+    out += "\"" + escape(k) + "\": " + json_number(v);
+  }
+  return out + "}";
+}
+
+RunDirectory::RunDirectory(fs::path path, bool resume) : path_(std::move(path)) {
+  std::error_code ec;
+  if (resume) {
+    if (!fs::is_directory(path_, ec)) throw std::runtime_error("no run directory " + path_.string() + " to resume");
+    std::ifstream in(file("metrics.csv"));
+    std::string header;
+    if (std::getline(in, header)) columns_ = split_csv_header(header);
+  } else {
+    if (fs::exists(path_, ec) && !fs::is_empty(path_, ec))
+      throw std::runtime_error("run directory " + path_.string() + " exists and is not empty (use --resume to continue it)");
+    fs::create_directories(path_);
+  }
+  fs::create_directories(checkpoint_dir());
+}
+
+fs::path RunDirectory::default_path(const fs::path& config_file) {
+  auto now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm tm{};
+  localtime_r(&now, &tm);
+  std::ostringstream name;
+  std::string stem = config_file.parent_path().filename().string();
+  stem = stem.empty() || stem == "configs" ? config_file.stem().string() : stem + "-" + config_file.stem().string();
+  name << stem << "-" << std::put_time(&tm, "%Y%m%d-%H%M%S");
+  fs::path p = fs::path("runs") / name.str();
+  for (int k = 1; fs::exists(p); ++k) p = fs::path("runs") / (name.str() + "-" + std::to_string(k));
+  return p;
+}
+
+fs::path RunDirectory::latest_checkpoint() const {
+  fs::path best;
+  std::error_code ec;
+  for (const auto& f : fs::directory_iterator(checkpoint_dir(), ec)) {
+    if (f.path().extension() != ".ckpt") continue;  // temporaries end in .tmp
+    if (best.empty() || f.path().filename() > best.filename()) best = f.path();
+  }
+  return best;
+}
+
+void RunDirectory::write_config(const std::string& yaml) const { write_file_atomically(file("config.yaml"), yaml); }
+
+void RunDirectory::append_metrics(const Metrics& row) {
+  const bool fresh = columns_.empty();
+  if (fresh)
+    for (const auto& [k, v] : row) columns_.push_back(k);
+  std::ofstream out(file("metrics.csv"), std::ios::app);
+  if (fresh) {
+    for (std::size_t i = 0; i < columns_.size(); ++i) out << (i ? "," : "") << columns_[i];
+    out << "\n";
+  }
+  for (std::size_t i = 0; i < columns_.size(); ++i) {
+    auto it = row.find(columns_[i]);
+    out << (i ? "," : "") << (it == row.end() ? "" : number(it->second));
+  }
+  out << "\n";
+}
+
+void RunDirectory::event(const std::string& type, const Metrics& values, const std::string& message) {
+  std::ofstream out(file("events.jsonl"), std::ios::app);
+  auto now = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  out << "{\"time\": " << std::setprecision(15) << now << ", \"event\": \"" << escape(type) << "\"";
+  if (!message.empty()) out << ", \"message\": \"" << escape(message) << "\"";
+  out << ", \"values\": " << to_json(values) << "}\n";
+}
+
+void RunDirectory::write_summary(const Metrics& summary) const {
+  write_file_atomically(file("summary.json"), to_json(summary) + "\n");
+}
+
+void RunDirectory::truncate_after(double env_steps) {
+  // metrics.csv: keep rows whose env_steps column is <= env_steps.
+  std::ifstream in(file("metrics.csv"));
+  std::string header, line, kept;
+  if (std::getline(in, header)) {
+    auto cols = split_csv_header(header);
+    std::size_t col = std::find(cols.begin(), cols.end(), "env_steps") - cols.begin();
+    kept = header + "\n";
+    while (std::getline(in, line)) {
+      auto cells = split_csv_header(line);
+      if (col < cells.size() && !cells[col].empty() && std::stod(cells[col]) > env_steps) continue;
+      kept += line + "\n";
+    }
+    in.close();
+    write_file_atomically(file("metrics.csv"), kept);
+  }
+}
+
+}  // namespace athletes

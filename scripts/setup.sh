@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Installs every build and run dependency of Athletes from Debian 12 packages.
+# Idempotent: packages already present are skipped, so a second run is quick.
+set -euo pipefail
+
+packages=(
+  build-essential cmake ninja-build pkg-config git
+  libtorch-dev            # libtorch 1.13 (CPU build on Debian)
+  libyaml-cpp-dev         # config files
+  libboost1.81-dev        # Boost.PFR (1.74's libboost-dev has no PFR)
+  libspdlog-dev           # logging, compiled library
+  catch2                  # tests (2.13)
+  libcli11-dev            # the athletes command
+  libopenblas-dev         # optimised BLAS: reference BLAS was ~4x slower here
+  libjemalloc-dev         # allocator: the default one made large tensor work 15-20x slower
+  gnuplot-nox             # learning-curve plots
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "setup: all ${#packages[@]} packages already installed"
+  exit 0
+fi
+
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
+export DEBIAN_FRONTEND=noninteractive
+echo "setup: installing ${missing[*]}"
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

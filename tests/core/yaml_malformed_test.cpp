@@ -1,0 +1,80 @@
+// Malformed YAML never crashes: each case gets a ConfigError naming the place.
+#include <catch2/catch.hpp>
+
+#include "athletes/config/error.hpp"
+#include "athletes/config/yaml.hpp"
+
+using namespace athletes::config;
+using Catch::Matchers::Contains;
+
+namespace {
+std::string parse_error(const std::string& text) {
+  try {
+    parse_yaml(text, "bad.yaml");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST_CASE("malformed YAML gives a clear message with the place", "[config][errors][yaml]") {
+  CHECK_THAT(parse_error("a:\n\tb: 1\n"), Contains("bad.yaml:2:1") && Contains("tab"));
+  CHECK_THAT(parse_error("a: [1, 2\n"), Contains("bad.yaml:") && Contains("malformed YAML"));
+  CHECK_THAT(parse_error("a: {b: 1\n"), Contains("malformed YAML"));
+  CHECK_THAT(parse_error("a: \"unclosed\n"), Contains("malformed YAML"));
+  CHECK_THAT(parse_error("a: 'unclosed\n"), Contains("malformed YAML"));
+  CHECK_THAT(parse_error("a:\n  b: 1\n c: 2\n"), Contains("malformed YAML"));
+  CHECK_THAT(parse_error(std::string("a: 1\n\x00\x01\x02", 8)), Contains("binary data"));
+  CHECK_THAT(parse_error("a: \xff\xfe\n"), Contains("not valid UTF-8"));
+  CHECK_THAT(parse_error(""), Contains("empty"));
+  CHECK_THAT(parse_error("# only a comment\n\n"), Contains("empty"));
+  CHECK_THAT(parse_error("a: 1\na: 2\n"), Contains("bad.yaml:2:1") && Contains("duplicate key 'a'"));
+  CHECK_THAT(parse_error("a: *nothing\n"), Contains("malformed YAML"));
+  CHECK_THAT(parse_error("--- \na: 1\n---\nb: 2\n"), Contains("one YAML document"));
+  CHECK_THAT(parse_error("? [1, 2]\n: x\n"), Contains("mapping key must be a plain name"));
+}
+
+TEST_CASE("deep nesting and alias expansion are bounded", "[config][errors][yaml]") {
+  std::string deep(5000, '[');
+  deep += std::string(5000, ']');
+  CHECK_THAT(parse_error(deep), Contains("bad.yaml") && (Contains("deeper") || Contains("malformed")));
+  std::string nested = "a: " + std::string(100, '[') + std::string(100, ']') + "\n";
+  CHECK_THAT(parse_error(nested), Contains("nesting deeper than"));
+  // "Billion laughs": each level doubles the expansion.
+  std::string laughs = "l0: &l0 [x, x, x, x, x, x, x, x, x, x]\n";
+  for (int i = 1; i < 9; ++i)
+    laughs += "l" + std::to_string(i) + ": &l" + std::to_string(i) + " [*l" + std::to_string(i - 1) + ", *l" +
+              std::to_string(i - 1) + ", *l" + std::to_string(i - 1) + ", *l" + std::to_string(i - 1) + ", *l" +
+              std::to_string(i - 1) + ", *l" + std::to_string(i - 1) + ", *l" + std::to_string(i - 1) + ", *l" +
+              std::to_string(i - 1) + "]\n";
+  CHECK_THAT(parse_error(laughs), Contains("runaway alias expansion"));
+}
+
+TEST_CASE("random bytes never crash the parser", "[config][errors][yaml]") {
+  std::uint64_t x = 88172645463325252ULL;
+  const std::string alphabet = "ab: -[]{}'\"\n\t#&*!|>%@`,?0123456789.\\";
+  for (int round = 0; round < 300; ++round) {
+    std::string text;
+    for (int i = 0; i < 60; ++i) {
+      x ^= x << 13;
+      x ^= x >> 7;
+      x ^= x << 17;
+      text += alphabet[x % alphabet.size()];
+    }
+    try {
+      parse_yaml(text, "fuzz.yaml");
+    } catch (const ConfigError& e) {
+      CHECK_THAT(e.what(), Contains("fuzz.yaml"));
+    }
+  }
+}
+
+TEST_CASE("marks point at the value", "[config][yaml]") {
+  Node n = parse_yaml("top:\n  inner: 5\n", "m.yaml");
+  const Node* v = n.find("top")->find("inner");
+  REQUIRE(v);
+  CHECK(v->mark().line == 2);
+  CHECK(v->mark().column == 10);
+  CHECK(v->mark().str() == "m.yaml:2:10");
+}
