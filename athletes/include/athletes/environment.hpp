@@ -36,6 +36,7 @@ struct EnvironmentSpec {
   std::vector<std::string> observation_names;
   ObservationLayout layout = ObservationLayout::gymnasium;
   Coordinates coordinates;               // empty for a non-physical environment
+  std::vector<std::string> state_names;  // the entries of state() as the original simulator names them
   std::vector<double> action_forces;     // Discrete: the physical input of each action value
   std::optional<double> reward_threshold;  // "solved" (Gymnasium's registration)
 };

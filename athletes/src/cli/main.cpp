@@ -24,7 +24,7 @@ int main(int argc, char** argv) {
   app.add_option("--plugin", global.plugins, "Load a shared library that registers components (repeatable)");
 
   std::vector<cli::Command> commands = {cli::add_train(app, global), cli::add_config(app, global),
-                                        cli::add_list(app, global)};
+                                        cli::add_list(app, global), cli::add_check_env(app, global)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

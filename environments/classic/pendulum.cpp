@@ -1,0 +1,78 @@
+#include "environments/classic/pendulum.hpp"
+
+#include <ATen/ATen.h>
+
+#include "athletes/physics.hpp"
+#include "athletes/registry.hpp"
+#include "environments/classic/tensor_columns.hpp"
+
+namespace athletes::classic::pendulum {
+namespace {
+
+at::Tensor angle_normalize(const at::Tensor& x) { return at::remainder(x + M_PI, 2 * M_PI) - M_PI; }
+
+// x = (θ, θ̇), u = torque [B, 1] (clipped to ±2 inside, as the environment does).
+class PendulumPhysics final : public Physics {
+ public:
+  const Coordinates& coordinates() const override { return coords_; }
+  double dt() const override { return kDt; }
+  Integrator integrator() const override { return Integrator::semi_implicit_euler; }
+  at::Tensor physical_input(const at::Tensor& action) const override { return box_physical_input(action); }
+  at::Tensor step(const at::Tensor& x, const at::Tensor& u) const override {
+    at::Tensor th = column(x, 0), thdot = column(x, 1);
+    pendulum::step(th, thdot, clip(u.select(1, 0), -kMaxTorque, kMaxTorque));
+    return stack_columns({th, thdot});
+  }
+  at::Tensor accelerations(const at::Tensor& x, const at::Tensor& u) const override {
+    return pendulum::acceleration(column(x, 0), clip(u.select(1, 0), -kMaxTorque, kMaxTorque)).unsqueeze(1);
+  }
+  at::Tensor reward(const at::Tensor& x, const at::Tensor& u, const at::Tensor&) const override {
+    auto an = angle_normalize(column(x, 0));
+    auto thdot = column(x, 1);
+    auto uc = clip(u.select(1, 0), -kMaxTorque, kMaxTorque);
+    return -(an * an + 0.1 * (thdot * thdot) + 0.001 * (uc * uc));
+  }
+  at::Tensor terminated(const at::Tensor& x) const override {
+    return at::zeros({x.size(0)}, x.options().dtype(at::kBool));
+  }
+  at::Tensor observe(const at::Tensor& x) const override {
+    return stack_columns({at::cos(column(x, 0)), at::sin(column(x, 0)), column(x, 1)});
+  }
+  bool has_energy() const override { return true; }
+  // A uniform rod about one end; θ = 0 upright.
+  at::Tensor kinetic_energy(const at::Tensor& x) const override {
+    auto w = column(x, 1);
+    return (1.0 / 6.0) * kM * kL * kL * w * w;
+  }
+  at::Tensor potential_energy(const at::Tensor& x) const override { return 0.5 * kM * kG * kL * at::cos(column(x, 0)); }
+  at::Tensor actuator_work(const at::Tensor& x, const at::Tensor& u, const at::Tensor& x_next) const override {
+    auto uc = clip(u.select(1, 0), -kMaxTorque, kMaxTorque);
+    return uc * kDt * 0.5 * (column(x, 1) + column(x_next, 1));
+  }
+
+ private:
+  Coordinates coords_{{"theta"}, {true}};
+};
+
+}  // namespace
+
+std::shared_ptr<const Physics> Model::physics() {
+  static const auto p = std::make_shared<const PendulumPhysics>();
+  return p;
+}
+
+EnvironmentSpec Model::spec(ObservationLayout layout) {
+  EnvironmentSpec s;
+  s.id = "Pendulum-v1";
+  s.dt = kDt;
+  s.observation_space = Space::box({-1, -1, -kMaxSpeed}, {1, 1, kMaxSpeed});
+  s.observation_names = {"cos_th", "sin_th", "thdot"};
+  s.action_space = Space::box({-kMaxTorque}, {kMaxTorque});
+  s.coordinates = {{"theta"}, {true}};
+  s.state_names = {"th", "thdot"};
+  return with_layout(s, layout, {-HUGE_VAL, -kMaxSpeed}, {HUGE_VAL, kMaxSpeed});
+}
+
+ATHLETES_REGISTER(Environment, Pendulum, "Pendulum-v1");
+
+}  // namespace athletes::classic::pendulum
