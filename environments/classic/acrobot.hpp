@@ -29,10 +29,10 @@ void accelerations(const T& theta1, const T& theta2, const T& dtheta1, const T& 
   T d1 = m1 * (lc1 * lc1) + m2 * ((l1 * l1) + (lc2 * lc2) + 2 * l1 * lc2 * cos(theta2)) + I1 + I2;
   T d2 = m2 * ((lc2 * lc2) + l1 * lc2 * cos(theta2)) + I2;
   T phi2 = m2 * lc2 * g * cos(theta1 + theta2 - M_PI / 2.0);
-  T phi1 = -m2 * l1 * lc2 * (dtheta2 * dtheta2) * sin(theta2) - 2 * m2 * l1 * lc2 * dtheta2 * dtheta1 * sin(theta2) +
+  T phi1 = -m2 * l1 * lc2 * py_square(dtheta2) * sin(theta2) - 2 * m2 * l1 * lc2 * dtheta2 * dtheta1 * sin(theta2) +
            (m1 * lc1 + m2 * l1) * g * cos(theta1 - M_PI / 2) + phi2;
-  ddtheta2 = (a + d2 / d1 * phi1 - m2 * l1 * lc2 * (dtheta1 * dtheta1) * sin(theta2) - phi2) /
-             (m2 * (lc2 * lc2) + I2 - (d2 * d2) / d1);
+  ddtheta2 = (a + d2 / d1 * phi1 - m2 * l1 * lc2 * py_square(dtheta1) * sin(theta2) - phi2) /
+             (m2 * (lc2 * lc2) + I2 - py_square(d2) / d1);
   ddtheta1 = -(d2 * ddtheta2 + phi1) / d1;
 }
 

@@ -21,9 +21,9 @@ template <class T>
 void accelerations(const T& theta, const T& theta_dot, const T& force, T& xacc, T& thetaacc) {
   T costheta = cos(theta);
   T sintheta = sin(theta);
-  T temp = (force + kPoleMassLength * theta_dot * theta_dot * sintheta) / kTotalMass;
+  T temp = (force + kPoleMassLength * (theta_dot * theta_dot) * sintheta) / kTotalMass;
   thetaacc = (kGravity * sintheta - costheta * temp) /
-             (kLength * (4.0 / 3.0 - kMassPole * costheta * costheta / kTotalMass));
+             (kLength * (4.0 / 3.0 - kMassPole * (costheta * costheta) / kTotalMass));
   xacc = temp - kPoleMassLength * thetaacc * costheta / kTotalMass;
 }
 

@@ -61,7 +61,7 @@ struct Model {
     const double u = u32;
     const double th = st.s[0], thdot = st.s[1];
     const double an = angle_normalize(th);
-    const double cost = an * an + 0.1 * (thdot * thdot) + 0.001 * (u * u);
+    const double cost = py_square(an) + 0.1 * py_square(thdot) + 0.001 * py_square(u);
     pendulum::step(st.s[0], st.s[1], u);
     return {-cost, false};
   }

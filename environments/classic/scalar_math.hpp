@@ -17,4 +17,12 @@ using std::sin;
 inline double clip(double x, double lo, double hi) { return std::min(std::max(x, lo), hi); }
 at::Tensor clip(const at::Tensor& x, double lo, double hi);
 
+// libm's pow under another name: GCC folds pow(x, 2.0) into x*x, but glibc's pow is not always
+// correctly rounded (pow(1.416289207033237, 2) is one ulp off x*x) and Python's `x**2` calls it.
+extern "C" double athletes_libm_pow(double, double) __asm__("pow");
+
+/// Python's / NumPy's `x**2`: libm pow for doubles, a product for tensors.
+inline double py_square(double x) { return athletes_libm_pow(x, 2.0); }
+at::Tensor py_square(const at::Tensor& x);
+
 }  // namespace athletes::classic

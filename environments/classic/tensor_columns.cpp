@@ -8,6 +8,8 @@ namespace athletes::classic {
 
 at::Tensor clip(const at::Tensor& x, double lo, double hi) { return at::clamp(at::clamp_min(x, lo), c10::nullopt, hi); }
 
+at::Tensor py_square(const at::Tensor& x) { return x * x; }
+
 at::Tensor column(const at::Tensor& x, int64_t i) { return x.select(1, i); }
 
 at::Tensor stack_columns(const std::vector<at::Tensor>& columns) { return at::stack(columns, 1); }
