@@ -15,9 +15,7 @@ class AcrobotPhysics final : public Physics {
   const Coordinates& coordinates() const override { return coords_; }
   double dt() const override { return kDt; }
   Integrator integrator() const override { return Integrator::rk4; }
-  at::Tensor physical_input(const at::Tensor& action) const override {
-    return discrete_physical_input(action, {kTorques[0], kTorques[1], kTorques[2]});
-  }
+  at::Tensor physical_input(const at::Tensor& action) const override { return athletes::physical_input(spec_, action); }
   at::Tensor step(const at::Tensor& x, const at::Tensor& u) const override {
     std::array<at::Tensor, 4> y{column(x, 0), column(x, 1), column(x, 2), column(x, 3)};
     rk4_step(y, u.select(1, 0));
@@ -56,6 +54,7 @@ class AcrobotPhysics final : public Physics {
   }
 
  private:
+  EnvironmentSpec spec_ = Model::spec(ObservationLayout::gymnasium);
   Coordinates coords_{{"theta1", "theta2"}, {true, true}};
 };
 

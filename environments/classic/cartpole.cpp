@@ -15,9 +15,7 @@ class CartPolePhysics final : public Physics {
   const Coordinates& coordinates() const override { return coords_; }
   double dt() const override { return kTau; }
   Integrator integrator() const override { return Integrator::euler; }
-  at::Tensor physical_input(const at::Tensor& action) const override {
-    return discrete_physical_input(action, {-kForceMag, kForceMag});
-  }
+  at::Tensor physical_input(const at::Tensor& action) const override { return athletes::physical_input(spec_, action); }
   at::Tensor step(const at::Tensor& x, const at::Tensor& u) const override {
     at::Tensor p = column(x, 0), th = column(x, 1), v = column(x, 2), w = column(x, 3), f = u.select(1, 0);
     cartpole::step(p, v, th, w, f);
@@ -53,6 +51,7 @@ class CartPolePhysics final : public Physics {
   }
 
  private:
+  EnvironmentSpec spec_ = Model::spec(ObservationLayout::gymnasium);
   Coordinates coords_{{"x", "theta"}, {false, true}};
 };
 

@@ -9,6 +9,8 @@ namespace athletes::classic {
 EnvironmentSpec with_layout(EnvironmentSpec spec, ObservationLayout layout, std::vector<double> generalized_low,
                             std::vector<double> generalized_high) {
   spec.layout = layout;
+  spec.state_low = generalized_low;
+  spec.state_high = generalized_high;
   if (layout == ObservationLayout::generalized) {
     spec.observation_space = Space::box(std::move(generalized_low), std::move(generalized_high));
     spec.observation_names.clear();
@@ -86,6 +88,12 @@ const float* ClassicEnvironmentBase::box_actions(const at::Tensor& action) {
 double* ClassicEnvironmentBase::new_state_tensor(at::Tensor& out) const {
   out = at::empty({num_envs_, generalized_size_}, at::kDouble);
   return out.data_ptr<double>();
+}
+
+const bool* ClassicEnvironmentBase::read_mask(const at::Tensor& mask, at::Tensor& keep) const {
+  if (mask.numel() != num_envs_) throw std::invalid_argument(spec_.id + ": reset mask of the wrong size");
+  keep = mask.to(at::kCPU, at::kBool).contiguous();
+  return keep.data_ptr<bool>();
 }
 
 const double* ClassicEnvironmentBase::read_state_tensor(const at::Tensor& x, at::Tensor& keep) const {

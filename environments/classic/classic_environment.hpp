@@ -65,6 +65,7 @@ class ClassicEnvironmentBase : public Environment {
   const std::int64_t* discrete_actions(const at::Tensor& action);
   const float* box_actions(const at::Tensor& action);
   double* new_state_tensor(at::Tensor& out) const;  // [B, 2N] float64
+  const bool* read_mask(const at::Tensor& mask, at::Tensor& keep) const;
   const double* read_state_tensor(const at::Tensor& x, at::Tensor& keep) const;
   void save_common(TensorMap& out, const std::string& prefix, const void* states, std::size_t bytes) const;
   void load_common(const TensorMap& in, const std::string& prefix, void* states, std::size_t bytes);
@@ -103,6 +104,22 @@ class ClassicEnvironment final : public ClassicEnvironmentBase {
       Model::reset(rngs_[i], states_[i]);
       elapsed_[i] = 0;
       returns_[i] = 0;
+      write_observation(states_[i], out.observation + i * obs_size_);
+      clear_flags(out, i);
+    }
+    return current_result();
+  }
+
+  StepResult reset_where(const at::Tensor& mask) override {
+    at::Tensor keep;
+    const bool* m = read_mask(mask, keep);
+    Outputs out = begin_outputs();
+    for (std::int64_t i = 0; i < num_envs_; ++i) {
+      if (m[i]) {
+        Model::reset(rngs_[i], states_[i]);
+        elapsed_[i] = 0;
+        returns_[i] = 0;
+      }
       write_observation(states_[i], out.observation + i * obs_size_);
       clear_flags(out, i);
     }

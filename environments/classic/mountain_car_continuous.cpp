@@ -16,7 +16,7 @@ class MountainCarPhysics final : public Physics {
   const Coordinates& coordinates() const override { return coords_; }
   double dt() const override { return 1.0; }
   Integrator integrator() const override { return Integrator::semi_implicit_euler; }
-  at::Tensor physical_input(const at::Tensor& action) const override { return box_physical_input(action); }
+  at::Tensor physical_input(const at::Tensor& action) const override { return athletes::physical_input(spec_, action); }
   at::Tensor step(const at::Tensor& x, const at::Tensor& u) const override {
     auto position = column(x, 0), velocity = column(x, 1);
     auto force = clip(u.select(1, 0), kMinAction, kMaxAction);
@@ -38,6 +38,7 @@ class MountainCarPhysics final : public Physics {
   at::Tensor observe(const at::Tensor& x) const override { return x; }
 
  private:
+  EnvironmentSpec spec_ = Model::spec(ObservationLayout::gymnasium);
   Coordinates coords_{{"position"}, {false}};
 };
 

@@ -17,7 +17,7 @@ class PendulumPhysics final : public Physics {
   const Coordinates& coordinates() const override { return coords_; }
   double dt() const override { return kDt; }
   Integrator integrator() const override { return Integrator::semi_implicit_euler; }
-  at::Tensor physical_input(const at::Tensor& action) const override { return box_physical_input(action); }
+  at::Tensor physical_input(const at::Tensor& action) const override { return athletes::physical_input(spec_, action); }
   at::Tensor step(const at::Tensor& x, const at::Tensor& u) const override {
     at::Tensor th = column(x, 0), thdot = column(x, 1);
     pendulum::step(th, thdot, clip(u.select(1, 0), -kMaxTorque, kMaxTorque));
@@ -51,6 +51,7 @@ class PendulumPhysics final : public Physics {
   }
 
  private:
+  EnvironmentSpec spec_ = Model::spec(ObservationLayout::gymnasium);
   Coordinates coords_{{"theta"}, {true}};
 };
 

@@ -15,12 +15,14 @@ class logger;
 namespace athletes {
 
 struct EnvironmentSpec;
+class Physics;
 
 struct BuildContext {
   c10::Device device{c10::DeviceType::CPU};
   std::uint64_t seed = 0;
   std::shared_ptr<spdlog::logger> logger;
   std::shared_ptr<const EnvironmentSpec> env;  // null while building the environment itself
+  std::shared_ptr<const Physics> physics;      // the environment's differentiable dynamics, if any
   std::string path;                            // "agent.model_free_agent"
 
   /// The context for a child named `name`: path extended, seed derived from the path so that

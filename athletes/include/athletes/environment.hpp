@@ -37,6 +37,7 @@ struct EnvironmentSpec {
   ObservationLayout layout = ObservationLayout::gymnasium;
   Coordinates coordinates;               // empty for a non-physical environment
   std::vector<std::string> state_names;  // the entries of state() as the original simulator names them
+  std::vector<double> state_low, state_high;  // bounds of state() (may be ±inf)
   std::vector<double> action_forces;     // Discrete: the physical input of each action value
   std::optional<double> reward_threshold;  // "solved" (Gymnasium's registration)
 };
@@ -71,6 +72,10 @@ class Environment {
   /// in the same step; their last observation is in `final_observation`.
   virtual StepResult step(const at::Tensor& action) = 0;
 
+  /// Resets only the sub-environments where `mask` ([B] bool) is true, continuing their random
+  /// streams; the others keep their state. Returns the observation of all of them.
+  virtual StepResult reset_where(const at::Tensor& mask) = 0;
+
   /// The generalised state (q, q̇), [B, 2N] float64. Throws for a non-physical environment.
   virtual at::Tensor state() const = 0;
   /// Continues every sub-environment from `state` ([B, 2N]); the observation it implies is
@@ -86,5 +91,10 @@ class Environment {
   virtual void save(TensorMap& out, const std::string& prefix) const = 0;
   virtual void load(const TensorMap& in, const std::string& prefix) = 0;
 };
+
+/// The physical input (force, torque) [B, U] of actions: Discrete int64 [B] -> action_forces[a];
+/// one-hot or relaxed [B, n] -> a · action_forces (differentiable); Box [B, U] -> itself.
+at::Tensor physical_input(const EnvironmentSpec& spec, const at::Tensor& action);
+
 
 }  // namespace athletes

@@ -1,0 +1,23 @@
+#include "athletes/environment.hpp"
+
+#include <ATen/ATen.h>
+
+#include <stdexcept>
+
+namespace athletes {
+
+at::Tensor physical_input(const EnvironmentSpec& spec, const at::Tensor& action) {
+  if (!spec.action_space.is_discrete()) {
+    at::Tensor a = at::isFloatingType(action.scalar_type()) ? action : action.to(at::kDouble);
+    return a.dim() == 1 ? a.unsqueeze(1) : a;
+  }
+  if (spec.action_forces.empty()) throw std::invalid_argument(spec.id + " declares no physical input for its discrete actions");
+  auto forces = at::tensor(spec.action_forces, at::TensorOptions().dtype(at::kDouble).device(action.device()));
+  if (!at::isFloatingType(action.scalar_type())) return forces.index_select(0, action.reshape({-1}).to(at::kLong)).unsqueeze(1);
+  const auto n = static_cast<std::int64_t>(spec.action_forces.size());
+  if (action.dim() != 2 || action.size(1) != n)
+    throw std::invalid_argument(spec.id + ": a relaxed discrete action must be [B, " + std::to_string(n) + "]");
+  return action.matmul(forces.to(action.scalar_type())).unsqueeze(1);
+}
+
+}  // namespace athletes

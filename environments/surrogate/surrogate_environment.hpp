@@ -1,0 +1,87 @@
+#pragma once
+// Any world model behind the Environment interface (§3.3, §B.3.1). It may borrow the real
+// environment's reward, termination rule, time limit and reset distribution, or start from
+// states sampled from recorded data. Imagined episodes also end when they leave the state bounds.
+#include <ATen/core/Generator.h>
+
+#include <memory>
+#include <optional>
+
+#include "athletes/build_context.hpp"
+#include "athletes/config/types.hpp"
+#include "athletes/environment.hpp"
+#include "athletes/spec.hpp"
+
+namespace athletes {
+
+ATHLETES_ENUM(Precision, float32, float64)
+
+/// Which functions of the real environment a surrogate uses instead of the model's own.
+struct Borrowing {
+  bool reward = true;
+  bool termination = true;
+  bool time_limit = true;
+  bool reset = true;  // false: episodes start from states given to set_start_states()
+};
+
+class WorldModel;
+class Physics;
+
+class SurrogateEnvironment final : public Environment {
+ public:
+  struct Config {
+    Spec<Environment> real;  // the environment imitated: its spaces, and what is borrowed
+    Spec<WorldModel> world_model = "GroundTruth";
+    Borrowing borrow;
+    bool end_outside_bounds = true;
+    std::optional<std::int64_t> max_episode_steps;  // when the time limit is not borrowed
+    Precision precision = Precision::float64;
+  };
+  struct Options {
+    Borrowing borrow;
+    bool end_outside_bounds = true;
+    std::optional<std::int64_t> max_episode_steps;
+    Precision precision = Precision::float64;
+    c10::Device device{c10::DeviceType::CPU};
+    std::uint64_t seed = 0;
+  };
+
+  SurrogateEnvironment(const Config& config, BuildContext& ctx);
+  SurrogateEnvironment(std::shared_ptr<WorldModel> model, std::shared_ptr<Environment> real, const Options& options);
+
+  const EnvironmentSpec& spec() const override { return spec_; }
+  StepResult reset(std::optional<std::uint64_t> seed) override;
+  StepResult reset_where(const at::Tensor& mask) override;
+  StepResult step(const at::Tensor& action) override;
+  at::Tensor state() const override;
+  StepResult set_state(const at::Tensor& state) override;
+  EpisodeProgress progress() const override;
+  void set_progress(const EpisodeProgress& progress) override;
+  std::shared_ptr<const Physics> physics() const override { return physics_; }
+  void save(TensorMap& out, const std::string& prefix) const override;
+  void load(const TensorMap& in, const std::string& prefix) override;
+
+  /// Start states for episodes when the reset is not borrowed: rows are drawn uniformly.
+  void set_start_states(const at::Tensor& states);
+  WorldModel& world_model() { return *model_; }
+
+ private:
+  void start_episodes(const at::Tensor& mask);
+  at::Tensor observe(const at::Tensor& x) const;
+  StepResult result(const at::Tensor& final_obs, const at::Tensor& reward, const at::Tensor& terminated,
+                    const at::Tensor& truncated, const at::Tensor& ep_return, const at::Tensor& ep_length) const;
+
+  std::shared_ptr<WorldModel> model_;
+  std::shared_ptr<Environment> real_;
+  std::shared_ptr<const Physics> physics_;
+  Options options_;
+  EnvironmentSpec spec_;
+  at::Tensor x_;        // [B, 2N] in the model's precision
+  at::Tensor elapsed_;  // [B] int64
+  at::Tensor returns_;  // [B] float64
+  at::Tensor start_states_;
+  at::Tensor low_, high_;
+  at::Generator generator_;  // draws start states from recorded data
+};
+
+}  // namespace athletes
