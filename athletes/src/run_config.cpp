@@ -11,7 +11,8 @@
 
 namespace athletes {
 
-std::string default_config_name() { return "lbpo/pendulum"; }
+// Until the LBPO configs land, the main job is PPO on CartPole.
+std::string default_config_name() { return "ppo/cartpole"; }
 
 void apply_thread_count(int threads) {
   at::set_num_threads(threads);
@@ -32,35 +33,49 @@ std::filesystem::path resolve_plugin_path(const std::string& p, const std::files
   return path;
 }
 
+// Loads the plugins a config names: their components may be named anywhere in it.
+void load_config_plugins(const config::Node& tree, LoadedRun& run) {
+  const config::Node* plugins = tree.find("plugins");
+  if (!plugins) return;
+  std::vector<std::string> paths;
+  config::decode(*plugins, paths, "plugins");
+  for (std::size_t i = 0; i < paths.size(); ++i) {
+    const auto& mark = plugins->items()[i].mark();
+    auto path = resolve_plugin_path(paths[i], mark.source ? std::filesystem::path(*mark.source) : std::filesystem::path());
+    try {
+      load_plugin(path);
+    } catch (const PluginError& e) {
+      throw config::ConfigError(mark, config::index_path("plugins", i), e.what());
+    }
+    if (std::find(run.plugins.begin(), run.plugins.end(), path.string()) == run.plugins.end())
+      run.plugins.push_back(path.string());
+  }
+}
+
 }  // namespace
 
 LoadedRun load_run(const std::string& config_name, const std::vector<std::string>& overrides,
                    const std::vector<std::string>& extra_plugins) {
-  auto composed = config::compose(config_name, overrides);
   LoadedRun run;
-  run.primary = composed.primary;
-  config::Node& tree = composed.tree;
-  if (!tree.is_map())
-    throw config::ConfigError(tree.mark(), "", "expected a mapping at the top of the config");
-
-  // Plugins first: their components may be named anywhere below.
   for (const auto& p : extra_plugins) {
     run.plugins.push_back(p);
     load_plugin(p);
   }
-  if (const config::Node* plugins = tree.find("plugins")) {
-    std::vector<std::string> paths;
-    config::decode(*plugins, paths, "plugins");
-    for (std::size_t i = 0; i < paths.size(); ++i) {
-      auto path = resolve_plugin_path(paths[i], run.primary);
-      try {
-        load_plugin(path);
-      } catch (const PluginError& e) {
-        throw config::ConfigError(plugins->items()[i].mark(), config::index_path("plugins", i), e.what());
-      }
-      run.plugins.push_back(path.string());
-    }
-  }
+  // Before the value overrides, every default of the schema joins the tree (under the values the
+  // files give, which keep their marks), so `agent.gamma=0.9` works where no file names gamma.
+  auto complete = [&](config::Node& tree) {
+    load_config_plugins(tree, run);
+    RunConfig defaults_filled;
+    config::decode(tree, defaults_filled, "", "the run config");
+    config::Node full = config::encode(defaults_filled);
+    config::merge_into(full, tree);
+    tree = std::move(full);
+  };
+  auto composed = config::compose(config_name, overrides, complete);
+  run.primary = composed.primary;
+  config::Node& tree = composed.tree;
+  load_config_plugins(tree, run);
+  if (!tree.is_map()) throw config::ConfigError(tree.mark(), "", "expected a mapping at the top of the config");
 
   config::decode(tree, run.config, "", "the run config");
   const config::Node* device_node = tree.find("device");

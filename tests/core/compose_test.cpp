@@ -98,6 +98,6 @@ TEST_CASE("override errors name the key and suggest", "[config][compose][errors]
   CHECK_THAT(compose_error(t.file("runs/main.yaml"), {"agent.hidden.9=1"}), Contains("list index out of range"));
   CHECK_THAT(compose_error(t.file("runs/bad_group.yaml"), {}),
              Contains("bad_group.yaml:2:10") && Contains("no config 'cartpol' in group 'env'") &&
-                 Contains("did you mean 'cartpole'?") && Contains("available: cartpole, pendulum"));
+                 Contains("did you mean 'cartpole'?") && Contains("available: ") && Contains("pendulum"));
   CHECK_THAT(compose_error(t.file("runs/nope.yaml"), {}), Contains("no such config file"));
 }

@@ -35,6 +35,7 @@ class Spec {
   }
 
   static Spec from_node(const config::Node& n, const std::string& path) {
+    if (n.is_null()) return Spec();  // absent: the owner decides whether that is allowed
     if (n.is_scalar()) {  // `agent: PPO` is short for `agent: {type: PPO}`
       return make(n.text(), n, config::Node{}, path);
     }

@@ -322,7 +322,8 @@ std::vector<fs::path> config_search_path(const fs::path& near) {
 
 void apply_override(Node& tree, const std::string& override_text) { apply(tree, parse_override(override_text)); }
 
-ComposeResult compose(const std::string& config, const std::vector<std::string>& overrides) {
+ComposeResult compose(const std::string& config, const std::vector<std::string>& overrides,
+                      const std::function<void(Node&)>& complete) {
   ComposeResult result;
   std::error_code ec;
   fs::path primary;
@@ -357,6 +358,7 @@ ComposeResult compose(const std::string& config, const std::vector<std::string>&
                               " to add it)");
       }
     }
+  if (complete) complete(result.tree);
   for (const auto& o : values) apply(result.tree, o);
   result.primary = primary;
   result.chosen = composer.chosen;

@@ -3,6 +3,7 @@
 #include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
@@ -194,6 +195,18 @@ Node parse_yaml_file(const std::filesystem::path& file) {
 }
 
 namespace {
+// A string whose plain form would read back as a number, a bool or null keeps its quotes.
+bool needs_quotes(const std::string& t) {
+  if (t.empty()) return true;
+  static const char* words[] = {"true", "false", "True", "False", "TRUE", "FALSE", "null", "Null", "NULL", "~",
+                                "yes", "no", "on", "off", "Yes", "No", "On", "Off", ".inf", "-.inf", ".nan"};
+  for (const char* w : words)
+    if (t == w) return true;
+  char* end = nullptr;
+  std::strtod(t.c_str(), &end);
+  return end && *end == 0;
+}
+
 bool all_scalars(const Node& n) {
   for (const auto& i : n.items())
     if (!i.is_scalar() && !i.is_null()) return false;
@@ -205,7 +218,7 @@ void emit(YAML::Emitter& out, const Node& n) {
     case Node::Kind::Null: out << YAML::Null; break;
     case Node::Kind::Scalar:
       // Strings that would read back as something else (a number, a bool, null) keep their quotes.
-      if (n.quoted()) out << YAML::DoubleQuoted << n.text();
+      if (n.quoted() && needs_quotes(n.text())) out << YAML::DoubleQuoted << n.text();
       else out << n.text();
       break;
     case Node::Kind::Sequence:

@@ -7,6 +7,7 @@
 //   ~a.b          delete a key
 //   group=option  swap a defaults entry (`+group=option` adds one, `~group` removes one)
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -26,7 +27,10 @@ struct ComposeResult {
 std::vector<std::filesystem::path> config_search_path(const std::filesystem::path& near = {});
 
 /// `config` is a file path or a name relative to a search root (`ppo/cartpole`, `.yaml` optional).
-ComposeResult compose(const std::string& config, const std::vector<std::string>& overrides);
+/// `complete`, if given, runs between the defaults and the value overrides: it may fill in the
+/// defaults of the schema so that `key=value` can set a key the files do not mention.
+ComposeResult compose(const std::string& config, const std::vector<std::string>& overrides,
+                      const std::function<void(Node&)>& complete = {});
 
 /// Applies one `key=value`, `+key=value`, `++key=value` or `~key` to a tree (groups excluded).
 void apply_override(Node& tree, const std::string& override_text);

@@ -1,0 +1,396 @@
+#include "algorithms/ppo/ppo.hpp"
+
+#include <ATen/CPUGeneratorImpl.h>
+#include <torch/torch.h>
+
+#include <cmath>
+
+#include "algorithms/ppo/ppo_networks.hpp"
+#include "athletes/config/error.hpp"
+#include "athletes/environment.hpp"
+#include "athletes/registry.hpp"
+#include "athletes/updater.hpp"
+
+namespace athletes {
+
+// ---- config types ---------------------------------------------------------------------------------
+
+BatchSize BatchSize::from_node(const config::Node& n, const std::string& path) {
+  if (n.is_scalar() && n.text() == "all") return {0};
+  std::int64_t v = config::decode_int(n, path, 1, std::numeric_limits<std::int64_t>::max(), "int64");
+  return {v};
+}
+
+config::Node BatchSize::to_node() const {
+  return config::Node::scalar(value == 0 ? "all" : std::to_string(value));
+}
+
+// ---- networks and distributions --------------------------------------------------------------------
+
+torch::nn::Sequential make_mlp(std::int64_t in, const std::vector<std::int64_t>& hidden, std::int64_t out,
+                               Activation activation) {
+  torch::nn::Sequential net;
+  std::int64_t width = in;
+  for (auto h : hidden) {
+    net->push_back(torch::nn::Linear(width, h));
+    switch (activation) {
+      case Activation::tanh: net->push_back(torch::nn::Tanh()); break;
+      case Activation::relu: net->push_back(torch::nn::ReLU()); break;
+      case Activation::leaky_relu: net->push_back(torch::nn::LeakyReLU()); break;
+      case Activation::softplus: net->push_back(torch::nn::Softplus()); break;
+      case Activation::elu: net->push_back(torch::nn::ELU()); break;
+    }
+    width = h;
+  }
+  net->push_back(torch::nn::Linear(width, out));
+  return net;
+}
+
+at::Tensor ActionDistribution::sample(at::Generator& gen) const {
+  torch::NoGradGuard no_grad;
+  if (discrete) {
+    // Gumbel-max: argmax(logits + G) is a Categorical sample.
+    auto u = at::rand(logits.sizes(), gen, logits.options()).clamp(1e-20, 1.0);
+    return (logits - (-u.log()).log()).argmax(1);
+  }
+  return mean + log_std.exp() * at::randn(mean.sizes(), gen, mean.options());
+}
+
+at::Tensor ActionDistribution::rsample(const at::Tensor& noise) const { return mean + log_std.exp() * noise; }
+
+at::Tensor ActionDistribution::mode() const { return discrete ? logits.argmax(1) : mean; }
+
+at::Tensor ActionDistribution::log_prob(const at::Tensor& action) const {
+  if (discrete) return torch::log_softmax(logits, 1).gather(1, action.reshape({-1, 1}).to(at::kLong)).squeeze(1);
+  auto z = (action - mean) / log_std.exp();
+  return (-0.5 * z * z - log_std - 0.5 * std::log(2 * M_PI)).sum(1);
+}
+
+at::Tensor ActionDistribution::entropy() const {
+  if (discrete) {
+    auto lp = torch::log_softmax(logits, 1);
+    return -(lp.exp() * lp).sum(1);
+  }
+  return (0.5 + 0.5 * std::log(2 * M_PI) + log_std).sum(1).expand({mean.size(0)});
+}
+
+at::Tensor ActionDistribution::kl(const ActionDistribution& q) const {
+  if (discrete) {
+    auto lp = torch::log_softmax(logits, 1), lq = torch::log_softmax(q.logits, 1);
+    return (lp.exp() * (lp - lq)).sum(1);
+  }
+  auto vp = (2 * log_std).exp(), vq = (2 * q.log_std).exp();
+  return (q.log_std - log_std + (vp + (mean - q.mean).pow(2)) / (2 * vq) - 0.5).sum(1);
+}
+
+PpoNetworks::PpoNetworks(const PPO::Config& c, const EnvironmentSpec& s, c10::Device d, std::uint64_t seed)
+    : config(c), spec(s), device(d), discrete(s.action_space.is_discrete()),
+      generator(at::make_generator<at::CPUGeneratorImpl>(seed)) {
+  if (s.observation_space.is_discrete()) throw std::invalid_argument("PPO needs a Box observation space");
+  const std::int64_t obs_dim = s.observation_space.flat_size();
+  action_dim = discrete ? s.action_space.n : s.action_space.flat_size();
+  actor = make_mlp(obs_dim, c.actor_hidden, action_dim, c.actor_activation);
+  critic = make_mlp(obs_dim + (c.critic_uses_previous_action ? action_dim : 0), c.critic_hidden, 1, c.critic_activation);
+  actor->to(device);
+  critic->to(device);
+  log_std = torch::full({action_dim}, c.initial_log_std, torch::TensorOptions().device(device)).requires_grad_(!discrete);
+  std::vector<torch::Tensor> actor_params = actor->parameters();
+  if (!discrete) actor_params.push_back(log_std);
+  actor_optimizer = std::make_unique<torch::optim::AdamW>(
+      actor_params, torch::optim::AdamWOptions(c.lr_actor).weight_decay(c.weight_decay));
+  critic_optimizer = std::make_unique<torch::optim::AdamW>(
+      critic->parameters(), torch::optim::AdamWOptions(c.lr_critic).weight_decay(c.weight_decay));
+}
+
+ActionDistribution PpoNetworks::policy(const at::Tensor& observation) const {
+  ActionDistribution d;
+  d.discrete = discrete;
+  auto out = actor->forward(observation);
+  if (discrete) {
+    d.logits = out;
+  } else {
+    d.mean = out;
+    d.log_std = log_std.expand_as(out);
+  }
+  return d;
+}
+
+at::Tensor PpoNetworks::encode_action(const at::Tensor& action) const {
+  if (discrete) {
+    if (at::isFloatingType(action.scalar_type())) return action;  // already one-hot / relaxed
+    return torch::one_hot(action.to(at::kLong), action_dim).to(at::kFloat);
+  }
+  return action.reshape({action.size(0), action_dim}).to(at::kFloat);
+}
+
+at::Tensor PpoNetworks::value(const at::Tensor& observation, const at::Tensor& previous_action) const {
+  auto in = config.critic_uses_previous_action ? torch::cat({observation, previous_action}, 1) : observation;
+  return critic->forward(in).squeeze(1);
+}
+
+at::Tensor PpoNetworks::to_environment(const at::Tensor& action) const {
+  if (discrete) return action.to(at::kCPU, at::kLong);
+  auto lo = torch::tensor(spec.action_space.low, torch::TensorOptions().dtype(at::kFloat).device(action.device()));
+  auto hi = torch::tensor(spec.action_space.high, torch::TensorOptions().dtype(at::kFloat).device(action.device()));
+  return torch::max(torch::min(action, hi), lo).to(at::kCPU);
+}
+
+// ---- the agent --------------------------------------------------------------------------------------
+
+PPO::PPO(const Config& config, BuildContext& ctx) : config_(config), ctx_(ctx) {
+  if (!ctx.env) throw std::invalid_argument("PPO needs the environment's spaces (build it with an environment)");
+  nets_ = std::make_unique<PpoNetworks>(config, *ctx.env, ctx.device, ctx.seed);
+  for (std::size_t i = 0; i < config.updaters.size(); ++i) {
+    BuildContext c = ctx.child("updaters." + std::to_string(i));
+    updaters_.push_back(config.updaters[i].build(c));
+  }
+  auto& n = *nets_;
+  const std::int64_t T = config.rollout_steps, B = ctx.env->num_envs, O = ctx.env->observation_space.flat_size();
+  const auto f = torch::TensorOptions().dtype(at::kFloat).device(ctx.device);
+  n.obs = torch::zeros({T, B, O}, f);
+  n.act = n.discrete ? torch::zeros({T, B}, f.dtype(at::kLong)) : torch::zeros({T, B, n.action_dim}, f);
+  n.prev_act = torch::zeros({T, B, n.action_dim}, f);
+  n.logp = torch::zeros({T, B}, f);
+  n.val = torch::zeros({T, B}, f);
+  n.rew = torch::zeros({T, B}, f.dtype(at::kDouble));
+  n.term = torch::zeros({T, B}, f.dtype(at::kBool));
+  n.trunc = torch::zeros({T, B}, f.dtype(at::kBool));
+  n.boot_value = torch::zeros({T, B}, f);
+  n.last_action = torch::zeros({B, n.action_dim}, f);
+}
+
+PPO::~PPO() = default;
+
+at::Tensor PPO::step(const StepResult& result) {
+  torch::NoGradGuard no_grad;
+  auto& n = *nets_;
+  const auto dev = ctx_.device;
+  if (n.has_pending) {
+    // The reply to the pending action completes row t (Alg. 8's row indexing: r_{t+1} with o_t).
+    const auto t = n.t;
+    n.obs[t].copy_(n.pending_obs);
+    n.act[t].copy_(n.pending_act);
+    n.prev_act[t].copy_(n.pending_prev);
+    n.logp[t].copy_(n.pending_logp);
+    n.val[t].copy_(n.pending_val);
+    n.rew[t].copy_(result.reward.to(dev));
+    auto term = result.terminated.to(dev), trunc = result.truncated.to(dev);
+    n.term[t].copy_(term);
+    n.trunc[t].copy_(trunc);
+    // Truncated episodes bootstrap from the last observation before the auto-reset.
+    auto truncated_only = trunc.logical_and(term.logical_not());
+    if (truncated_only.any().item<bool>()) {
+      auto final_obs = result.final_observation.to(dev);
+      n.boot_value[t].copy_(n.value(final_obs, n.encode_action(n.pending_act)));
+    } else {
+      n.boot_value[t].zero_();
+    }
+    n.t += 1;
+    // Episodes that ended start again with "no previous action".
+    auto done = term.logical_or(trunc).unsqueeze(1);
+    n.last_action = torch::where(done, torch::zeros_like(n.last_action), n.encode_action(n.pending_act));
+  }
+  auto obs = result.observation.to(dev);
+  auto dist = n.policy(obs);
+  auto action = dist.sample(n.generator);
+  n.pending_obs = obs.clone();
+  n.pending_act = action;
+  n.pending_prev = n.last_action.clone();
+  n.pending_logp = dist.log_prob(action);
+  n.pending_val = n.value(obs, n.last_action);
+  n.has_pending = true;
+  return n.to_environment(action);
+}
+
+at::Tensor PPO::act(const at::Tensor& observation, bool deterministic) {
+  torch::NoGradGuard no_grad;
+  auto dist = nets_->policy(observation.to(ctx_.device));
+  return nets_->to_environment(deterministic ? dist.mode() : dist.sample(nets_->generator));
+}
+
+bool PPO::ready() const { return nets_->t >= config_.rollout_steps; }
+
+// Alg. 8 (Monte-Carlo returns) or GAE(λ), then Alg. 9 (standardise, advantages against v_old).
+void PPO::compute_targets() {
+  torch::NoGradGuard no_grad;
+  auto& n = *nets_;
+  const std::int64_t T = config_.rollout_steps;
+  const double gamma = config_.gamma, lambda = config_.gae_lambda;
+  const double mu = n.return_mean, sigma = n.return_std;
+  // Values on the raw return scale: the critic predicts standardised returns.
+  auto raw = [&](const at::Tensor& v) { return v.to(at::kDouble) * sigma + mu; };
+  auto last_value = raw(n.pending_val);  // v(o_T): the buffer ends mid-episode
+  auto returns = torch::zeros({T, n.rew.size(1)}, n.rew.options());
+  auto next_return = last_value;
+  auto next_value = last_value;
+  auto gae = torch::zeros_like(last_value);
+  for (std::int64_t t = T - 1; t >= 0; --t) {
+    auto term = n.term[t].to(at::kDouble), trunc = n.trunc[t].to(at::kDouble);
+    auto not_term = 1.0 - term;
+    auto boot = raw(n.boot_value[t]);
+    auto ended = torch::clamp_max(term + trunc, 1.0);
+    // The value of the next state: 0 after termination, the bootstrap after truncation.
+    auto v_next = not_term * ((1.0 - trunc) * next_value + trunc * boot);
+    if (config_.returns == ReturnEstimator::monte_carlo) {
+      auto r_next = (1.0 - ended) * next_return + trunc * not_term * boot;
+      returns[t] = n.rew[t] + gamma * r_next;
+    } else {
+      auto v_t = raw(n.val[t]);
+      auto delta = n.rew[t] + gamma * v_next - v_t;
+      gae = delta + gamma * lambda * (1.0 - ended) * gae;
+      returns[t] = gae + v_t;
+    }
+    next_return = returns[t];
+    next_value = raw(n.val[t]);
+  }
+  const double r_mean = returns.mean().item<double>();
+  const double r_std = returns.numel() > 1 ? returns.std().item<double>() : 1.0;
+  auto standardised = (returns - r_mean) / (r_std + 1e-8);
+  auto flat = [&](const at::Tensor& x) { return x.reshape({T * x.size(1)}); };
+  auto& b = n.batch;
+  b.observations = n.obs.reshape({-1, n.obs.size(2)});
+  b.actions = n.discrete ? flat(n.act) : n.act.reshape({-1, n.action_dim});
+  b.previous_actions = n.prev_act.reshape({-1, n.action_dim});
+  b.log_probs = flat(n.logp);
+  b.values = flat(n.val);
+  b.returns = flat(standardised).to(at::kFloat);
+  if (config_.returns == ReturnEstimator::monte_carlo) {
+    b.advantages = b.returns - b.values;  // Alg. 9: R̃ − v_old
+  } else {
+    auto adv = returns - raw(n.val);
+    b.advantages = flat(adv / (r_std + 1e-8)).to(at::kFloat);
+  }
+  if (config_.normalize_advantages)
+    b.advantages = (b.advantages - b.advantages.mean()) / (b.advantages.std() + 1e-8);
+  n.return_mean = r_mean;
+  n.return_std = r_std + 1e-8;
+}
+
+void PPO::apply_learning_rate_schedule() {
+  if (!config_.cosine_restart_period) return;
+  // Cosine annealing with warm restarts, per update.
+  double period = static_cast<double>(*config_.cosine_restart_period), t = static_cast<double>(nets_->updates);
+  while (t >= period) {
+    t -= period;
+    period *= config_.cosine_period_mult;
+  }
+  const double factor = config_.lr_min_fraction + (1 - config_.lr_min_fraction) * 0.5 * (1 + std::cos(M_PI * t / period));
+  for (auto& g : nets_->actor_optimizer->param_groups())
+    static_cast<torch::optim::AdamWOptions&>(g.options()).lr(config_.lr_actor * factor);
+  for (auto& g : nets_->critic_optimizer->param_groups())
+    static_cast<torch::optim::AdamWOptions&>(g.options()).lr(config_.lr_critic * factor);
+}
+
+Metrics PPO::update(UpdateContext& context) {
+  if (!ready()) return {};
+  compute_targets();
+  apply_learning_rate_schedule();
+  Metrics metrics;
+  for (std::size_t i = 0; i < updaters_.size(); ++i) {
+    Metrics m = updaters_[i]->update(*nets_, context);
+    merge_metrics(metrics, m, config_.updaters[i].type() == "Proximal" ? "" : config_.updaters[i].type());
+  }
+  metrics["return_scale"] = nets_->return_std;
+  nets_->t = 0;
+  nets_->updates += 1;
+  return metrics;
+}
+
+namespace {
+void save_module(const torch::nn::Module& m, TensorMap& out, const std::string& prefix) {
+  for (const auto& p : m.named_parameters()) out[prefix + p.key()] = p.value().detach().cpu().clone();
+}
+void load_module(torch::nn::Module& m, const TensorMap& in, const std::string& prefix) {
+  torch::NoGradGuard no_grad;
+  for (auto& p : m.named_parameters()) p.value().copy_(require(in, prefix + p.key()));
+}
+void save_adam(const torch::optim::AdamW& opt, TensorMap& out, const std::string& prefix) {
+  std::int64_t k = 0;
+  for (const auto& group : opt.param_groups())
+    for (const auto& p : group.params()) {
+      auto it = opt.state().find(c10::guts::to_string(p.unsafeGetTensorImpl()));
+      const std::string pre = prefix + std::to_string(k++) + ".";
+      if (it == opt.state().end()) continue;
+      const auto& s = static_cast<const torch::optim::AdamWParamState&>(*it->second);
+      out[pre + "step"] = torch::scalar_tensor(s.step(), at::kLong);
+      out[pre + "exp_avg"] = s.exp_avg().cpu().clone();
+      out[pre + "exp_avg_sq"] = s.exp_avg_sq().cpu().clone();
+    }
+}
+void load_adam(torch::optim::AdamW& opt, const TensorMap& in, const std::string& prefix) {
+  std::int64_t k = 0;
+  for (auto& group : opt.param_groups())
+    for (auto& p : group.params()) {
+      const std::string pre = prefix + std::to_string(k++) + ".";
+      auto it = in.find(pre + "step");
+      if (it == in.end()) continue;
+      auto s = std::make_unique<torch::optim::AdamWParamState>();
+      s->step(it->second.item<std::int64_t>());
+      s->exp_avg(require(in, pre + "exp_avg").to(p.device()));
+      s->exp_avg_sq(require(in, pre + "exp_avg_sq").to(p.device()));
+      opt.state()[c10::guts::to_string(p.unsafeGetTensorImpl())] = std::move(s);
+    }
+}
+}  // namespace
+
+void PPO::save(TensorMap& out, const std::string& prefix) const {
+  const auto& n = *nets_;
+  save_module(*n.actor, out, prefix + "actor.");
+  save_module(*n.critic, out, prefix + "critic.");
+  out[prefix + "log_std"] = n.log_std.detach().cpu().clone();
+  save_adam(*n.actor_optimizer, out, prefix + "actor_optimizer.");
+  save_adam(*n.critic_optimizer, out, prefix + "critic_optimizer.");
+  out[prefix + "generator"] = n.generator.get_state();
+  for (const auto& [name, t] : std::map<std::string, at::Tensor>{
+           {"obs", n.obs}, {"act", n.act}, {"prev_act", n.prev_act}, {"logp", n.logp}, {"val", n.val}, {"rew", n.rew},
+           {"term", n.term}, {"trunc", n.trunc}, {"boot_value", n.boot_value}, {"last_action", n.last_action}})
+    out[prefix + "buffer." + name] = t.cpu().clone();
+  if (n.has_pending) {
+    out[prefix + "pending.obs"] = n.pending_obs.cpu();
+    out[prefix + "pending.act"] = n.pending_act.cpu();
+    out[prefix + "pending.prev"] = n.pending_prev.cpu();
+    out[prefix + "pending.logp"] = n.pending_logp.cpu();
+    out[prefix + "pending.val"] = n.pending_val.cpu();
+  }
+  out[prefix + "counters"] = torch::tensor({n.t, n.updates, static_cast<std::int64_t>(n.has_pending)}, at::kLong);
+  out[prefix + "return_scale"] = torch::tensor({n.return_mean, n.return_std}, at::kDouble);
+  for (std::size_t i = 0; i < updaters_.size(); ++i) updaters_[i]->save(out, prefix + "updaters." + std::to_string(i) + ".");
+}
+
+void PPO::load(const TensorMap& in, const std::string& prefix) {
+  auto& n = *nets_;
+  load_module(*n.actor, in, prefix + "actor.");
+  load_module(*n.critic, in, prefix + "critic.");
+  {
+    torch::NoGradGuard no_grad;
+    n.log_std.copy_(require(in, prefix + "log_std"));
+  }
+  load_adam(*n.actor_optimizer, in, prefix + "actor_optimizer.");
+  load_adam(*n.critic_optimizer, in, prefix + "critic_optimizer.");
+  n.generator.set_state(require(in, prefix + "generator"));
+  for (auto& [name, t] : std::vector<std::pair<const char*, at::Tensor*>>{
+           {"obs", &n.obs}, {"act", &n.act}, {"prev_act", &n.prev_act}, {"logp", &n.logp}, {"val", &n.val},
+           {"rew", &n.rew}, {"term", &n.term}, {"trunc", &n.trunc}, {"boot_value", &n.boot_value},
+           {"last_action", &n.last_action}})
+    t->copy_(require(in, prefix + "buffer." + name));
+  auto counters = require(in, prefix + "counters");
+  n.t = counters[0].item<std::int64_t>();
+  n.updates = counters[1].item<std::int64_t>();
+  n.has_pending = counters[2].item<std::int64_t>() != 0;
+  if (n.has_pending) {
+    const auto dev = ctx_.device;
+    n.pending_obs = require(in, prefix + "pending.obs").to(dev);
+    n.pending_act = require(in, prefix + "pending.act").to(dev);
+    n.pending_prev = require(in, prefix + "pending.prev").to(dev);
+    n.pending_logp = require(in, prefix + "pending.logp").to(dev);
+    n.pending_val = require(in, prefix + "pending.val").to(dev);
+  }
+  auto scale = require(in, prefix + "return_scale");
+  n.return_mean = scale[0].item<double>();
+  n.return_std = scale[1].item<double>();
+  for (std::size_t i = 0; i < updaters_.size(); ++i) updaters_[i]->load(in, prefix + "updaters." + std::to_string(i) + ".");
+}
+
+ATHLETES_REGISTER(Agent, PPO, "PPO");
+
+}  // namespace athletes

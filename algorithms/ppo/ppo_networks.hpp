@@ -1,0 +1,78 @@
+#pragma once
+// PPO's networks, optimizers and rollout batch: what its updaters (Proximal, Dreaming) work on.
+// Included only by .cpp files of algorithms (which use the torch precompiled header).
+#include <torch/nn/module.h>
+#include <torch/nn/modules/container/sequential.h>
+#include <torch/optim/adamw.h>
+
+#include "algorithms/ppo/ppo.hpp"
+#include "athletes/environment.hpp"
+#include "athletes/updater.hpp"
+
+namespace athletes {
+
+/// A policy's action distribution for a batch: diagonal Gaussian or Categorical.
+struct ActionDistribution {
+  bool discrete = false;
+  at::Tensor mean, log_std;  // Gaussian [B, A]
+  at::Tensor logits;         // Categorical [B, n]
+
+  at::Tensor sample(at::Generator& gen) const;  // no gradient
+  at::Tensor rsample(const at::Tensor& noise) const;  // reparameterised (Gaussian)
+  at::Tensor mode() const;
+  at::Tensor log_prob(const at::Tensor& action) const;  // [B]
+  at::Tensor entropy() const;                           // [B]
+  /// KL(this ‖ other) per sample, [B].
+  at::Tensor kl(const ActionDistribution& other) const;
+};
+
+struct RolloutBatch {
+  at::Tensor observations;      // [N, obs]
+  at::Tensor actions;           // [N] int64 or [N, A]
+  at::Tensor previous_actions;  // [N, A'] encoded for the critic (one-hot for discrete)
+  at::Tensor log_probs;         // [N] behaviour policy
+  at::Tensor advantages;        // [N]
+  at::Tensor returns;           // [N] standardised returns R̃ (the critic's target)
+  at::Tensor values;            // [N] v_old
+};
+
+struct PpoNetworks : UpdateTarget {
+  PpoNetworks(const PPO::Config& config, const EnvironmentSpec& spec, c10::Device device, std::uint64_t seed);
+
+  ActionDistribution policy(const at::Tensor& observation) const;
+  /// v(o, a_prev) on the standardised scale [B].
+  at::Tensor value(const at::Tensor& observation, const at::Tensor& previous_action) const;
+  /// The critic's encoding of an action: one-hot for discrete, the value itself for continuous.
+  at::Tensor encode_action(const at::Tensor& action) const;
+  /// Clips Gaussian actions into the action space before they reach the environment.
+  at::Tensor to_environment(const at::Tensor& action) const;
+
+  PPO::Config config;
+  EnvironmentSpec spec;
+  c10::Device device;
+  bool discrete;
+  std::int64_t action_dim;    // A (Box) or n (Discrete)
+  mutable torch::nn::Sequential actor{nullptr};  // mutable: forward() is not const in libtorch
+  mutable torch::nn::Sequential critic{nullptr};
+  torch::Tensor log_std;
+  std::unique_ptr<torch::optim::AdamW> actor_optimizer;
+  std::unique_ptr<torch::optim::AdamW> critic_optimizer;
+  at::Generator generator;  // action sampling
+
+  // Rollout storage, T x B.
+  std::int64_t t = 0;  // rows complete
+  at::Tensor obs, act, prev_act, logp, val, rew, term, trunc, boot_value;
+  // The step in flight: chosen for the latest observation, its reply not yet seen.
+  bool has_pending = false;
+  at::Tensor pending_obs, pending_act, pending_prev, pending_logp, pending_val;
+  at::Tensor last_action;  // a_{t-1} per env (zeros after an episode ends)
+  // The critic's scale (μ, σ of the returns it was last fitted to), for bootstrapping.
+  double return_mean = 0, return_std = 1;
+  std::int64_t updates = 0;
+  RolloutBatch batch;
+};
+
+torch::nn::Sequential make_mlp(std::int64_t in, const std::vector<std::int64_t>& hidden, std::int64_t out,
+                               Activation activation);
+
+}  // namespace athletes

@@ -1,0 +1,2 @@
+type: Acrobot-v1
+num_envs: 16

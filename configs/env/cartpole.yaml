@@ -1,0 +1,2 @@
+type: CartPole-v1
+num_envs: 8

@@ -1,0 +1,2 @@
+type: Pendulum-v1
+num_envs: 32

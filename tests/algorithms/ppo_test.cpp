@@ -1,0 +1,122 @@
+// PPO and the OnPolicy runner: learning, returns, checkpoints, resume exactness, signals.
+#include <catch2/catch.hpp>
+
+#include <csignal>
+#include <fstream>
+#include <thread>
+
+#include "athletes/run_config.hpp"
+#include "athletes/tensor_map.hpp"
+#include "athletes/training.hpp"
+#include "support/helpers.hpp"
+
+using namespace athletes;
+using namespace athletes::testing;
+using Catch::Matchers::Contains;
+
+namespace {
+
+std::string config_path(const std::string& name) { return std::string(ATHLETES_SOURCE_DIR) + "/configs/" + name; }
+
+std::string read(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// metrics.csv without the timing column, for exact comparison.
+std::vector<std::string> metrics_without_timing(const std::filesystem::path& dir) {
+  std::ifstream in(dir / "metrics.csv");
+  std::string line;
+  std::vector<std::string> rows;
+  std::getline(in, line);
+  std::vector<std::string> cols;
+  {
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) cols.push_back(c);
+  }
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::string c, kept;
+    for (std::size_t i = 0; std::getline(ss, c, ','); ++i)
+      if (i < cols.size() && cols[i] != "sps") kept += c + ",";
+    rows.push_back(kept);
+  }
+  return rows;
+}
+
+}  // namespace
+
+TEST_CASE("PPO solves CartPole with a fixed seed (CI-sized)", "[ppo][learning]") {
+  auto run = load_run(config_path("ppo/cartpole.yaml"), {"seed=0", "runner.stop_at_eval_return=475"});
+  Session session(run);
+  auto outcome = session.run(nullptr, nullptr, false);
+  INFO("eval " << outcome.summary["eval_return_mean"] << " after " << outcome.summary["env_steps"] << " steps");
+  CHECK(outcome.summary["eval_return_mean"] >= 475);
+  CHECK(outcome.summary["env_steps"] <= 100000);
+}
+
+TEST_CASE("a train run writes config, metrics, events, checkpoints and summary", "[ppo][runner]") {
+  auto dir = scratch_dir("train-run") / "run";
+  auto r = run_command(cli() + " train " + config_path("ppo/cartpole.yaml") +
+                       " runner.total_steps=8192 runner.report_every=2048 --run-dir " + dir.string());
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  for (const char* f : {"config.yaml", "metrics.csv", "events.jsonl", "train.log", "summary.json"})
+    CHECK(std::filesystem::exists(dir / f));
+  CHECK_THAT(read(dir / "summary.json"), Contains("\"env_steps\": 8192") && Contains("eval_return_mean") &&
+                                             Contains("eval_return_std") && Contains("wall_seconds"));
+  CHECK_THAT(read(dir / "config.yaml"), Contains("total_steps: 8192") && Contains("type: PPO") && Contains("gamma: 0.98"));
+  CHECK(metrics_without_timing(dir).size() == 4);
+  // The saved config is complete: it runs again as it is.
+  CHECK(run_command(cli() + " config " + (dir / "config.yaml").string()).exit_code == 0);
+  int checkpoints = 0;
+  for (const auto& f : std::filesystem::directory_iterator(dir / "checkpoints")) checkpoints += f.path().extension() == ".ckpt";
+  CHECK(checkpoints >= 1);
+  CHECK(checkpoints <= 3);
+}
+
+TEST_CASE("an interrupted run resumes to exactly the metrics of an uninterrupted one", "[ppo][runner][resume]") {
+  auto base = scratch_dir("resume");
+  const std::string args = " runner.total_steps=40960 runner.report_every=2048 runner.checkpoint_every=1000000 ";
+  auto whole = run_command(cli() + " train " + config_path("ppo/cartpole.yaml") + args + " --run-dir " + (base / "whole").string());
+  REQUIRE(whole.exit_code == 0);
+  // Interrupt a second run with SIGINT once it has reported a few times.
+  const auto dir = base / "cut";
+  const std::string cmd = cli() + " train " + config_path("ppo/cartpole.yaml") + args + " --run-dir " + dir.string() +
+                          " > " + (base / "cut.log").string() + " 2>&1 & echo $!";
+  auto started = run_command(cmd);
+  const int pid = std::stoi(started.output);
+  for (int i = 0; i < 600 && metrics_without_timing(dir).size() < 3; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ::kill(pid, SIGINT);
+  int status = 0;
+  for (int i = 0; i < 1000 && ::kill(pid, 0) == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  (void)status;
+  INFO(read(base / "cut.log"));
+  CHECK_THAT(read(base / "cut.log"), Contains("interrupted"));
+  const auto rows_before = metrics_without_timing(dir).size();
+  CHECK(rows_before < metrics_without_timing(base / "whole").size());
+  auto resumed = run_command(cli() + " train --resume " + dir.string());
+  INFO(resumed.output);
+  REQUIRE(resumed.exit_code == 0);
+  CHECK(metrics_without_timing(dir) == metrics_without_timing(base / "whole"));
+}
+
+TEST_CASE("checkpoints are atomic and a torn one is refused", "[runner][checkpoint]") {
+  auto dir = scratch_dir("atomic");
+  TensorMap m{{"a", at::arange(10)}, {"b", at::ones({2, 3}, at::kDouble)}};
+  save_tensor_map(m, dir / "x.ckpt");
+  CHECK_FALSE(std::filesystem::exists(dir / "x.ckpt.tmp"));
+  auto back = load_tensor_map(dir / "x.ckpt");
+  CHECK(at::equal(back.at("a"), m.at("a")));
+  CHECK(at::equal(back.at("b"), m.at("b")));
+  // A torn write (what a kill during a plain write would leave) is detected, not half-loaded.
+  auto bytes = read(dir / "x.ckpt");
+  write_text(dir / "torn.ckpt", bytes.substr(0, bytes.size() / 2));
+  CHECK_THROWS_WITH(load_tensor_map(dir / "torn.ckpt"), Contains("unreadable"));
+  bytes[bytes.size() - 3] ^= 0x40;
+  write_text(dir / "flipped.ckpt", bytes);
+  CHECK_THROWS_WITH(load_tensor_map(dir / "flipped.ckpt"), Contains("checksum"));
+}

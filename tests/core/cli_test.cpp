@@ -1,0 +1,66 @@
+// The `athletes` command: config printing, listing, and bad input that runs nothing.
+#include <catch2/catch.hpp>
+
+#include "support/helpers.hpp"
+
+using namespace athletes::testing;
+using Catch::Matchers::Contains;
+
+TEST_CASE("athletes list prints every component with its fields", "[cli]") {
+  auto r = run_command(cli() + " list Environment");
+  CHECK(r.exit_code == 0);
+  CHECK_THAT(r.output, Contains("CartPole-v1") && Contains("num_envs") && Contains("int64 in [1, 16777216]") &&
+                           Contains("one of {gymnasium, generalized}"));
+  CHECK(run_command(cli() + " list Agnt").exit_code == 2);
+  CHECK(run_command(cli() + " --help").exit_code == 0);
+  CHECK(run_command(cli() + " train --help").exit_code == 0);
+  CHECK(run_command(cli() + " frobnicate").exit_code == 2);
+}
+
+TEST_CASE("a bad config exits with 2, names the place and creates no run directory", "[cli][errors]") {
+  auto dir = scratch_dir("cli-bad");
+  struct Case {
+    std::string text;
+    std::string expect;
+  };
+  const std::vector<Case> cases = {
+      {"env: {type: CartPole-v1, num_envs: 2}\nagent: {type: NoSuchAgent}\n", "unknown Agent 'NoSuchAgent'"},
+      {"env: {type: CartPole-v1, num_envz: 2}\n", "env.num_envz: unknown key 'num_envz'"},
+      {"env: {type: CartPole-v1}\nseed: -3\n", "seed: expected a non-negative integer"},
+      {"env: {type: CartPole-v1}\nthreads: 0\n", "threads: value 0 is out of range"},
+      {"env: {type: CartPole-v1}\ndevice: quantum\n", "device: 'quantum' is not a torch device"},
+      {"env: [unclosed\n", "malformed YAML"},
+      {"env:\n\ttype: CartPole-v1\n", "tab"},
+      {"", "empty"},
+      {"env: {type: CartPole-v1}\nenv: {type: Pendulum-v1}\n", "duplicate key 'env'"},
+      {"plugins: [/nonexistent/libx.so]\n", "plugins.0: plugin '/nonexistent/libx.so': no such file"},
+
+  };
+  int k = 0;
+  for (const auto& c : cases) {
+    CAPTURE(c.text);
+    auto file = dir / ("bad" + std::to_string(k++) + ".yaml");
+    write_text(file, c.text);
+    auto run_dir = dir / ("run" + std::to_string(k));
+    auto r = run_command(cli() + " train " + file.string() + " --run-dir " + run_dir.string());
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.output, Contains(file.string()) && Contains(c.expect));
+    CHECK_FALSE(std::filesystem::exists(run_dir));
+  }
+  auto r = run_command(cli() + " config " + (dir / "bad1.yaml").string());
+  CHECK(r.exit_code == 2);
+  auto o = run_command(cli() + " config " + (dir / "bad0.yaml").string() + " env.num_envs=[1");
+  CHECK(o.exit_code == 2);
+}
+
+TEST_CASE("athletes config prints the resolved tree with defaults and overrides", "[cli][compose]") {
+  auto dir = scratch_dir("cli-config");
+  write_text(dir / "configs/env/cartpole.yaml", "type: CartPole-v1\nnum_envs: 8\n");
+  write_text(dir / "configs/env/pendulum.yaml", "type: Pendulum-v1\n");
+  write_text(dir / "configs/run.yaml",
+             "defaults:\n  - env: cartpole\nagent: {type: PPO}\n");
+  auto r = run_command(cli() + " config " + (dir / "configs/run.yaml").string() + " env=pendulum env.max_episode_steps=9 seed=4");
+  INFO(r.output);
+  CHECK_THAT(r.output, Contains("type: Pendulum-v1") && Contains("max_episode_steps: 9") && Contains("seed: 4") &&
+                           Contains("threads: 1") && Contains("device: cpu"));
+}
