@@ -358,8 +358,13 @@ ComposeResult compose(const std::string& config, const std::vector<std::string>&
                               " to add it)");
       }
     }
+  // Overrides of `plugins` come first: completing the tree loads the plugins it names.
+  auto is_plugins = [](const Override& o) { return o.key == "plugins" || o.key.rfind("plugins.", 0) == 0; };
+  for (const auto& o : values)
+    if (is_plugins(o)) apply(result.tree, o);
   if (complete) complete(result.tree);
-  for (const auto& o : values) apply(result.tree, o);
+  for (const auto& o : values)
+    if (!is_plugins(o)) apply(result.tree, o);
   result.primary = primary;
   result.chosen = composer.chosen;
   return result;
