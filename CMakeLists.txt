@@ -60,7 +60,8 @@ function(athletes_share_pch target)
   target_compile_options(${target} PRIVATE -fPIC)
   target_precompile_headers(${target} REUSE_FROM athletes)
 endfunction()
-file(GLOB ATHLETES_LIGHT_SOURCES athletes/src/config/*.cpp athletes/src/cli/*.cpp)
+file(GLOB ATHLETES_LIGHT_SOURCES athletes/src/config/*.cpp athletes/src/cli/*_command.cpp athletes/src/cli/common.cpp athletes/src/cli/main.cpp)
+list(FILTER ATHLETES_LIGHT_SOURCES EXCLUDE REGEX "eval_plot")
 athletes_light_sources(${ATHLETES_LIGHT_SOURCES}
   athletes/src/registry.cpp athletes/src/build_context.cpp athletes/src/log.cpp athletes/src/plugin.cpp
   athletes/src/space.cpp athletes/src/run_directory.cpp)

@@ -32,6 +32,8 @@ Command add_train(CLI::App& app, GlobalOptions& global);
 Command add_config(CLI::App& app, GlobalOptions& global);
 Command add_list(CLI::App& app, GlobalOptions& global);
 Command add_check_env(CLI::App& app, GlobalOptions& global);
+Command add_eval(CLI::App& app, GlobalOptions& global);
+Command add_plot(CLI::App& app, GlobalOptions& global);
 
 /// Loads the --plugin libraries given before the subcommand.
 void load_global_plugins(const GlobalOptions& global);

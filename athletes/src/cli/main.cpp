@@ -1,4 +1,5 @@
 // athletes: train, inspect and check components from the command line.
+#include <c10/util/Exception.h>
 #include <spdlog/spdlog.h>
 
 #include <iostream>
@@ -24,7 +25,8 @@ int main(int argc, char** argv) {
   app.add_option("--plugin", global.plugins, "Load a shared library that registers components (repeatable)");
 
   std::vector<cli::Command> commands = {cli::add_train(app, global), cli::add_config(app, global),
-                                        cli::add_list(app, global), cli::add_check_env(app, global)};
+                                        cli::add_list(app, global), cli::add_check_env(app, global),
+                                        cli::add_eval(app, global),  cli::add_plot(app, global)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -50,6 +52,9 @@ int main(int argc, char** argv) {
   } catch (const PluginError& e) {
     std::cerr << "athletes: " << e.what() << "\n";
     return cli::kBadInput;
+  } catch (const c10::Error& e) {
+    std::cerr << "athletes: error: " << e.what_without_backtrace() << "\n";
+    return cli::kFailure;
   } catch (const std::exception& e) {
     std::cerr << "athletes: error: " << e.what() << "\n";
     return cli::kFailure;

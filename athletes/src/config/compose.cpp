@@ -76,7 +76,7 @@ Node parse_value(const Override& o) {
   std::string v = o.value;
   bool blank = v.find_first_not_of(" \t") == std::string::npos;
   if (blank) return Node::scalar("", command_line_mark(o.text), true);
-  Node n = parse_yaml(v, "<command line: " + o.text + ">");
+  Node n = parse_yaml_value(v, "<command line: " + o.text + ">");
   return n;
 }
 

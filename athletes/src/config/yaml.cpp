@@ -165,7 +165,8 @@ struct Converter {
 
 }  // namespace
 
-Node parse_yaml(std::string_view text, const std::string& source_name) {
+namespace {
+Node parse(std::string_view text, const std::string& source_name, bool allow_null) {
   auto source = std::make_shared<const std::string>(source_name);
   precheck(text, source);
   check_quotes_closed(text, source);
@@ -177,7 +178,7 @@ Node parse_yaml(std::string_view text, const std::string& source_name) {
   } catch (const YAML::Exception& e) {
     throw ConfigError(make_mark(source, e.mark), "", "malformed YAML: " + e.msg);
   }
-  if (doc.IsNull()) throw ConfigError(Mark{source, 1, 1}, "", "the config is empty (expected a mapping of keys)");
+  if (doc.IsNull() && !allow_null) throw ConfigError(Mark{source, 1, 1}, "", "the config is empty (expected a mapping of keys)");
   Converter c{source};
   try {
     return c.convert(doc, 0);
@@ -185,6 +186,11 @@ Node parse_yaml(std::string_view text, const std::string& source_name) {
     throw ConfigError(make_mark(source, e.mark), "", "malformed YAML: " + e.msg);
   }
 }
+
+}  // namespace
+
+Node parse_yaml(std::string_view text, const std::string& source_name) { return parse(text, source_name, false); }
+Node parse_yaml_value(std::string_view text, const std::string& source_name) { return parse(text, source_name, true); }
 
 Node parse_yaml_file(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);

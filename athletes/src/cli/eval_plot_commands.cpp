@@ -1,0 +1,85 @@
+// athletes eval RUN_DIR [--episodes N]: mean ± std return of the saved policy (deterministic).
+// athletes plot RUN_DIR... -o FILE.png|svg: learning curves, mean ± std across runs.
+#include <ATen/ATen.h>
+
+#include <cmath>
+#include <iostream>
+
+#include "athletes/agent.hpp"
+#include "athletes/build_context.hpp"
+#include "athletes/environment.hpp"
+#include "athletes/plot.hpp"
+#include "athletes/run_config.hpp"
+#include "athletes/run_directory.hpp"
+#include "athletes/tensor_map.hpp"
+#include "athletes/training.hpp"
+#include "commands.hpp"
+
+namespace athletes::cli {
+
+Command add_eval(CLI::App& app, GlobalOptions& global) {
+  auto* sub = app.add_subcommand("eval", "Evaluate the saved policy of a run (deterministic actions)");
+  struct Options {
+    std::string run_dir;
+    std::int64_t episodes = 10;
+    std::uint64_t seed = 12345;
+  };
+  auto o = std::make_shared<Options>();
+  sub->add_option("run_dir", o->run_dir, "Run directory")->required()->check(CLI::ExistingDirectory);
+  sub->add_option("--episodes", o->episodes, "Number of episodes")->capture_default_str()->check(CLI::PositiveNumber);
+  sub->add_option("--seed", o->seed, "Seed of the evaluation episodes")->capture_default_str();
+  auto* g = &global;
+  return {sub, [o, g] {
+            const std::filesystem::path dir = o->run_dir;
+            // The registered time limit, one sub-environment per episode.
+            LoadedRun run = load_run((dir / "config.yaml").string(), {}, g->plugins);
+            Session session(run);  // the agent exactly as trained
+            RunDirectory rd(dir, true);
+            auto ckpt = rd.latest_checkpoint();
+            if (ckpt.empty()) throw std::runtime_error("no checkpoint in " + dir.string());
+            session.agent().load(load_tensor_map(ckpt), "agent.");
+            LoadedRun eval_run = load_run((dir / "config.yaml").string(),
+                                          {"env.max_episode_steps=null", "env.num_envs=" + std::to_string(o->episodes)}, g->plugins);
+            BuildContext ctx = session.context().child("evaluation");
+            auto eval_env = eval_run.config.env.build(ctx);
+            auto& env = *eval_env;
+            StepResult r = env.reset(o->seed);
+            const std::int64_t B = env.spec().num_envs;
+            std::vector<double> returns(static_cast<std::size_t>(B), NAN);
+            std::int64_t remaining = B;
+            while (remaining > 0) {
+              r = env.step(session.agent().act(r.observation, true));
+              for (std::int64_t i = 0; i < B; ++i)
+                if ((r.terminated[i].item<bool>() || r.truncated[i].item<bool>()) && std::isnan(returns[i])) {
+                  returns[i] = r.episode_return[i].item<double>();
+                  --remaining;
+                }
+            }
+            double m = 0, v = 0;
+            for (double x : returns) m += x;
+            m /= static_cast<double>(B);
+            for (double x : returns) v += (x - m) * (x - m);
+            std::cout << "return " << m << " ± " << std::sqrt(v / static_cast<double>(B)) << " over " << B
+                      << " episodes (" << ckpt.filename().string() << ")\n";
+            return int(kOk);
+          }};
+}
+
+Command add_plot(CLI::App& app, GlobalOptions&) {
+  auto* sub = app.add_subcommand("plot", "Draw learning curves (mean ± std across runs) with gnuplot");
+  struct Options {
+    std::vector<std::string> runs;
+    std::string output;
+  };
+  auto o = std::make_shared<Options>();
+  sub->add_option("runs", o->runs, "Run directories")->required()->check(CLI::ExistingDirectory);
+  sub->add_option("-o,--output", o->output, "Output .png or .svg")->required();
+  return {sub, [o] {
+            std::vector<std::filesystem::path> runs(o->runs.begin(), o->runs.end());
+            plot_learning_curves(runs, o->output);
+            std::cout << "wrote " << o->output << "\n";
+            return int(kOk);
+          }};
+}
+
+}  // namespace athletes::cli
