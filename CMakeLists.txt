@@ -27,7 +27,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(JEMALLOC IMPORTED_TARGET jemalloc)
 
 # Physics must be bit-exact with Gymnasium: no FMA contraction, no fast-math.
-add_compile_options(-ffp-contract=off -Wall -Wextra -Wno-unused-parameter)
+add_compile_options(-ffp-contract=off -Wall -Wextra -Wno-unused-parameter
+  -Wno-restrict -Wno-stringop-overflow)  # GCC 12 false positives inside std::string at -O3
 
 # ---- the core library: framework, algorithms, world models, environments -------------------------
 # One shared library holds every in-tree component. Self-registering objects survive linking that
@@ -64,7 +65,7 @@ file(GLOB ATHLETES_LIGHT_SOURCES athletes/src/config/*.cpp athletes/src/cli/*_co
 list(FILTER ATHLETES_LIGHT_SOURCES EXCLUDE REGEX "eval_plot")
 athletes_light_sources(${ATHLETES_LIGHT_SOURCES}
   athletes/src/registry.cpp athletes/src/build_context.cpp athletes/src/log.cpp athletes/src/plugin.cpp
-  athletes/src/space.cpp athletes/src/run_directory.cpp)
+  athletes/src/space.cpp athletes/src/run_directory.cpp athletes/src/csv.cpp athletes/src/plot.cpp)
 
 function(athletes_link_allocator target)
   if(ATHLETES_USE_JEMALLOC AND JEMALLOC_FOUND)

@@ -11,6 +11,7 @@
 
 #include "athletes/build_context.hpp"
 #include "athletes/config/yaml.hpp"
+#include "athletes/csv.hpp"
 #include "athletes/environment.hpp"
 #include "athletes/log.hpp"
 #include "athletes/spec.hpp"
@@ -28,26 +29,17 @@ struct Csv {
   }
 };
 
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cell;
-  std::stringstream ss(line);
-  while (std::getline(ss, cell, ',')) out.push_back(cell);
-  if (!line.empty() && line.back() == ',') out.emplace_back();
-  return out;
-}
-
 Csv read_csv(const std::filesystem::path& file) {
   std::ifstream in(file);
   if (!in) throw std::runtime_error("cannot open " + file.string());
   Csv csv;
   std::string line;
   if (!std::getline(in, line)) throw std::runtime_error(file.string() + " is empty");
-  csv.header = split(line);
+  csv.header = split_csv_line(line);
   while (std::getline(in, line)) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) continue;
-    auto cells = split(line);
+    auto cells = split_csv_line(line);
     if (cells.size() != csv.header.size())
       throw std::runtime_error(file.string() + ":" + std::to_string(csv.rows.size() + 2) + ": expected " +
                                std::to_string(csv.header.size()) + " cells, found " + std::to_string(cells.size()));

@@ -1,5 +1,7 @@
 #include "athletes/plot.hpp"
 
+#include "athletes/csv.hpp"
+
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -9,16 +11,6 @@
 #include <string>
 
 namespace athletes {
-namespace {
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> out;
-  std::stringstream ss(line);
-  std::string c;
-  while (std::getline(ss, c, ',')) out.push_back(c);
-  return out;
-}
-}  // namespace
-
 void plot_learning_curves(const std::vector<std::filesystem::path>& runs, const std::filesystem::path& output) {
   // env_steps -> values across runs; the training return is drawn where no evaluation exists.
   std::map<double, std::vector<double>> eval, train;
@@ -26,7 +18,7 @@ void plot_learning_curves(const std::vector<std::filesystem::path>& runs, const 
     std::ifstream in(r / "metrics.csv");
     std::string header, line;
     if (!std::getline(in, header)) throw std::runtime_error("no metrics.csv in " + r.string());
-    auto cols = split(header);
+    auto cols = split_csv_line(header);
     auto index = [&](const std::string& c) {
       for (std::size_t i = 0; i < cols.size(); ++i)
         if (cols[i] == c) return static_cast<int>(i);
@@ -34,7 +26,7 @@ void plot_learning_curves(const std::vector<std::filesystem::path>& runs, const 
     };
     const int s = index("env_steps"), e = index("eval_return_mean"), t = index("return_mean");
     while (std::getline(in, line)) {
-      auto cells = split(line);
+      auto cells = split_csv_line(line);
       auto value = [&](int i) { return i >= 0 && i < static_cast<int>(cells.size()) && !cells[i].empty() ? std::stod(cells[i]) : NAN; };
       const double step = value(s);
       if (std::isfinite(value(e))) eval[step].push_back(value(e));

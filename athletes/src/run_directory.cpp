@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "athletes/csv.hpp"
 #include "athletes/tensor_map.hpp"
 
 namespace fs = std::filesystem;
@@ -39,14 +40,6 @@ std::string escape(const std::string& s) {
   return out;
 }
 
-std::vector<std::string> split_csv_header(const std::string& line) {
-  std::vector<std::string> out;
-  std::stringstream ss(line);
-  std::string item;
-  while (std::getline(ss, item, ',')) out.push_back(item);
-  return out;
-}
-
 }  // namespace
 
 std::string to_json(const Metrics& m) {
@@ -66,7 +59,7 @@ RunDirectory::RunDirectory(fs::path path, bool resume) : path_(std::move(path)) 
     if (!fs::is_directory(path_, ec)) throw std::runtime_error("no run directory " + path_.string() + " to resume");
     std::ifstream in(file("metrics.csv"));
     std::string header;
-    if (std::getline(in, header)) columns_ = split_csv_header(header);
+    if (std::getline(in, header)) columns_ = split_csv_line(header);
   } else {
     if (fs::exists(path_, ec) && !fs::is_empty(path_, ec))
       throw std::runtime_error("run directory " + path_.string() + " exists and is not empty (use --resume to continue it)");
@@ -133,11 +126,11 @@ void RunDirectory::truncate_after(double env_steps) {
   std::ifstream in(file("metrics.csv"));
   std::string header, line, kept;
   if (std::getline(in, header)) {
-    auto cols = split_csv_header(header);
+    auto cols = split_csv_line(header);
     std::size_t col = std::find(cols.begin(), cols.end(), "env_steps") - cols.begin();
     kept = header + "\n";
     while (std::getline(in, line)) {
-      auto cells = split_csv_header(line);
+      auto cells = split_csv_line(line);
       if (col < cells.size() && !cells[col].empty() && std::stod(cells[col]) > env_steps) continue;
       kept += line + "\n";
     }

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "athletes/agent.hpp"
+#include "athletes/csv.hpp"
 #include "athletes/environment.hpp"
 #include "athletes/log.hpp"
 
@@ -34,16 +35,6 @@ RunOutcome Session::run(RunDirectory* dir, const std::atomic<bool>* stop_request
   return runner_->run(ctx);
 }
 
-namespace {
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> out;
-  std::stringstream ss(line);
-  std::string item;
-  while (std::getline(ss, item, ',')) out.push_back(item);
-  return out;
-}
-}  // namespace
-
 void write_seed_aggregate(const std::filesystem::path& base, const std::vector<std::filesystem::path>& runs) {
   // env_steps -> eval returns of each seed (report rows that carry an evaluation).
   std::map<double, std::vector<double>> by_step;
@@ -51,12 +42,12 @@ void write_seed_aggregate(const std::filesystem::path& base, const std::vector<s
     std::ifstream in(r / "metrics.csv");
     std::string header, line;
     if (!std::getline(in, header)) continue;
-    auto cols = split(header);
+    auto cols = split_csv_line(header);
     auto find = [&](const std::string& c) { return std::find(cols.begin(), cols.end(), c) - cols.begin(); };
     const auto step_col = static_cast<std::size_t>(find("env_steps"));
     const auto eval_col = static_cast<std::size_t>(find("eval_return_mean"));
     while (std::getline(in, line)) {
-      auto cells = split(line);
+      auto cells = split_csv_line(line);
       if (step_col >= cells.size() || eval_col >= cells.size() || cells[eval_col].empty()) continue;
       by_step[std::stod(cells[step_col])].push_back(std::stod(cells[eval_col]));
     }

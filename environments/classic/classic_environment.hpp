@@ -98,32 +98,14 @@ class ClassicEnvironment final : public ClassicEnvironmentBase {
         states_(static_cast<std::size_t>(num_envs_)) {}
 
   StepResult reset(std::optional<std::uint64_t> seed) override {
-    Outputs out = begin_outputs();
-    for (std::int64_t i = 0; i < num_envs_; ++i) {
-      if (seed) rngs_[i].seed(*seed + static_cast<std::uint64_t>(i));
-      Model::reset(rngs_[i], states_[i]);
-      elapsed_[i] = 0;
-      returns_[i] = 0;
-      write_observation(states_[i], out.observation + i * obs_size_);
-      clear_flags(out, i);
-    }
-    return current_result();
+    if (seed)
+      for (std::int64_t i = 0; i < num_envs_; ++i) rngs_[i].seed(*seed + static_cast<std::uint64_t>(i));
+    return start_episodes(nullptr);
   }
 
   StepResult reset_where(const at::Tensor& mask) override {
     at::Tensor keep;
-    const bool* m = read_mask(mask, keep);
-    Outputs out = begin_outputs();
-    for (std::int64_t i = 0; i < num_envs_; ++i) {
-      if (m[i]) {
-        Model::reset(rngs_[i], states_[i]);
-        elapsed_[i] = 0;
-        returns_[i] = 0;
-      }
-      write_observation(states_[i], out.observation + i * obs_size_);
-      clear_flags(out, i);
-    }
-    return current_result();
+    return start_episodes(read_mask(mask, keep));
   }
 
   StepResult step(const at::Tensor& action) override {
@@ -163,6 +145,21 @@ class ClassicEnvironment final : public ClassicEnvironmentBase {
   std::shared_ptr<const Physics> physics() const override { return Model::physics(); }
 
  private:
+  // Starts a new episode in every sub-environment (mask null) or in the masked ones.
+  StepResult start_episodes(const bool* mask) {
+    Outputs out = begin_outputs();
+    for (std::int64_t i = 0; i < num_envs_; ++i) {
+      if (!mask || mask[i]) {
+        Model::reset(rngs_[i], states_[i]);
+        elapsed_[i] = 0;
+        returns_[i] = 0;
+      }
+      write_observation(states_[i], out.observation + i * obs_size_);
+      clear_flags(out, i);
+    }
+    return current_result();
+  }
+
   template <class A>
   StepResult step_with(const A* actions) {
     Outputs out = begin_outputs();
