@@ -58,6 +58,18 @@ at::Tensor ActionDistribution::sample(at::Generator& gen) const {
 
 at::Tensor ActionDistribution::rsample(const at::Tensor& noise) const { return mean + log_std.exp() * noise; }
 
+at::Tensor ActionDistribution::rsample_straight_through(at::Generator& gen, double temperature) const {
+  if (!discrete) throw std::logic_error("straight-through Gumbel-softmax is for categorical policies");
+  at::Tensor gumbel;
+  {
+    torch::NoGradGuard no_grad;
+    gumbel = -(-at::rand(logits.sizes(), gen, logits.options()).clamp(1e-20, 1.0).log()).log();
+  }
+  auto soft = torch::softmax((logits + gumbel) / temperature, 1);
+  auto hard = torch::one_hot(soft.argmax(1), logits.size(1)).to(soft.scalar_type());
+  return hard - soft.detach() + soft;
+}
+
 at::Tensor ActionDistribution::mode() const { return discrete ? logits.argmax(1) : mean; }
 
 at::Tensor ActionDistribution::log_prob(const at::Tensor& action) const {

@@ -19,6 +19,9 @@ struct ActionDistribution {
 
   at::Tensor sample(at::Generator& gen) const;  // no gradient
   at::Tensor rsample(const at::Tensor& noise) const;  // reparameterised (Gaussian)
+  /// Categorical: a straight-through Gumbel-softmax sample [B, n], exactly one-hot in the
+  /// forward pass with the relaxed sample's gradient (the dreaming update's differentiable path).
+  at::Tensor rsample_straight_through(at::Generator& gen, double temperature = 1.0) const;
   at::Tensor mode() const;
   at::Tensor log_prob(const at::Tensor& action) const;  // [B]
   at::Tensor entropy() const;                           // [B]
