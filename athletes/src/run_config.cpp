@@ -33,6 +33,32 @@ std::filesystem::path resolve_plugin_path(const std::string& p, const std::files
   return path;
 }
 
+// `full` holds every default (decoded, then encoded); `written` what the files said, with marks.
+// The written values and their marks win; list items merge one by one, so the defaults of a
+// component inside a list (`updaters: [{type: Proximal}]`) are filled in too.
+void overlay_written(config::Node& full, const config::Node& written) {
+  if (full.is_map() && written.is_map()) {
+    for (const auto& e : written.entries()) {
+      bool found = false;
+      for (auto& f : full.entries())
+        if (f.key == e.key) {
+          overlay_written(f.value, e.value);
+          f.key_mark = e.key_mark;
+          found = true;
+        }
+      if (!found) full.set(e.key, e.value, e.key_mark);
+    }
+    full.set_mark(written.mark());
+    return;
+  }
+  if (full.is_sequence() && written.is_sequence() && full.items().size() == written.items().size()) {
+    for (std::size_t i = 0; i < full.items().size(); ++i) overlay_written(full.items()[i], written.items()[i]);
+    full.set_mark(written.mark());
+    return;
+  }
+  full = written;
+}
+
 // Loads the plugins a config names: their components may be named anywhere in it.
 void load_config_plugins(const config::Node& tree, LoadedRun& run) {
   const config::Node* plugins = tree.find("plugins");
@@ -68,7 +94,7 @@ LoadedRun load_run(const std::string& config_name, const std::vector<std::string
     RunConfig defaults_filled;
     config::decode(tree, defaults_filled, "", "the run config");
     config::Node full = config::encode(defaults_filled);
-    config::merge_into(full, tree);
+    overlay_written(full, tree);
     tree = std::move(full);
   };
   auto composed = config::compose(config_name, overrides, complete);

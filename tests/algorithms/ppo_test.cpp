@@ -120,3 +120,16 @@ TEST_CASE("checkpoints are atomic and a torn one is refused", "[runner][checkpoi
   write_text(dir / "flipped.ckpt", bytes);
   CHECK_THROWS_WITH(load_tensor_map(dir / "flipped.ckpt"), Contains("checksum"));
 }
+
+TEST_CASE("--seeds runs one process per seed and aggregates the curves", "[ppo][runner][seeds]") {
+  auto dir = scratch_dir("seeds") / "multi";
+  auto r = run_command(cli() + " train " + config_path("ppo/cartpole.yaml") +
+                       " runner.total_steps=4096 runner.report_every=2048 --seeds 3,4 --run-dir " + dir.string());
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK(std::filesystem::exists(dir / "seed-3" / "summary.json"));
+  CHECK(std::filesystem::exists(dir / "seed-4" / "summary.json"));
+  CHECK_THAT(read(dir / "seed-4" / "config.yaml"), Contains("seed: 4"));
+  auto aggregate = read(dir / "aggregate.csv");
+  CHECK_THAT(aggregate, Contains("env_steps,seeds,eval_return_mean,eval_return_std") && Contains("4096,2,"));
+}

@@ -14,6 +14,7 @@
 #include "athletes/config/yaml.hpp"
 #include "athletes/environment.hpp"
 #include "athletes/log.hpp"
+#include "athletes/plot.hpp"
 #include "athletes/run_config.hpp"
 #include "athletes/run_directory.hpp"
 #include "athletes/runner.hpp"
@@ -135,6 +136,11 @@ int train_seeds(const TrainOptions& o, const GlobalOptions& g, const std::vector
   }
   while (running > 0) wait_one();
   write_seed_aggregate(base, dirs);
+  try {
+    plot_learning_curves(dirs, base / "learning_curve.png");
+  } catch (const std::exception& e) {
+    logger()->warn("no learning curve drawn: {}", e.what());
+  }
   logger()->info("{} seeds finished in {} ({} failed)", seeds.size(), base.string(), failures);
   return failures ? kFailure : kOk;
 }
