@@ -121,7 +121,7 @@ TEST_CASE("checkpoints are atomic and a torn one is refused", "[runner][checkpoi
   CHECK_THROWS_WITH(load_tensor_map(dir / "flipped.ckpt"), Contains("checksum"));
 }
 
-TEST_CASE("--seeds runs one process per seed and aggregates the curves", "[ppo][runner][seeds]") {
+TEST_CASE("train with several seeds runs one process per seed and aggregates the curves", "[ppo][runner][seeds]") {
   auto dir = scratch_dir("seeds") / "multi";
   auto r = run_command(cli() + " train " + config_path("ppo/cartpole.yaml") +
                        " runner.total_steps=4096 runner.report_every=2048 --seeds 3,4 --run-dir " + dir.string());
