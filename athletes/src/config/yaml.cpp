@@ -117,7 +117,7 @@ void count_documents(std::string_view text, const std::shared_ptr<const std::str
   if (!parser.HandleNextDocument(counter)) return;
   DocumentCounter probe;
   if (parser.HandleNextDocument(probe))
-    throw ConfigError(make_mark(source, probe.first_document), "", "expected one YAML document, found several");
+    throw ConfigError(make_mark(source, probe.first_document), "", "expected one YAML document, found more (several documents, or content after the first one ended)");
 }
 
 struct Converter {
