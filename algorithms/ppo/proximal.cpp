@@ -48,15 +48,15 @@ class Proximal final : public Updater {
     bool stop = false;
     for (std::int64_t it = 0; it < config_.num_sgd_iters && !stop; ++it) {
       ++iterations;
-      auto order = M == N ? torch::arange(N, torch::TensorOptions().dtype(at::kLong))
-                          : torch::randperm(N, generator_, torch::TensorOptions().dtype(at::kLong));
-      order = order.to(b.observations.device());
+      const bool whole_batch = M == N;  // then nothing is shuffled or gathered
+      at::Tensor order;
+      if (!whole_batch) order = torch::randperm(N, generator_, torch::TensorOptions().dtype(at::kLong)).to(b.observations.device());
       for (std::int64_t start = 0; start + M <= N; start += M) {
-        auto idx = order.narrow(0, start, M);
-        auto obs = b.observations.index_select(0, idx);
+        auto pick = [&](const at::Tensor& x) { return whole_batch ? x : x.index_select(0, order.narrow(0, start, M)); };
+        auto obs = pick(b.observations);
         if (config_.update_critic) {
-          auto v = n.value(obs, b.previous_actions.index_select(0, idx));
-          auto loss = torch::mse_loss(v, b.returns.index_select(0, idx));
+          auto v = n.value(obs, pick(b.previous_actions));
+          auto loss = torch::mse_loss(v, pick(b.returns));
           n.critic_optimizer->zero_grad();
           loss.backward();
           if (config_.max_grad_norm > 0) torch::nn::utils::clip_grad_norm_(n.critic->parameters(), config_.max_grad_norm);
@@ -64,11 +64,11 @@ class Proximal final : public Updater {
           critic_loss += loss.item<double>();
         }
         auto dist = n.policy(obs);
-        auto logp = dist.log_prob(b.actions.index_select(0, idx));
-        auto adv = b.advantages.index_select(0, idx);
-        auto ratio = (logp - b.log_probs.index_select(0, idx)).exp();
+        auto logp = dist.log_prob(pick(b.actions));
+        auto adv = pick(b.advantages);
+        auto ratio = (logp - pick(b.log_probs)).exp();
         auto surrogate = torch::min(ratio * adv, ratio.clamp(1 - config_.clip_eps.value, 1 + config_.clip_eps.value) * adv);
-        ActionDistribution old_part = slice(old, idx);
+        const ActionDistribution old_part = whole_batch ? old : slice(old, order.narrow(0, start, M));
         auto kl_terms = old_part.kl(dist);
         auto ent = dist.entropy().mean();
         auto loss = -surrogate.mean() - config_.entropy_coef * ent + config_.kl_coef.value * kl_terms.mean();
