@@ -108,10 +108,8 @@ PpoNetworks::PpoNetworks(const PPO::Config& c, const EnvironmentSpec& s, c10::De
   log_std = torch::full({action_dim}, c.initial_log_std, torch::TensorOptions().device(device)).requires_grad_(!discrete);
   std::vector<torch::Tensor> actor_params = actor->parameters();
   if (!discrete) actor_params.push_back(log_std);
-  actor_optimizer = std::make_unique<torch::optim::AdamW>(
-      actor_params, torch::optim::AdamWOptions(c.lr_actor).weight_decay(c.weight_decay));
-  critic_optimizer = std::make_unique<torch::optim::AdamW>(
-      critic->parameters(), torch::optim::AdamWOptions(c.lr_critic).weight_decay(c.weight_decay));
+  actor_optimizer = std::make_unique<FlatAdamW>(actor_params, c.lr_actor, c.weight_decay);
+  critic_optimizer = std::make_unique<FlatAdamW>(critic->parameters(), c.lr_critic, c.weight_decay);
 }
 
 ActionDistribution PpoNetworks::policy(const at::Tensor& observation) const {
@@ -287,10 +285,8 @@ void PPO::apply_learning_rate_schedule() {
     period *= config_.cosine_period_mult;
   }
   const double factor = config_.lr_min_fraction + (1 - config_.lr_min_fraction) * 0.5 * (1 + std::cos(M_PI * t / period));
-  for (auto& g : nets_->actor_optimizer->param_groups())
-    static_cast<torch::optim::AdamWOptions&>(g.options()).lr(config_.lr_actor * factor);
-  for (auto& g : nets_->critic_optimizer->param_groups())
-    static_cast<torch::optim::AdamWOptions&>(g.options()).lr(config_.lr_critic * factor);
+  nets_->actor_optimizer->set_lr(config_.lr_actor * factor);
+  nets_->critic_optimizer->set_lr(config_.lr_critic * factor);
 }
 
 Metrics PPO::update(UpdateContext& context) {
@@ -316,33 +312,6 @@ void load_module(torch::nn::Module& m, const TensorMap& in, const std::string& p
   torch::NoGradGuard no_grad;
   for (auto& p : m.named_parameters()) p.value().copy_(require(in, prefix + p.key()));
 }
-void save_adam(const torch::optim::AdamW& opt, TensorMap& out, const std::string& prefix) {
-  std::int64_t k = 0;
-  for (const auto& group : opt.param_groups())
-    for (const auto& p : group.params()) {
-      auto it = opt.state().find(c10::guts::to_string(p.unsafeGetTensorImpl()));
-      const std::string pre = prefix + std::to_string(k++) + ".";
-      if (it == opt.state().end()) continue;
-      const auto& s = static_cast<const torch::optim::AdamWParamState&>(*it->second);
-      out[pre + "step"] = torch::scalar_tensor(s.step(), at::kLong);
-      out[pre + "exp_avg"] = s.exp_avg().cpu().clone();
-      out[pre + "exp_avg_sq"] = s.exp_avg_sq().cpu().clone();
-    }
-}
-void load_adam(torch::optim::AdamW& opt, const TensorMap& in, const std::string& prefix) {
-  std::int64_t k = 0;
-  for (auto& group : opt.param_groups())
-    for (auto& p : group.params()) {
-      const std::string pre = prefix + std::to_string(k++) + ".";
-      auto it = in.find(pre + "step");
-      if (it == in.end()) continue;
-      auto s = std::make_unique<torch::optim::AdamWParamState>();
-      s->step(it->second.item<std::int64_t>());
-      s->exp_avg(require(in, pre + "exp_avg").to(p.device()));
-      s->exp_avg_sq(require(in, pre + "exp_avg_sq").to(p.device()));
-      opt.state()[c10::guts::to_string(p.unsafeGetTensorImpl())] = std::move(s);
-    }
-}
 }  // namespace
 
 void PPO::save(TensorMap& out, const std::string& prefix) const {
@@ -350,8 +319,8 @@ void PPO::save(TensorMap& out, const std::string& prefix) const {
   save_module(*n.actor, out, prefix + "actor.");
   save_module(*n.critic, out, prefix + "critic.");
   out[prefix + "log_std"] = n.log_std.detach().cpu().clone();
-  save_adam(*n.actor_optimizer, out, prefix + "actor_optimizer.");
-  save_adam(*n.critic_optimizer, out, prefix + "critic_optimizer.");
+  n.actor_optimizer->save(out, prefix + "actor_optimizer.");
+  n.critic_optimizer->save(out, prefix + "critic_optimizer.");
   out[prefix + "generator"] = n.generator.get_state();
   for (const auto& [name, t] : std::map<std::string, at::Tensor>{
            {"obs", n.obs}, {"act", n.act}, {"prev_act", n.prev_act}, {"logp", n.logp}, {"val", n.val}, {"rew", n.rew},
@@ -377,8 +346,8 @@ void PPO::load(const TensorMap& in, const std::string& prefix) {
     torch::NoGradGuard no_grad;
     n.log_std.copy_(require(in, prefix + "log_std"));
   }
-  load_adam(*n.actor_optimizer, in, prefix + "actor_optimizer.");
-  load_adam(*n.critic_optimizer, in, prefix + "critic_optimizer.");
+  n.actor_optimizer->load(in, prefix + "actor_optimizer.");
+  n.critic_optimizer->load(in, prefix + "critic_optimizer.");
   n.generator.set_state(require(in, prefix + "generator"));
   for (auto& [name, t] : std::vector<std::pair<const char*, at::Tensor*>>{
            {"obs", &n.obs}, {"act", &n.act}, {"prev_act", &n.prev_act}, {"logp", &n.logp}, {"val", &n.val},

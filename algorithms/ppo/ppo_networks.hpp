@@ -3,8 +3,7 @@
 // Included only by .cpp files of algorithms (which use the torch precompiled header).
 #include <torch/nn/module.h>
 #include <torch/nn/modules/container/sequential.h>
-#include <torch/optim/adamw.h>
-
+#include "algorithms/ppo/flat_adamw.hpp"
 #include "algorithms/ppo/ppo.hpp"
 #include "athletes/environment.hpp"
 #include "athletes/updater.hpp"
@@ -58,8 +57,8 @@ struct PpoNetworks : UpdateTarget {
   mutable torch::nn::Sequential actor{nullptr};  // mutable: forward() is not const in libtorch
   mutable torch::nn::Sequential critic{nullptr};
   torch::Tensor log_std;
-  std::unique_ptr<torch::optim::AdamW> actor_optimizer;
-  std::unique_ptr<torch::optim::AdamW> critic_optimizer;
+  std::unique_ptr<FlatAdamW> actor_optimizer;
+  std::unique_ptr<FlatAdamW> critic_optimizer;
   at::Generator generator;  // action sampling
 
   // Rollout storage, T x B.

@@ -59,8 +59,7 @@ class Proximal final : public Updater {
           auto loss = torch::mse_loss(v, pick(b.returns));
           n.critic_optimizer->zero_grad();
           loss.backward();
-          if (config_.max_grad_norm > 0) torch::nn::utils::clip_grad_norm_(n.critic->parameters(), config_.max_grad_norm);
-          n.critic_optimizer->step();
+          n.critic_optimizer->step(config_.max_grad_norm);
           critic_loss += loss.item<double>();
         }
         auto dist = n.policy(obs);
@@ -74,12 +73,7 @@ class Proximal final : public Updater {
         auto loss = -surrogate.mean() - config_.entropy_coef * ent + config_.kl_coef.value * kl_terms.mean();
         n.actor_optimizer->zero_grad();
         loss.backward();
-        if (config_.max_grad_norm > 0) {
-          auto params = n.actor->parameters();
-          if (!n.discrete) params.push_back(n.log_std);
-          torch::nn::utils::clip_grad_norm_(params, config_.max_grad_norm);
-        }
-        n.actor_optimizer->step();
+        n.actor_optimizer->step(config_.max_grad_norm);
         actor_loss += loss.item<double>();
         entropy += ent.item<double>();
         const double batch_kl = kl_terms.mean().item<double>();

@@ -90,6 +90,9 @@ TEST_CASE("an interrupted run resumes to exactly the metrics of an uninterrupted
   auto started = run_command(cmd);
   const int pid = std::stoi(started.output);
   for (int i = 0; i < 600 && metrics_without_timing(dir).size() < 3; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  // Part-way into the next report interval: updates and finished episodes since the last report
+  // must survive the checkpoint too.
+  std::this_thread::sleep_for(std::chrono::milliseconds(170));
   ::kill(pid, SIGINT);
   int status = 0;
   for (int i = 0; i < 1000 && ::kill(pid, 0) == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));

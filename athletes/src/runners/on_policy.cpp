@@ -79,6 +79,19 @@ class OnPolicy final : public Runner {
       next_eval_ = c[3].item<std::int64_t>();
       next_checkpoint_ = c[4].item<std::int64_t>();
       evaluations_ = c[5].item<std::int64_t>();
+      // What the next report row is made of: the last update's metrics, the episodes finished
+      // since the last report and the last evaluation.
+      const auto ev = require(state, "runner.last_eval");
+      last_eval_mean_ = ev[0].item<double>();
+      last_eval_std_ = ev[1].item<double>();
+      auto to_vector = [](const at::Tensor& t) {
+        auto c = t.contiguous();
+        return std::vector<double>(c.data_ptr<double>(), c.data_ptr<double>() + c.numel());
+      };
+      returns_ = to_vector(require(state, "runner.returns"));
+      lengths_ = to_vector(require(state, "runner.lengths"));
+      for (const auto& [k, v] : state)
+        if (k.rfind("runner.last_update.", 0) == 0) last_update_[k.substr(19)] = v.item<double>();
       ctx.dir->truncate_after(static_cast<double>(env_steps_));
       log->info("resumed from {} at {} env steps", file.string(), env_steps_);
       resumed = true;
@@ -90,9 +103,11 @@ class OnPolicy final : public Runner {
       next_checkpoint_ = checkpoint_every;
     }
     UpdateContext update_context;
-    Metrics last_update;
-    std::vector<double> returns, lengths;  // episodes finished since the last report
-    double last_eval_mean = NAN, last_eval_std = NAN;
+    auto& last_update = last_update_;
+    auto& returns = returns_;
+    auto& lengths = lengths_;
+    auto& last_eval_mean = last_eval_mean_;
+    auto& last_eval_std = last_eval_std_;
     auto report_start = std::chrono::steady_clock::now();
     std::int64_t report_steps = 0;
     while (env_steps_ < config_.total_steps) {
@@ -246,6 +261,10 @@ class OnPolicy final : public Runner {
     ctx.agent.save(state, "agent.");
     ctx.env.save(state, "env.");
     state["runner.counters"] = at::tensor({env_steps_, episodes_, next_report_, next_eval_, next_checkpoint_, evaluations_}, at::kLong);
+    state["runner.last_eval"] = at::tensor({last_eval_mean_, last_eval_std_}, at::kDouble);
+    state["runner.returns"] = at::tensor(returns_, at::kDouble);
+    state["runner.lengths"] = at::tensor(lengths_, at::kDouble);
+    for (const auto& [k, v] : last_update_) state["runner.last_update." + k] = at::scalar_tensor(v, at::kDouble);
     state["result.observation"] = result.observation.clone();
     state["result.reward"] = result.reward.clone();
     state["result.terminated"] = result.terminated.clone();
@@ -296,6 +315,9 @@ class OnPolicy final : public Runner {
   Config config_;
   std::unique_ptr<Environment> eval_env_;
   std::int64_t env_steps_ = 0, episodes_ = 0, next_report_ = 0, next_eval_ = 0, next_checkpoint_ = 0, evaluations_ = 0;
+  Metrics last_update_;
+  std::vector<double> returns_, lengths_;  // episodes finished since the last report
+  double last_eval_mean_ = NAN, last_eval_std_ = NAN;
   bool bar_drawn_ = false;
 };
 

@@ -1,0 +1,69 @@
+#include "algorithms/ppo/flat_adamw.hpp"
+
+#include <torch/torch.h>
+
+#include <cmath>
+
+namespace athletes {
+
+FlatAdamW::FlatAdamW(std::vector<torch::Tensor> params, double lr, double weight_decay, double beta1, double beta2,
+                     double eps)
+    : params_(std::move(params)), lr_(lr), weight_decay_(weight_decay), beta1_(beta1), beta2_(beta2), eps_(eps) {
+  std::int64_t total = 0;
+  for (const auto& p : params_) total += p.numel();
+  const auto options = params_.empty() ? torch::TensorOptions() : params_.front().options();
+  flat_ = torch::empty({total}, options.requires_grad(false));
+  std::int64_t offset = 0;
+  torch::NoGradGuard no_grad;
+  for (auto& p : params_) {
+    auto view = flat_.narrow(0, offset, p.numel());
+    view.copy_(p.detach().reshape({-1}));
+    p.set_data(view.view(p.sizes()));  // the parameter now lives inside the flat buffer
+    offset += p.numel();
+  }
+  exp_avg_ = torch::zeros_like(flat_);
+  exp_avg_sq_ = torch::zeros_like(flat_);
+}
+
+void FlatAdamW::zero_grad() {
+  for (auto& p : params_) p.mutable_grad().reset();
+}
+
+double FlatAdamW::step(double max_norm) {
+  torch::NoGradGuard no_grad;
+  std::vector<torch::Tensor> grads;
+  grads.reserve(params_.size());
+  for (auto& p : params_)
+    grads.push_back(p.grad().defined() ? p.grad().reshape({-1}) : torch::zeros({p.numel()}, p.options()));
+  auto g = torch::cat(grads);
+  double norm = 0;
+  if (max_norm > 0) {
+    norm = g.norm().item<double>();
+    if (norm > max_norm) g.mul_(max_norm / (norm + 1e-6));
+  }
+  ++steps_;
+  flat_.mul_(1 - lr_ * weight_decay_);
+  exp_avg_.mul_(beta1_).add_(g, 1 - beta1_);
+  exp_avg_sq_.mul_(beta2_).addcmul_(g, g, 1 - beta2_);
+  const double bias1 = 1 - std::pow(beta1_, static_cast<double>(steps_));
+  const double bias2 = 1 - std::pow(beta2_, static_cast<double>(steps_));
+  auto denom = (exp_avg_sq_.sqrt() / std::sqrt(bias2)).add_(eps_);
+  flat_.addcdiv_(exp_avg_, denom, -lr_ / bias1);
+  return norm;
+}
+
+void FlatAdamW::save(TensorMap& out, const std::string& prefix) const {
+  out[prefix + "exp_avg"] = exp_avg_.cpu().clone();
+  out[prefix + "exp_avg_sq"] = exp_avg_sq_.cpu().clone();
+  out[prefix + "step"] = torch::scalar_tensor(steps_, torch::kLong);
+  out[prefix + "lr"] = torch::scalar_tensor(lr_, torch::kDouble);
+}
+
+void FlatAdamW::load(const TensorMap& in, const std::string& prefix) {
+  exp_avg_.copy_(require(in, prefix + "exp_avg"));
+  exp_avg_sq_.copy_(require(in, prefix + "exp_avg_sq"));
+  steps_ = require(in, prefix + "step").item<std::int64_t>();
+  lr_ = require(in, prefix + "lr").item<double>();
+}
+
+}  // namespace athletes

@@ -1,0 +1,36 @@
+#pragma once
+// AdamW over one flat buffer: the parameters become views into it, so a step is a handful of
+// tensor ops instead of ~10 per parameter tensor (libtorch's AdamW), which dominated PPO's update
+// of small networks. Same update rule as torch.optim.AdamW (decoupled weight decay).
+#include <torch/types.h>
+
+#include <string>
+#include <vector>
+
+#include "athletes/tensor_map.hpp"
+
+namespace athletes {
+
+class FlatAdamW {
+ public:
+  FlatAdamW(std::vector<torch::Tensor> params, double lr, double weight_decay, double beta1 = 0.9, double beta2 = 0.999,
+            double eps = 1e-8);
+
+  void zero_grad();
+  /// Clips the global gradient norm (if max_norm > 0), then steps; returns the norm before clipping.
+  double step(double max_norm = 0);
+  void set_lr(double lr) { lr_ = lr; }
+  double lr() const { return lr_; }
+  const std::vector<torch::Tensor>& parameters() const { return params_; }
+
+  void save(TensorMap& out, const std::string& prefix) const;
+  void load(const TensorMap& in, const std::string& prefix);
+
+ private:
+  std::vector<torch::Tensor> params_;
+  torch::Tensor flat_, exp_avg_, exp_avg_sq_;
+  double lr_, weight_decay_, beta1_, beta2_, eps_;
+  std::int64_t steps_ = 0;
+};
+
+}  // namespace athletes
