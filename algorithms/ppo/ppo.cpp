@@ -50,10 +50,11 @@ at::Tensor ActionDistribution::sample(at::Generator& gen) const {
   torch::NoGradGuard no_grad;
   if (discrete) {
     // Gumbel-max: argmax(logits + G) is a Categorical sample.
-    auto u = at::rand(logits.sizes(), gen, logits.options()).clamp(1e-20, 1.0);
+    auto u = at::rand(logits.sizes(), gen, logits.options().device(at::kCPU)).to(logits.device()).clamp(1e-20, 1.0);
     return (logits - (-u.log()).log()).argmax(1);
   }
-  return mean + log_std.exp() * at::randn(mean.sizes(), gen, mean.options());
+  // Noise from the agent's CPU generator, moved to the policy's device (CUDA works the same way).
+  return mean + log_std.exp() * at::randn(mean.sizes(), gen, mean.options().device(at::kCPU)).to(mean.device());
 }
 
 at::Tensor ActionDistribution::rsample(const at::Tensor& noise) const { return mean + log_std.exp() * noise; }
@@ -63,7 +64,8 @@ at::Tensor ActionDistribution::rsample_straight_through(at::Generator& gen, doub
   at::Tensor gumbel;
   {
     torch::NoGradGuard no_grad;
-    gumbel = -(-at::rand(logits.sizes(), gen, logits.options()).clamp(1e-20, 1.0).log()).log();
+    auto u = at::rand(logits.sizes(), gen, logits.options().device(at::kCPU)).to(logits.device());
+    gumbel = -(-u.clamp(1e-20, 1.0).log()).log();
   }
   auto soft = torch::softmax((logits + gumbel) / temperature, 1);
   auto hard = torch::one_hot(soft.argmax(1), logits.size(1)).to(soft.scalar_type());
