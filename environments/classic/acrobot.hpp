@@ -68,7 +68,12 @@ inline double wrap(double x, double m, double M) {
   return x;
 }
 
-struct Model {
+struct State {
+  double s[4];  // theta1, theta2, dtheta1, dtheta2
+};
+
+struct Model : GeneralizedStateLayout<State, 4> {
+  using State = acrobot::State;
   static constexpr int kStateSize = 4;
   static constexpr int kQ = 2;
   static constexpr int kObsSize = 6;
@@ -76,9 +81,6 @@ struct Model {
   static constexpr bool kDiscrete = true;
   static constexpr std::int64_t kDefaultMaxSteps = 500;
 
-  struct State {
-    double s[4];  // theta1, theta2, dtheta1, dtheta2
-  };
 
   static EnvironmentSpec spec(ObservationLayout layout);
   static std::shared_ptr<const Physics> physics();
@@ -106,12 +108,6 @@ struct Model {
     obs[3] = static_cast<float>(std::sin(st.s[1]));
     obs[4] = static_cast<float>(st.s[2]);
     obs[5] = static_cast<float>(st.s[3]);
-  }
-  static void to_generalized(const State& st, double* x) {
-    for (int k = 0; k < 4; ++k) x[k] = st.s[k];
-  }
-  static void from_generalized(const double* x, State& st) {
-    for (int k = 0; k < 4; ++k) st.s[k] = x[k];
   }
 };
 

@@ -215,6 +215,17 @@ class ClassicEnvironment final : public ClassicEnvironmentBase {
   std::vector<State> states_;
 };
 
+/// For models whose raw state already is (q, q̇) in that order: the conversions are copies.
+template <class State, int Size>
+struct GeneralizedStateLayout {
+  static void to_generalized(const State& st, double* x) {
+    for (int k = 0; k < Size; ++k) x[k] = st.s[k];
+  }
+  static void from_generalized(const double* x, State& st) {
+    for (int k = 0; k < Size; ++k) st.s[k] = x[k];
+  }
+};
+
 /// The spec of a model in the chosen observation layout.
 EnvironmentSpec with_layout(EnvironmentSpec spec, ObservationLayout layout, std::vector<double> generalized_low,
                             std::vector<double> generalized_high);

@@ -21,7 +21,12 @@ T acceleration(const T& position, const T& force) {
   return force * kPower - 0.0025 * cos(3 * position);
 }
 
-struct Model {
+struct State {
+  double s[2];  // position, velocity
+};
+
+struct Model : GeneralizedStateLayout<State, 2> {
+  using State = mountain_car_continuous::State;
   static constexpr int kStateSize = 2;
   static constexpr int kQ = 1;
   static constexpr int kObsSize = 2;
@@ -29,9 +34,6 @@ struct Model {
   static constexpr bool kDiscrete = false;
   static constexpr std::int64_t kDefaultMaxSteps = 999;
 
-  struct State {
-    double s[2];  // position, velocity
-  };
 
   static EnvironmentSpec spec(ObservationLayout layout);
   static std::shared_ptr<const Physics> physics();
@@ -63,14 +65,6 @@ struct Model {
   static void observe(const State& st, float* obs) {
     obs[0] = static_cast<float>(st.s[0]);
     obs[1] = static_cast<float>(st.s[1]);
-  }
-  static void to_generalized(const State& st, double* x) {
-    x[0] = st.s[0];
-    x[1] = st.s[1];
-  }
-  static void from_generalized(const double* x, State& st) {
-    st.s[0] = x[0];
-    st.s[1] = x[1];
   }
 };
 

@@ -35,7 +35,12 @@ void step(T& th, T& thdot, const T& u) {
   thdot = newthdot;
 }
 
-struct Model {
+struct State {
+  double s[2];  // th, thdot
+};
+
+struct Model : GeneralizedStateLayout<State, 2> {
+  using State = pendulum::State;
   static constexpr int kStateSize = 2;
   static constexpr int kQ = 1;
   static constexpr int kObsSize = 3;
@@ -43,9 +48,6 @@ struct Model {
   static constexpr bool kDiscrete = false;
   static constexpr std::int64_t kDefaultMaxSteps = 200;
 
-  struct State {
-    double s[2];  // th, thdot
-  };
 
   static EnvironmentSpec spec(ObservationLayout layout);
   static std::shared_ptr<const Physics> physics();
@@ -70,14 +72,6 @@ struct Model {
     obs[0] = static_cast<float>(std::cos(st.s[0]));
     obs[1] = static_cast<float>(std::sin(st.s[0]));
     obs[2] = static_cast<float>(st.s[1]);
-  }
-  static void to_generalized(const State& st, double* x) {
-    x[0] = st.s[0];
-    x[1] = st.s[1];
-  }
-  static void from_generalized(const double* x, State& st) {
-    st.s[0] = x[0];
-    st.s[1] = x[1];
   }
 };
 

@@ -52,6 +52,9 @@ int main(int argc, char** argv) {
   } catch (const PluginError& e) {
     std::cerr << "athletes: " << e.what() << "\n";
     return cli::kBadInput;
+  } catch (const CLI::Error& e) {  // option combinations checked after parsing (e.g. --resume with a config)
+    std::cerr << "athletes: " << e.what() << "\n";
+    return cli::kBadInput;
   } catch (const c10::Error& e) {
     std::cerr << "athletes: error: " << e.what_without_backtrace() << "\n";
     return cli::kFailure;
