@@ -94,9 +94,7 @@ TEST_CASE("an interrupted run resumes to exactly the metrics of an uninterrupted
   // must survive the checkpoint too.
   std::this_thread::sleep_for(std::chrono::milliseconds(170));
   ::kill(pid, SIGINT);
-  int status = 0;
   for (int i = 0; i < 1000 && ::kill(pid, 0) == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  (void)status;
   INFO(read(base / "cut.log"));
   CHECK_THAT(read(base / "cut.log"), Contains("interrupted"));
   const auto rows_before = metrics_without_timing(dir).size();

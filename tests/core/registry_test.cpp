@@ -39,7 +39,6 @@ TEST_CASE("every in-tree component is registered", "[registry]") {
 
 TEST_CASE("a duplicate name is refused and reported", "[registry]") {
   const auto before = registration_errors().size();
-  { registry_test::Dummy::Config c; (void)c; }
   Registrar<WorldModel, registry_test::Dummy> first("RegistryTestDummy", "first.cpp");
   Registrar<WorldModel, registry_test::Dummy> second("RegistryTestDummy", "second.cpp");
   REQUIRE(registration_errors().size() == before + 1);

@@ -65,7 +65,6 @@ TEST_CASE("time limits truncate, finished sub-environments auto-reset in the sam
   auto zero = at::zeros({2, 1}, at::kFloat);
   double total = 0;
   for (int t = 1; t <= 5; ++t) {
-    auto before = env->state();
     auto r = env->step(zero);
     total += r.reward[0].item<double>();
     if (t < 5) {
@@ -79,7 +78,6 @@ TEST_CASE("time limits truncate, finished sub-environments auto-reset in the sam
     // The final observation is the last one of the old episode; the observation is a new start.
     CHECK_FALSE(at::equal(r.final_observation, r.observation));
     CHECK(env->progress().elapsed_steps.sum().item<std::int64_t>() == 0);
-    (void)before;
   }
 }
 
