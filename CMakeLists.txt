@@ -72,6 +72,8 @@ function(athletes_link_allocator target)
     # --no-as-needed: nothing calls jemalloc by name, it replaces malloc by being linked first.
     target_link_options(${target} PRIVATE "LINKER:--no-as-needed")
     target_link_libraries(${target} PRIVATE PkgConfig::JEMALLOC)
+    target_sources(${target} PRIVATE ${PROJECT_SOURCE_DIR}/cmake/jemalloc_config.cpp)
+    athletes_light_sources(${PROJECT_SOURCE_DIR}/cmake/jemalloc_config.cpp)
   endif()
 endfunction()
 

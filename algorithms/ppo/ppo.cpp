@@ -8,7 +8,9 @@
 #include "algorithms/ppo/ppo_networks.hpp"
 #include "athletes/config/error.hpp"
 #include "athletes/environment.hpp"
+#include "athletes/physics.hpp"
 #include "athletes/registry.hpp"
+#include "athletes/world_model.hpp"
 #include "athletes/updater.hpp"
 
 namespace athletes {
@@ -97,8 +99,9 @@ at::Tensor ActionDistribution::kl(const ActionDistribution& q) const {
   return (q.log_std - log_std + (vp + (mean - q.mean).pow(2)) / (2 * vq) - 0.5).sum(1);
 }
 
-PpoNetworks::PpoNetworks(const PPO::Config& c, const EnvironmentSpec& s, c10::Device d, std::uint64_t seed)
-    : config(c), spec(s), device(d), discrete(s.action_space.is_discrete()),
+PpoNetworks::PpoNetworks(const PPO::Config& c, const EnvironmentSpec& s, c10::Device d, std::uint64_t seed,
+                         std::shared_ptr<const Physics> p)
+    : config(c), spec(s), physics(std::move(p)), device(d), discrete(s.action_space.is_discrete()),
       generator(at::make_generator<at::CPUGeneratorImpl>(seed)) {
   if (s.observation_space.is_discrete()) throw std::invalid_argument("PPO needs a Box observation space");
   const std::int64_t obs_dim = s.observation_space.flat_size();
@@ -147,11 +150,30 @@ at::Tensor PpoNetworks::to_environment(const at::Tensor& action) const {
   return torch::max(torch::min(action, hi), lo).to(at::kCPU);
 }
 
+at::Tensor observe_states(const PpoNetworks& n, const at::Tensor& x) {
+  if (n.spec.layout == ObservationLayout::generalized) return x.to(at::kFloat);
+  if (!n.physics) throw std::logic_error(n.spec.id + ": no physics to observe imagined states with");
+  return n.physics->observe(x).to(at::kFloat);
+}
+
+at::Tensor clip_to_box(const PpoNetworks& n, const at::Tensor& a) {
+  auto lo = torch::tensor(n.spec.action_space.low, a.options()).to(a.device());
+  auto hi = torch::tensor(n.spec.action_space.high, a.options()).to(a.device());
+  return torch::max(torch::min(a, hi), lo);
+}
+
+at::Tensor PolicyActor::physical_input(const at::Tensor& x) const {
+  auto dist = n_.policy(observe_states(n_, x));
+  at::Tensor u = n_.discrete ? athletes::physical_input(n_.spec, torch::softmax(dist.logits, 1)) : clip_to_box(n_, dist.mean);
+  return u.to(x.scalar_type());
+}
+
 // ---- the agent --------------------------------------------------------------------------------------
 
 PPO::PPO(const Config& config, BuildContext& ctx) : config_(config), ctx_(ctx) {
   if (!ctx.env) throw std::invalid_argument("PPO needs the environment's spaces (build it with an environment)");
-  nets_ = std::make_unique<PpoNetworks>(config, *ctx.env, ctx.device, ctx.seed);
+  nets_ = std::make_unique<PpoNetworks>(config, *ctx.env, ctx.device, ctx.seed, ctx.physics);
+  actor_ = std::make_unique<PolicyActor>(*nets_);
   for (std::size_t i = 0; i < config.updaters.size(); ++i) {
     BuildContext c = ctx.child("updaters." + std::to_string(i));
     updaters_.push_back(config.updaters[i].build(c));
@@ -168,8 +190,69 @@ PPO::PPO(const Config& config, BuildContext& ctx) : config_(config), ctx_(ctx) {
   n.term = torch::zeros({T, B}, f.dtype(at::kBool));
   n.trunc = torch::zeros({T, B}, f.dtype(at::kBool));
   n.boot_value = torch::zeros({T, B}, f);
+  if (!ctx.env->coordinates.names.empty())
+    n.states = torch::zeros({T, B, static_cast<std::int64_t>(2 * ctx.env->coordinates.size())}, f.dtype(at::kDouble));
   n.last_action = torch::zeros({B, n.action_dim}, f);
 }
+
+void PPO::ensure_rows(std::int64_t rows, std::int64_t envs) {
+  auto& n = *nets_;
+  std::vector<at::Tensor*> all{&n.obs, &n.act, &n.prev_act, &n.logp, &n.val, &n.rew, &n.term, &n.trunc, &n.boot_value};
+  if (n.states.defined()) all.push_back(&n.states);
+  if (n.obs.size(1) != envs) {
+    if (n.t != 0) throw std::logic_error("PPO: the number of environments changed in the middle of a rollout");
+    for (auto* t : all) {
+      auto shape = t->sizes().vec();
+      shape[1] = envs;
+      *t = torch::zeros(shape, t->options());
+    }
+  }
+  const std::int64_t capacity = n.obs.size(0);
+  if (rows <= capacity) return;
+  const std::int64_t grown = std::max(rows, 2 * capacity);
+  for (auto* t : all) {
+    auto shape = t->sizes().vec();
+    shape[0] = grown - capacity;
+    *t = torch::cat({*t, torch::zeros(shape, t->options())});
+  }
+}
+
+void PPO::begin_episodes() {
+  auto& n = *nets_;
+  n.has_pending = false;
+  n.last_action = torch::Tensor();
+}
+
+TensorMap PPO::episode_state() const {
+  const auto& n = *nets_;
+  TensorMap s;
+  if (n.last_action.defined()) s["last_action"] = n.last_action.clone();
+  if (!n.has_pending) return s;
+  s["pending.obs"] = n.pending_obs;
+  s["pending.act"] = n.pending_act;
+  s["pending.prev"] = n.pending_prev;
+  s["pending.logp"] = n.pending_logp;
+  s["pending.val"] = n.pending_val;
+  if (n.pending_state.defined()) s["pending.state"] = n.pending_state;
+  return s;
+}
+
+void PPO::restore_episode(const TensorMap& s) {
+  auto& n = *nets_;
+  auto get = [&](const char* k) { auto it = s.find(k); return it == s.end() ? torch::Tensor() : it->second; };
+  n.last_action = get("last_action");
+  n.has_pending = s.count("pending.obs") != 0;
+  n.pending_obs = get("pending.obs");
+  n.pending_act = get("pending.act");
+  n.pending_prev = get("pending.prev");
+  n.pending_logp = get("pending.logp");
+  n.pending_val = get("pending.val");
+  n.pending_state = get("pending.state");
+}
+
+void PPO::discard_rollout() { nets_->t = 0; }
+
+const Actor* PPO::actor() const { return actor_.get(); }
 
 PPO::~PPO() = default;
 
@@ -177,9 +260,14 @@ at::Tensor PPO::step(const StepResult& result) {
   torch::NoGradGuard no_grad;
   auto& n = *nets_;
   const auto dev = ctx_.device;
+  const std::int64_t B = result.observation.size(0);
+  if (!n.last_action.defined() || n.last_action.size(0) != B)
+    n.last_action = torch::zeros({B, n.action_dim}, torch::TensorOptions().dtype(at::kFloat).device(dev));
   if (n.has_pending) {
     // The reply to the pending action completes row t (Alg. 8's row indexing: r_{t+1} with o_t).
     const auto t = n.t;
+    ensure_rows(t + 1, B);
+    if (n.states.defined() && n.pending_state.defined()) n.states[t].copy_(n.pending_state);
     n.obs[t].copy_(n.pending_obs);
     n.act[t].copy_(n.pending_act);
     n.prev_act[t].copy_(n.pending_prev);
@@ -210,6 +298,7 @@ at::Tensor PPO::step(const StepResult& result) {
   n.pending_prev = n.last_action.clone();
   n.pending_logp = dist.log_prob(action);
   n.pending_val = n.value(obs, n.last_action);
+  n.pending_state = result.state.defined() ? result.state.to(dev).clone() : torch::Tensor();
   n.has_pending = true;
   return n.to_environment(action);
 }
@@ -226,7 +315,7 @@ bool PPO::ready() const { return nets_->t >= config_.rollout_steps; }
 void PPO::compute_targets() {
   torch::NoGradGuard no_grad;
   auto& n = *nets_;
-  const std::int64_t T = config_.rollout_steps;
+  const std::int64_t T = n.t;
   const double gamma = config_.gamma, lambda = config_.gae_lambda;
   const double mu = n.return_mean, sigma = n.return_std;
   // Values on the raw return scale: the critic predicts standardised returns.
@@ -260,16 +349,18 @@ void PPO::compute_targets() {
   auto standardised = (returns - r_mean) / (r_std + 1e-8);
   auto flat = [&](const at::Tensor& x) { return x.reshape({T * x.size(1)}); };
   auto& b = n.batch;
-  b.observations = n.obs.reshape({-1, n.obs.size(2)});
-  b.actions = n.discrete ? flat(n.act) : n.act.reshape({-1, n.action_dim});
-  b.previous_actions = n.prev_act.reshape({-1, n.action_dim});
-  b.log_probs = flat(n.logp);
-  b.values = flat(n.val);
+  auto rows = [&](const at::Tensor& x) { return x.narrow(0, 0, T); };
+  b.observations = rows(n.obs).reshape({-1, n.obs.size(2)});
+  b.actions = n.discrete ? flat(rows(n.act)) : rows(n.act).reshape({-1, n.action_dim});
+  b.previous_actions = rows(n.prev_act).reshape({-1, n.action_dim});
+  b.log_probs = flat(rows(n.logp));
+  b.values = flat(rows(n.val));
+  b.states = n.states.defined() ? rows(n.states).reshape({-1, n.states.size(2)}) : torch::Tensor();
   b.returns = flat(standardised).to(at::kFloat);
   if (config_.returns == ReturnEstimator::monte_carlo) {
     b.advantages = b.returns - b.values;  // Alg. 9: R̃ − v_old
   } else {
-    auto adv = returns - raw(n.val);
+    auto adv = returns - raw(n.val.narrow(0, 0, T));
     b.advantages = flat(adv / (r_std + 1e-8)).to(at::kFloat);
   }
   if (config_.normalize_advantages)
@@ -326,14 +417,16 @@ void PPO::save(TensorMap& out, const std::string& prefix) const {
   out[prefix + "generator"] = n.generator.get_state();
   for (const auto& [name, t] : std::map<std::string, at::Tensor>{
            {"obs", n.obs}, {"act", n.act}, {"prev_act", n.prev_act}, {"logp", n.logp}, {"val", n.val}, {"rew", n.rew},
-           {"term", n.term}, {"trunc", n.trunc}, {"boot_value", n.boot_value}, {"last_action", n.last_action}})
-    out[prefix + "buffer." + name] = t.cpu().clone();
+           {"term", n.term}, {"trunc", n.trunc}, {"boot_value", n.boot_value}, {"last_action", n.last_action},
+           {"states", n.states}})
+    if (t.defined()) out[prefix + "buffer." + name] = t.cpu().clone();
   if (n.has_pending) {
     out[prefix + "pending.obs"] = n.pending_obs.cpu();
     out[prefix + "pending.act"] = n.pending_act.cpu();
     out[prefix + "pending.prev"] = n.pending_prev.cpu();
     out[prefix + "pending.logp"] = n.pending_logp.cpu();
     out[prefix + "pending.val"] = n.pending_val.cpu();
+    if (n.pending_state.defined()) out[prefix + "pending.state"] = n.pending_state.cpu();
   }
   out[prefix + "counters"] = torch::tensor({n.t, n.updates, static_cast<std::int64_t>(n.has_pending)}, at::kLong);
   out[prefix + "return_scale"] = torch::tensor({n.return_mean, n.return_std}, at::kDouble);
@@ -354,8 +447,8 @@ void PPO::load(const TensorMap& in, const std::string& prefix) {
   for (auto& [name, t] : std::vector<std::pair<const char*, at::Tensor*>>{
            {"obs", &n.obs}, {"act", &n.act}, {"prev_act", &n.prev_act}, {"logp", &n.logp}, {"val", &n.val},
            {"rew", &n.rew}, {"term", &n.term}, {"trunc", &n.trunc}, {"boot_value", &n.boot_value},
-           {"last_action", &n.last_action}})
-    t->copy_(require(in, prefix + "buffer." + name));
+           {"last_action", &n.last_action}, {"states", &n.states}})
+    if (in.count(prefix + "buffer." + name)) *t = require(in, prefix + "buffer." + name).to(ctx_.device).clone();
   auto counters = require(in, prefix + "counters");
   n.t = counters[0].item<std::int64_t>();
   n.updates = counters[1].item<std::int64_t>();
@@ -367,6 +460,7 @@ void PPO::load(const TensorMap& in, const std::string& prefix) {
     n.pending_prev = require(in, prefix + "pending.prev").to(dev);
     n.pending_logp = require(in, prefix + "pending.logp").to(dev);
     n.pending_val = require(in, prefix + "pending.val").to(dev);
+    if (in.count(prefix + "pending.state")) n.pending_state = require(in, prefix + "pending.state").to(dev);
   }
   auto scale = require(in, prefix + "return_scale");
   n.return_mean = scale[0].item<double>();

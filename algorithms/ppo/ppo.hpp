@@ -57,6 +57,11 @@ class PPO final : public Agent {
 
   at::Tensor step(const StepResult& result) override;
   at::Tensor act(const at::Tensor& observation, bool deterministic) override;
+  void begin_episodes() override;
+  TensorMap episode_state() const override;
+  void restore_episode(const TensorMap& state) override;
+  void discard_rollout() override;
+  const Actor* actor() const override;
   bool ready() const override;
   Metrics update(UpdateContext& context) override;
   void save(TensorMap& out, const std::string& prefix) const override;
@@ -70,7 +75,10 @@ class PPO final : public Agent {
 
   Config config_;
   BuildContext ctx_;
+  void ensure_rows(std::int64_t rows, std::int64_t envs);
+
   std::unique_ptr<PpoNetworks> nets_;
+  std::unique_ptr<Actor> actor_;
   std::vector<std::unique_ptr<Updater>> updaters_;
 };
 

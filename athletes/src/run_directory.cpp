@@ -1,3 +1,4 @@
+#include <algorithm>
 #include "athletes/run_directory.hpp"
 
 #include <chrono>
@@ -94,9 +95,25 @@ fs::path RunDirectory::latest_checkpoint() const {
 void RunDirectory::write_config(const std::string& yaml) const { write_file_atomically(file("config.yaml"), yaml); }
 
 void RunDirectory::append_metrics(const Metrics& row) {
+  std::vector<std::string> added;
+  for (const auto& [k, v] : row)
+    if (std::find(columns_.begin(), columns_.end(), k) == columns_.end()) added.push_back(k);
+  if (!added.empty() && !columns_.empty()) {
+    // A metric that first appears later (an agent's first update after the first report):
+    // rewrite the file atomically with the wider header, earlier rows left empty there.
+    std::ifstream in(file("metrics.csv"));
+    std::string line, content;
+    std::getline(in, line);
+    for (const auto& k : added) columns_.push_back(k);
+    for (std::size_t i = 0; i < columns_.size(); ++i) content += (i ? "," : "") + columns_[i];
+    content += "\n";
+    while (std::getline(in, line)) content += line + std::string(added.size(), ',') + "\n";
+    in.close();
+    write_file_atomically(file("metrics.csv"), content);
+    added.clear();
+  }
   const bool fresh = columns_.empty();
-  if (fresh)
-    for (const auto& [k, v] : row) columns_.push_back(k);
+  if (fresh) columns_ = added;
   std::ofstream out(file("metrics.csv"), std::ios::app);
   if (fresh) {
     for (std::size_t i = 0; i < columns_.size(); ++i) out << (i ? "," : "") << columns_[i];

@@ -41,6 +41,8 @@ ClassicEnvironmentBase::ClassicEnvironmentBase(EnvironmentSpec spec, const Class
     r.truncated = at::zeros({num_envs_}, at::kBool);
     r.episode_return = at::zeros({num_envs_}, at::kDouble);
     r.episode_length = at::zeros({num_envs_}, at::kLong);
+    r.state = at::zeros({num_envs_, generalized_size_}, at::kDouble);
+    r.final_state = at::zeros({num_envs_, generalized_size_}, at::kDouble);
   }
   // Sub-environment i is seeded with i until reset(seed) is called.
   for (std::int64_t i = 0; i < num_envs_; ++i) rngs_[i].seed(static_cast<std::uint64_t>(i));
@@ -52,7 +54,8 @@ ClassicEnvironmentBase::Outputs ClassicEnvironmentBase::begin_outputs() {
   return {r.observation.data_ptr<float>(),      r.reward.data_ptr<double>(),
           r.terminated.data_ptr<bool>(),        r.truncated.data_ptr<bool>(),
           r.final_observation.data_ptr<float>(), r.episode_return.data_ptr<double>(),
-          r.episode_length.data_ptr<std::int64_t>()};
+          r.episode_length.data_ptr<std::int64_t>(), r.state.data_ptr<double>(),
+          r.final_state.data_ptr<double>()};
 }
 
 StepResult ClassicEnvironmentBase::current_result() const { return results_[current_]; }
@@ -144,6 +147,8 @@ void ClassicEnvironmentBase::save_common(TensorMap& out, const std::string& pref
     out[pre + "truncated"] = res.truncated.clone();
     out[pre + "episode_return"] = res.episode_return.clone();
     out[pre + "episode_length"] = res.episode_length.clone();
+    out[pre + "state"] = res.state.clone();
+    out[pre + "final_state"] = res.final_state.clone();
   }
   out[prefix + "current_result"] = at::scalar_tensor(static_cast<std::int64_t>(current_), at::kLong);
 }
@@ -170,6 +175,8 @@ void ClassicEnvironmentBase::load_common(const TensorMap& in, const std::string&
     res.truncated.copy_(require(in, pre + "truncated"));
     res.episode_return.copy_(require(in, pre + "episode_return"));
     res.episode_length.copy_(require(in, pre + "episode_length"));
+    res.state.copy_(require(in, pre + "state"));
+    res.final_state.copy_(require(in, pre + "final_state"));
   }
   current_ = static_cast<int>(require(in, prefix + "current_result").item<std::int64_t>());
 }

@@ -57,6 +57,8 @@ class ClassicEnvironmentBase : public Environment {
     float* final_observation;
     double* episode_return;
     std::int64_t* episode_length;
+    double* state;        // [B, 2N]
+    double* final_state;  // [B, 2N]
   };
   /// Switches to the other output set (the previous result stays valid) and returns its memory.
   Outputs begin_outputs();
@@ -127,6 +129,7 @@ class ClassicEnvironment final : public ClassicEnvironmentBase {
     for (std::int64_t i = 0; i < num_envs_; ++i) {
       Model::from_generalized(p + i * generalized_size_, states_[i]);
       write_observation(states_[i], out.observation + i * obs_size_);
+      Model::to_generalized(states_[i], out.state + i * generalized_size_);
       clear_flags(out, i);
     }
     return current_result();
@@ -155,6 +158,7 @@ class ClassicEnvironment final : public ClassicEnvironmentBase {
         returns_[i] = 0;
       }
       write_observation(states_[i], out.observation + i * obs_size_);
+      Model::to_generalized(states_[i], out.state + i * generalized_size_);
       clear_flags(out, i);
     }
     return current_result();
@@ -176,6 +180,7 @@ class ClassicEnvironment final : public ClassicEnvironmentBase {
       out.truncated[i] = truncated;
       if (o.terminated || truncated) {
         write_observation(s, out.final_observation + i * obs_size_);
+        Model::to_generalized(s, out.final_state + i * generalized_size_);
         out.episode_return[i] = returns_[i];
         out.episode_length[i] = t;
         if (autoreset_) {  // same-step auto-reset
@@ -188,6 +193,7 @@ class ClassicEnvironment final : public ClassicEnvironmentBase {
         out.episode_length[i] = 0;
       }
       write_observation(s, obs);
+      Model::to_generalized(s, out.state + i * generalized_size_);
     }
     return current_result();
   }

@@ -44,6 +44,21 @@ SurrogateEnvironment::SurrogateEnvironment(std::shared_ptr<WorldModel> model, st
   if (!real_) throw std::invalid_argument("a surrogate environment needs the real environment it imitates");
   physics_ = real_->physics();
   spec_ = real_->spec();
+  initialise();
+}
+
+SurrogateEnvironment::SurrogateEnvironment(std::shared_ptr<WorldModel> model, EnvironmentSpec spec,
+                                           std::shared_ptr<const Physics> physics, const Options& options)
+    : model_(std::move(model)),
+      physics_(std::move(physics)),
+      options_(options),
+      spec_(std::move(spec)),
+      generator_(at::make_generator<at::CPUGeneratorImpl>(options.seed)) {
+  if (options_.borrow.reset) throw std::invalid_argument("a surrogate without its real environment cannot borrow the reset");
+  initialise();
+}
+
+void SurrogateEnvironment::initialise() {
   const bool needs_physics = options_.borrow.reward || options_.borrow.termination ||
                              spec_.layout == ObservationLayout::gymnasium;
   if (needs_physics && !physics_)
@@ -92,7 +107,7 @@ void SurrogateEnvironment::start_episodes(const at::Tensor& mask) {
 
 StepResult SurrogateEnvironment::result(const at::Tensor& final_obs, const at::Tensor& reward, const at::Tensor& terminated,
                                         const at::Tensor& truncated, const at::Tensor& ep_return,
-                                        const at::Tensor& ep_length) const {
+                                        const at::Tensor& ep_length, const at::Tensor& final_state) const {
   StepResult r;
   r.observation = observe(x_);
   r.final_observation = final_obs;
@@ -101,6 +116,8 @@ StepResult SurrogateEnvironment::result(const at::Tensor& final_obs, const at::T
   r.truncated = truncated;
   r.episode_return = ep_return;
   r.episode_length = ep_length;
+  r.state = x_.to(at::kCPU, at::kDouble);
+  r.final_state = final_state.defined() ? final_state : r.state;
   return r;
 }
 
@@ -132,7 +149,7 @@ StepResult SurrogateEnvironment::reset_where(const at::Tensor& mask) {
 StepResult SurrogateEnvironment::step(const at::Tensor& action) {
   at::NoGradGuard no_grad;
   const at::Tensor u = physical_input(spec_, action.to(x_.device())).to(x_.scalar_type());
-  const at::Tensor x_next = model_->dynamics(x_, u, nullptr);
+  const at::Tensor x_next = model_->dynamics(x_, u, nullptr).detach().to(x_.scalar_type());
   const at::Tensor reward = (options_.borrow.reward ? physics_->reward(x_, u, x_next) : model_->reward(x_, u, x_next))
                                 .to(at::kCPU, at::kDouble);
   at::Tensor terminated = options_.borrow.termination ? physics_->terminated(x_next) : model_->continues(x_next) < 0.5;
@@ -152,7 +169,7 @@ StepResult SurrogateEnvironment::step(const at::Tensor& action) {
   const at::Tensor ep_length = at::where(done, elapsed_, at::zeros_like(elapsed_));
   x_ = x_next;
   start_episodes(done);
-  return result(final_obs, reward, terminated, truncated, ep_return, ep_length);
+  return result(final_obs, reward, terminated, truncated, ep_return, ep_length, x_next.to(at::kCPU, at::kDouble));
 }
 
 at::Tensor SurrogateEnvironment::state() const { return x_.to(at::kCPU, at::kDouble); }
@@ -179,7 +196,7 @@ void SurrogateEnvironment::save(TensorMap& out, const std::string& prefix) const
   out[prefix + "episode_return"] = returns_;
   out[prefix + "generator"] = generator_.get_state();
   if (start_states_.defined()) out[prefix + "start_states"] = start_states_.cpu();
-  real_->save(out, prefix + "real.");
+  if (real_) real_->save(out, prefix + "real.");
   model_->save(out, prefix + "world_model.");
 }
 
@@ -189,7 +206,7 @@ void SurrogateEnvironment::load(const TensorMap& in, const std::string& prefix) 
   returns_.copy_(require(in, prefix + "episode_return"));
   generator_.set_state(require(in, prefix + "generator"));
   if (auto it = in.find(prefix + "start_states"); it != in.end()) start_states_ = it->second.to(x_.options());
-  real_->load(in, prefix + "real.");
+  if (real_) real_->load(in, prefix + "real.");
   model_->load(in, prefix + "world_model.");
 }
 

@@ -10,11 +10,12 @@
 #include "athletes/build_context.hpp"
 #include "athletes/config/types.hpp"
 #include "athletes/environment.hpp"
+#include "athletes/precision.hpp"
 #include "athletes/spec.hpp"
 
 namespace athletes {
 
-ATHLETES_ENUM(Precision, float32, float64)
+
 
 /// Which functions of the real environment a surrogate uses instead of the model's own.
 struct Borrowing {
@@ -48,6 +49,10 @@ class SurrogateEnvironment final : public Environment {
 
   SurrogateEnvironment(const Config& config, BuildContext& ctx);
   SurrogateEnvironment(std::shared_ptr<WorldModel> model, std::shared_ptr<Environment> real, const Options& options);
+  /// Without a real environment (planning): `spec` gives the spaces and number of environments,
+  /// `physics` what is borrowed; the reset cannot be borrowed (start states come from data).
+  SurrogateEnvironment(std::shared_ptr<WorldModel> model, EnvironmentSpec spec, std::shared_ptr<const Physics> physics,
+                       const Options& options);
 
   const EnvironmentSpec& spec() const override { return spec_; }
   StepResult reset(std::optional<std::uint64_t> seed) override;
@@ -66,10 +71,12 @@ class SurrogateEnvironment final : public Environment {
   WorldModel& world_model() { return *model_; }
 
  private:
+  void initialise();
   void start_episodes(const at::Tensor& mask);
   at::Tensor observe(const at::Tensor& x) const;
   StepResult result(const at::Tensor& final_obs, const at::Tensor& reward, const at::Tensor& terminated,
-                    const at::Tensor& truncated, const at::Tensor& ep_return, const at::Tensor& ep_length) const;
+                    const at::Tensor& truncated, const at::Tensor& ep_return, const at::Tensor& ep_length,
+                    const at::Tensor& final_state = {}) const;
 
   std::shared_ptr<WorldModel> model_;
   std::shared_ptr<Environment> real_;

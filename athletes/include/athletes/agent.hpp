@@ -10,6 +10,7 @@
 
 namespace athletes {
 
+class Actor;
 class WorldModel;
 struct StepResult;
 
@@ -31,6 +32,14 @@ class Agent {
   virtual at::Tensor act(const at::Tensor& observation, bool deterministic) = 0;
   /// Forget the episode in progress (e.g. before evaluation episodes on another environment).
   virtual void begin_episodes() {}
+  /// The episode in progress (the step in flight, the previous action), to continue it after
+  /// acting in another environment: Dyna plans in a surrogate between two real steps.
+  virtual TensorMap episode_state() const { return {}; }
+  virtual void restore_episode(const TensorMap& state) {}
+  /// Drop the recorded rollout without learning from it.
+  virtual void discard_rollout() {}
+  /// The policy as a world model sees it (u(x) with gradient), or null.
+  virtual const Actor* actor() const { return nullptr; }
 
   /// True when enough data is recorded for update().
   virtual bool ready() const = 0;

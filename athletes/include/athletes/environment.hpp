@@ -52,6 +52,10 @@ struct StepResult {
   at::Tensor final_observation;  // [B, obs]: rows of finished sub-envs hold the last observation
   at::Tensor episode_return;     // [B] float64: the finished episode's return (rows of finished envs)
   at::Tensor episode_length;     // [B] int64: its length
+  // Physical environments also give the generalised state (undefined otherwise): what model-based
+  // agents record transitions of, exactly rather than recovered from float32 observations.
+  at::Tensor state;              // [B, 2N] float64, after auto-reset (as `observation`)
+  at::Tensor final_state;        // [B, 2N] float64: rows of finished sub-envs hold the last state
 };
 
 /// How far each sub-environment is into its episode.

@@ -6,6 +6,7 @@
 #include <memory>
 #include <string>
 
+#include "athletes/jet.hpp"
 #include "athletes/metrics.hpp"
 #include "athletes/tensor_map.hpp"
 
@@ -18,7 +19,12 @@ class Agent;
 class Actor {
  public:
   virtual ~Actor() = default;
+  /// x [B, 2N] generalised state -> u [B, U], differentiable in x and the actor's parameters.
   virtual at::Tensor physical_input(const at::Tensor& x) const = 0;
+  /// The jet of u(x) for the jet of x (full-mode LNNc propagates derivatives through the actor).
+  /// This default differentiates physical_input() with autograd (one backward per output and
+  /// per output and input dimension); an actor that knows its layers overrides it.
+  virtual Jet physical_input_jet(const Jet& x) const;
 };
 
 class TransitionBuffer;

@@ -272,6 +272,8 @@ class OnPolicy final : public Runner {
     state["result.final_observation"] = result.final_observation.clone();
     state["result.episode_return"] = result.episode_return.clone();
     state["result.episode_length"] = result.episode_length.clone();
+    if (result.state.defined()) state["result.state"] = result.state.clone();
+    if (result.final_state.defined()) state["result.final_state"] = result.final_state.clone();
     char name[64];
     std::snprintf(name, sizeof name, "step-%012lld.ckpt", static_cast<long long>(env_steps_));
     save_tensor_map(state, ctx.dir->checkpoint_dir() / name);
@@ -295,6 +297,8 @@ class OnPolicy final : public Runner {
     r.final_observation = require(s, "result.final_observation");
     r.episode_return = require(s, "result.episode_return");
     r.episode_length = require(s, "result.episode_length");
+    if (auto it = s.find("result.state"); it != s.end()) r.state = it->second;
+    if (auto it = s.find("result.final_state"); it != s.end()) r.final_state = it->second;
     return r;
   }
 

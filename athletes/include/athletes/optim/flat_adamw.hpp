@@ -19,6 +19,8 @@ class FlatAdamW {
   void zero_grad();
   /// Clips the global gradient norm (if max_norm > 0), then steps; returns the norm before clipping.
   double step(double max_norm = 0);
+  /// As step(), but a non-finite gradient is refused (nothing changes): returns false then.
+  bool step_if_finite(double max_norm, double* norm = nullptr);
   void set_lr(double lr) { lr_ = lr; }
   double lr() const { return lr_; }
   const std::vector<torch::Tensor>& parameters() const { return params_; }
@@ -27,6 +29,8 @@ class FlatAdamW {
   void load(const TensorMap& in, const std::string& prefix);
 
  private:
+  torch::Tensor flat_gradient() const;
+  void apply(const torch::Tensor& g);
   std::vector<torch::Tensor> params_;
   torch::Tensor flat_, exp_avg_, exp_avg_sq_;
   double lr_, weight_decay_, beta1_, beta2_, eps_;

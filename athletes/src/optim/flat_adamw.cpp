@@ -1,4 +1,4 @@
-#include "algorithms/ppo/flat_adamw.hpp"
+#include "athletes/optim/flat_adamw.hpp"
 
 #include <torch/torch.h>
 
@@ -29,18 +29,15 @@ void FlatAdamW::zero_grad() {
   for (auto& p : params_) p.mutable_grad().reset();
 }
 
-double FlatAdamW::step(double max_norm) {
-  torch::NoGradGuard no_grad;
+torch::Tensor FlatAdamW::flat_gradient() const {
   std::vector<torch::Tensor> grads;
   grads.reserve(params_.size());
-  for (auto& p : params_)
+  for (const auto& p : params_)
     grads.push_back(p.grad().defined() ? p.grad().reshape({-1}) : torch::zeros({p.numel()}, p.options()));
-  auto g = torch::cat(grads);
-  double norm = 0;
-  if (max_norm > 0) {
-    norm = g.norm().item<double>();
-    if (norm > max_norm) g.mul_(max_norm / (norm + 1e-6));
-  }
+  return torch::cat(grads);
+}
+
+void FlatAdamW::apply(const torch::Tensor& g) {
   ++steps_;
   flat_.mul_(1 - lr_ * weight_decay_);
   exp_avg_.mul_(beta1_).add_(g, 1 - beta1_);
@@ -49,7 +46,29 @@ double FlatAdamW::step(double max_norm) {
   const double bias2 = 1 - std::pow(beta2_, static_cast<double>(steps_));
   auto denom = (exp_avg_sq_.sqrt() / std::sqrt(bias2)).add_(eps_);
   flat_.addcdiv_(exp_avg_, denom, -lr_ / bias1);
+}
+
+double FlatAdamW::step(double max_norm) {
+  torch::NoGradGuard no_grad;
+  auto g = flat_gradient();
+  double norm = 0;
+  if (max_norm > 0) {
+    norm = g.norm().item<double>();
+    if (norm > max_norm) g.mul_(max_norm / (norm + 1e-6));
+  }
+  apply(g);
   return norm;
+}
+
+bool FlatAdamW::step_if_finite(double max_norm, double* norm_out) {
+  torch::NoGradGuard no_grad;
+  auto g = flat_gradient();
+  const double norm = g.norm().item<double>();
+  if (norm_out) *norm_out = norm;
+  if (!std::isfinite(norm)) return false;
+  if (max_norm > 0 && norm > max_norm) g.mul_(max_norm / (norm + 1e-6));
+  apply(g);
+  return true;
 }
 
 void FlatAdamW::save(TensorMap& out, const std::string& prefix) const {

@@ -1,0 +1,35 @@
+#pragma once
+// Batched first and second derivatives of a scalar function f: [B, D] -> [B] (one value per
+// sample), three ways:
+//   loop        one sample at a time (the naive baseline of the thesis's Table 4.1);
+//   autograd    batched: one backward of Σ_b f for the gradient, then one backward per input
+//               dimension on the summed gradient for the Hessian rows (the thesis's method);
+//               `create_graph` keeps them differentiable (training needs it);
+//   closed form forward propagation of jets through the function's ops (athletes/jet.hpp):
+//               no double backward at all.
+// All return the gradient [B, D] and the dense Hessian [B, D, D].
+#include <ATen/core/Tensor.h>
+
+#include <functional>
+
+#include "athletes/jet.hpp"
+
+namespace athletes {
+
+using ScalarFunction = std::function<at::Tensor(const at::Tensor&)>;  // [B, D] -> [B]
+using JetFunction = std::function<Jet(const Jet&)>;                  // jet of [B, D] -> jet of [B, 1]
+
+struct Derivatives {
+  at::Tensor gradient;  // [B, D]
+  at::Tensor hessian;   // [B, D, D] (undefined when only the gradient was asked for)
+};
+
+at::Tensor jacobian_loop(const ScalarFunction& f, const at::Tensor& x);
+Derivatives hessian_loop(const ScalarFunction& f, const at::Tensor& x);
+
+at::Tensor jacobian_autograd(const ScalarFunction& f, const at::Tensor& x, bool create_graph = false);
+Derivatives hessian_autograd(const ScalarFunction& f, const at::Tensor& x, bool create_graph = false);
+
+Derivatives hessian_closed_form(const JetFunction& f, const at::Tensor& x);
+
+}  // namespace athletes

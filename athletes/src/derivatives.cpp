@@ -1,0 +1,89 @@
+#include "athletes/derivatives.hpp"
+
+#include <torch/csrc/autograd/autograd.h>
+#include <ATen/ATen.h>
+
+namespace athletes {
+namespace {
+
+// A fresh leaf (or, under create_graph, a differentiable alias) of x to differentiate at.
+at::Tensor input_of(const at::Tensor& x, bool create_graph) {
+  if (create_graph && x.requires_grad()) return x;  // keep the graph to x's own inputs
+  return x.detach().requires_grad_(true);
+}
+
+}  // namespace
+
+at::Tensor jacobian_loop(const ScalarFunction& f, const at::Tensor& x) {
+  at::AutoGradMode grad_mode(true);
+  const std::int64_t B = x.size(0);
+  auto out = at::empty_like(x);
+  for (std::int64_t b = 0; b < B; ++b) {
+    auto xb = x.narrow(0, b, 1).detach().requires_grad_(true);
+    auto g = torch::autograd::grad({f(xb).sum()}, {xb});
+    out.narrow(0, b, 1).copy_(g[0]);
+  }
+  return out;
+}
+
+Derivatives hessian_loop(const ScalarFunction& f, const at::Tensor& x) {
+  at::AutoGradMode grad_mode(true);
+  const std::int64_t B = x.size(0), D = x.size(1);
+  Derivatives d{at::empty_like(x), at::empty({B, D, D}, x.options())};
+  for (std::int64_t b = 0; b < B; ++b) {
+    auto xb = x.narrow(0, b, 1).detach().requires_grad_(true);
+    auto g = torch::autograd::grad({f(xb).sum()}, {xb}, {}, true, true)[0];
+    d.gradient.narrow(0, b, 1).copy_(g.detach());
+    for (std::int64_t i = 0; i < D; ++i) {
+      auto row = torch::autograd::grad({g.select(1, i).sum()}, {xb}, {}, true)[0];
+      d.hessian[b][i].copy_(row[0]);
+    }
+  }
+  return d;
+}
+
+at::Tensor jacobian_autograd(const ScalarFunction& f, const at::Tensor& x, bool create_graph) {
+  at::AutoGradMode grad_mode(true);
+  auto xi = input_of(x, create_graph);
+  // Samples are independent, so the gradient of the sum holds every sample's gradient.
+  auto g = torch::autograd::grad({f(xi).sum()}, {xi}, {}, create_graph, create_graph)[0];
+  return create_graph ? g : g.detach();
+}
+
+Derivatives hessian_autograd(const ScalarFunction& f, const at::Tensor& x, bool create_graph) {
+  at::AutoGradMode grad_mode(true);
+  const std::int64_t B = x.size(0), D = x.size(1);
+  auto xi = input_of(x, create_graph);
+  auto g = torch::autograd::grad({f(xi).sum()}, {xi}, {}, true, true)[0];
+  Derivatives d;
+  if (create_graph) {
+    // Rows stay in the graph: stack them.
+    std::vector<at::Tensor> rows;
+    rows.reserve(static_cast<std::size_t>(D));
+    for (std::int64_t i = 0; i < D; ++i)
+      rows.push_back(torch::autograd::grad({g.select(1, i).sum()}, {xi}, {}, true, true)[0]);
+    d.hessian = at::stack(rows, 1);
+    d.gradient = g;
+    return d;
+  }
+  d.hessian = at::empty({B, D, D}, x.options());
+  // One backward per input dimension, seeded with the basis vector e_i for every sample: the
+  // seed is one reused buffer with a moving column of ones (no select/sum nodes per row).
+  auto seed = at::zeros({B, D}, x.options());
+  for (std::int64_t i = 0; i < D; ++i) {
+    auto column = seed.select(1, i);
+    column.fill_(1);
+    auto row = torch::autograd::grad({g}, {xi}, {seed}, /*retain_graph=*/true)[0];
+    d.hessian.select(1, i).copy_(row);
+    column.zero_();
+  }
+  d.gradient = g.detach();
+  return d;
+}
+
+Derivatives hessian_closed_form(const JetFunction& f, const at::Tensor& x) {
+  const Jet y = f(Jet::variable(x));
+  return {y.jacobian.select(1, 0), y.hessian_or_zeros().select(1, 0)};
+}
+
+}  // namespace athletes

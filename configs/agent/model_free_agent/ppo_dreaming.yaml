@@ -1,0 +1,24 @@
+# PPO whose update is the proximal update, then the dreaming update (Alg. 5) through the world
+# model Dyna passes down.
+type: PPO
+rollout_steps: 50
+gamma: 0.99
+returns: monte_carlo
+actor_hidden: [64, 64]
+critic_hidden: [64, 64]
+actor_activation: tanh
+critic_activation: leaky_relu
+critic_uses_previous_action: true
+lr_actor: 5.0e-5
+lr_critic: 1.0e-3
+weight_decay: 1.0e-2
+updaters:
+  - type: Proximal
+    num_sgd_iters: 30
+    batch_size: all
+    clip_eps: 0.2
+  - type: Dreaming
+    horizon: 5
+    num_sgd_iters: 30
+    batch_size: all
+    action_noise: 0.1

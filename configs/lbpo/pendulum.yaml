@@ -1,0 +1,44 @@
+# LBPO on Pendulum-v1 — nothing but a composition (thesis §3.3):
+#   Dyna(world_model: LNNc full, model_free_agent: PPO(updaters: [Proximal, Dreaming])).
+# Table C.1's structure; the PPO settings are configs/ppo/pendulum.yaml's (Table C.1's
+# lr_actor 5e-5 with 30 full-batch iterations reached only -348 after 500k steps in a PyTorch
+# reference), and Dyna's real rollout length T equals PPO's.
+defaults:
+  - env: pendulum
+  - agent: dyna
+  - agent/world_model: lnnc
+  - agent/model_free_agent: ppo_dreaming
+  - runner: on_policy
+  - _self_
+seed: 0
+env:
+  num_envs: 16
+agent:
+  rollout_steps: 128
+  num_planning_steps: 800
+  planning_batch_size: 32
+  capacity: 50000
+  model_free_agent:
+    rollout_steps: 128
+    gamma: 0.9
+    returns: gae
+    gae_lambda: 0.95
+    normalize_advantages: true
+    lr_actor: 1.0e-3
+    lr_critic: 1.0e-3
+    weight_decay: 0.0
+    initial_log_std: -0.5
+    updaters:
+      - type: Proximal
+        num_sgd_iters: 10
+        batch_size: 128
+        clip_eps: 0.2
+      - type: Dreaming
+        horizon: 5
+        num_sgd_iters: 10
+        batch_size: 1024
+        action_noise: 0.1
+runner:
+  total_steps: 50000
+  report_every: 2048
+  eval_episodes: 10

@@ -1,0 +1,207 @@
+#include "worlds/common/learned_world.hpp"
+
+#include <ATen/CPUGeneratorImpl.h>
+#include <torch/torch.h>
+
+#include <stdexcept>
+
+#include "athletes/transition_buffer.hpp"
+
+namespace athletes {
+namespace {
+
+void save_parameters(const torch::nn::Module& m, TensorMap& out, const std::string& prefix) {
+  for (const auto& p : m.named_parameters()) out[prefix + p.key()] = p.value().detach().cpu().clone();
+}
+void load_parameters(torch::nn::Module& m, const TensorMap& in, const std::string& prefix) {
+  torch::NoGradGuard no_grad;
+  for (auto& p : m.named_parameters()) p.value().copy_(require(in, prefix + p.key()));
+}
+
+}  // namespace
+
+void Standardizer::fit(const at::Tensor& f) {
+  torch::NoGradGuard no_grad;
+  mean = f.mean(0);
+  inv_std = 1.0 / f.std(0).clamp_min(1e-3);
+}
+
+LearnedWorld::LearnedWorld(const WorldTraining& training, BuildContext& ctx, bool raw_angles, std::int64_t degree)
+    : training_(training), ctx_(ctx), generator_(at::make_generator<at::CPUGeneratorImpl>(ctx.seed)) {
+  if (!ctx.env) throw std::invalid_argument("a world model needs the environment it models (build it inside an agent)");
+  spec_ = *ctx.env;
+  physics_ = ctx.physics;
+  if (spec_.coordinates.size() == 0)
+    throw std::invalid_argument(spec_.id + " has no generalised coordinates: a world model cannot be fitted to it");
+  encoding_ = StateEncoding(spec_.coordinates, raw_angles, degree);
+  n_ = static_cast<std::int64_t>(spec_.coordinates.size());
+  u_dim_ = spec_.action_space.is_discrete() ? 1 : spec_.action_space.flat_size();
+  dt_ = spec_.dt;
+  options_ = at::TensorOptions()
+                 .dtype(training.precision == Precision::float64 ? at::kDouble : at::kFloat)
+                 .device(ctx.device);
+  std::vector<bool> mask = encoding_.angle_mask();
+  std::vector<std::uint8_t> bytes(mask.begin(), mask.end());
+  angle_mask_ = at::tensor(bytes, at::kByte).to(at::kBool).to(ctx.device);
+  net_ = std::make_shared<torch::nn::Module>("dynamics");
+  heads_ = std::make_shared<torch::nn::Module>("heads");
+  const std::int64_t F = encoding_.size();
+  reward_head_ = Mlp(*heads_, "reward", 2 * F + u_dim_, training.reward_hidden, 1, WorldActivation::relu, generator_);
+  continue_head_ = Mlp(*heads_, "continue", F, training.reward_hidden, 1, WorldActivation::relu, generator_);
+  u_scale_ = at::ones({u_dim_}, options_);
+  delta_scale_ = at::ones({2 * n_}, options_);
+}
+
+void LearnedWorld::finish_construction() {
+  net_->to(options_.device(), options_.dtype().toScalarType());
+  heads_->to(options_.device(), options_.dtype().toScalarType());
+  optimizer_ = std::make_unique<FlatAdamW>(net_->parameters(), training_.lr, training_.weight_decay);
+  head_optimizer_ = std::make_unique<FlatAdamW>(heads_->parameters(), training_.lr_reward, training_.weight_decay);
+}
+
+at::Tensor LearnedWorld::state_difference(const at::Tensor& a, const at::Tensor& b) const {
+  const at::Tensor d = a - b;
+  return at::where(angle_mask_, ops::wrap_angle(d), d);
+}
+
+void LearnedWorld::fit_normalization(const Transitions& all) {
+  torch::NoGradGuard no_grad;
+  features_.fit(encoding_.features(all.x));
+  u_scale_ = all.u.std(0).clamp_min(1e-3);
+  if (all.size() < 2) u_scale_ = at::ones_like(u_scale_);
+  delta_scale_ = state_difference(all.x_next, all.x).std(0).clamp_min(1e-6);
+}
+
+at::Tensor LearnedWorld::dynamics(const at::Tensor& x, const at::Tensor& u, const Actor* actor) const {
+  return predict(x.to(options_), u.to(options_).reshape({x.size(0), u_dim_}), actor, ForwardMode{});
+}
+
+at::Tensor LearnedWorld::head_input(const at::Tensor& x, const at::Tensor& u, const at::Tensor& x_next) const {
+  return at::cat({features_(encoding_.features(x)), u / u_scale_, features_(encoding_.features(x_next))}, 1);
+}
+
+at::Tensor LearnedWorld::reward(const at::Tensor& x, const at::Tensor& u, const at::Tensor& x_next) const {
+  const auto xs = x.to(options_), us = u.to(options_).reshape({x.size(0), u_dim_}), xn = x_next.to(options_);
+  return reward_head_(head_input(xs, us, xn)).squeeze(1);
+}
+
+at::Tensor LearnedWorld::continues(const at::Tensor& x_next) const {
+  return at::sigmoid(continue_head_(features_(encoding_.features(x_next.to(options_))))).squeeze(1);
+}
+
+at::Tensor LearnedWorld::one_step_error(const Transitions& data, const Actor* actor) const {
+  torch::NoGradGuard no_grad;
+  const Transitions d = data.to(options_);
+  return state_difference(predict(d.x, d.u.reshape({d.size(), u_dim_}), actor, ForwardMode{}), d.x_next).pow(2).mean(0);
+}
+
+Metrics LearnedWorld::update(const TransitionBuffer& data, const Actor* actor) {
+  if (data.size() == 0) return {};
+  if (!fitted_ && training_.normalize) {
+    fit_normalization(data.all().to(options_));
+    fitted_ = true;
+  }
+  double dynamics_loss = 0, reward_loss = 0, continue_loss = 0, grad_norm = 0;
+  std::int64_t non_finite_rows = 0, skipped = 0, steps = 0;
+  Metrics extra_sum;
+  for (std::int64_t it = 0; it < training_.num_sgd_iters; ++it) {
+    Transitions batch = data.sample(training_.batch_size, generator_).to(options_);
+    batch.u = batch.u.reshape({batch.size(), u_dim_});
+    const ForwardMode mode{true, &generator_};
+    at::Tensor pred = predict(batch.x, batch.u, actor, mode);
+    at::Tensor error = state_difference(pred, batch.x_next) / delta_scale_;
+    // Non-finite predictions (a singular mass matrix, an overflow) are counted and left out: the
+    // step is recomputed on the finite rows, so no NaN reaches the gradient.
+    const at::Tensor finite = error.detach().isfinite().all(1);
+    const std::int64_t good = finite.sum().item<std::int64_t>();
+    if (good < batch.size()) {
+      non_finite_rows += batch.size() - good;
+      if (good == 0) {
+        ++skipped;
+        continue;
+      }
+      batch = batch.rows(finite.nonzero().squeeze(1));
+      pred = predict(batch.x, batch.u, actor, mode);
+      error = state_difference(pred, batch.x_next) / delta_scale_;
+    }
+    at::Tensor loss = error.pow(2).mean();
+    Metrics extra;
+    at::Tensor more = extra_loss(batch, extra);
+    if (more.defined()) loss = loss + more;
+    for (const auto& [k, v] : extra) extra_sum[k] += v;
+    optimizer_->zero_grad();
+    loss.backward();
+    double norm = 0;
+    if (optimizer_->step_if_finite(training_.max_grad_norm, &norm)) {
+      grad_norm += norm;
+      dynamics_loss += loss.item<double>();
+      ++steps;
+    } else {
+      ++skipped;
+    }
+    if (training_.learn_reward || training_.learn_continue) {
+      at::Tensor head_loss = at::zeros({}, options_);
+      if (training_.learn_reward) {
+        auto r = reward_head_(head_input(batch.x, batch.u, batch.x_next)).squeeze(1);
+        auto l = torch::mse_loss(r, batch.reward);
+        reward_loss += l.item<double>();
+        head_loss = head_loss + l;
+      }
+      if (training_.learn_continue) {
+        auto c = at::sigmoid(continue_head_(features_(encoding_.features(batch.x_next)))).squeeze(1);
+        auto l = torch::mse_loss(c, batch.continues);
+        continue_loss += l.item<double>();
+        head_loss = head_loss + l;
+      }
+      head_optimizer_->zero_grad();
+      head_loss.backward();
+      head_optimizer_->step_if_finite(training_.max_grad_norm);
+    }
+  }
+  ++updates_;
+  const double iters = std::max<double>(1.0, static_cast<double>(training_.num_sgd_iters.value));
+  const double s = std::max<double>(1.0, static_cast<double>(steps));
+  Metrics m{{"dynamics_loss", dynamics_loss / s},
+            {"grad_norm", grad_norm / s},
+            {"non_finite_rows", static_cast<double>(non_finite_rows)},
+            {"skipped_steps", static_cast<double>(skipped)},
+            {"buffer_size", static_cast<double>(data.size())}};
+  if (training_.learn_reward) m["reward_loss"] = reward_loss / iters;
+  if (training_.learn_continue) m["continue_loss"] = continue_loss / iters;
+  for (const auto& [k, v] : extra_sum) m[k] = v / iters;
+  return m;
+}
+
+void LearnedWorld::save(TensorMap& out, const std::string& prefix) const {
+  save_parameters(*net_, out, prefix + "dynamics.");
+  save_parameters(*heads_, out, prefix + "heads.");
+  optimizer_->save(out, prefix + "optimizer.");
+  head_optimizer_->save(out, prefix + "head_optimizer.");
+  out[prefix + "generator"] = generator_.get_state();
+  out[prefix + "counters"] = at::tensor({updates_, static_cast<std::int64_t>(fitted_)}, at::kLong);
+  if (fitted_) {
+    out[prefix + "norm.feature_mean"] = features_.mean.cpu();
+    out[prefix + "norm.feature_inv_std"] = features_.inv_std.cpu();
+  }
+  out[prefix + "norm.u_scale"] = u_scale_.cpu();
+  out[prefix + "norm.delta_scale"] = delta_scale_.cpu();
+}
+
+void LearnedWorld::load(const TensorMap& in, const std::string& prefix) {
+  load_parameters(*net_, in, prefix + "dynamics.");
+  load_parameters(*heads_, in, prefix + "heads.");
+  optimizer_->load(in, prefix + "optimizer.");
+  head_optimizer_->load(in, prefix + "head_optimizer.");
+  generator_.set_state(require(in, prefix + "generator"));
+  auto c = require(in, prefix + "counters");
+  updates_ = c[0].item<std::int64_t>();
+  fitted_ = c[1].item<std::int64_t>() != 0;
+  if (fitted_) {
+    features_.mean = require(in, prefix + "norm.feature_mean").to(options_);
+    features_.inv_std = require(in, prefix + "norm.feature_inv_std").to(options_);
+  }
+  u_scale_ = require(in, prefix + "norm.u_scale").to(options_);
+  delta_scale_ = require(in, prefix + "norm.delta_scale").to(options_);
+}
+
+}  // namespace athletes

@@ -1,0 +1,106 @@
+#pragma once
+// What every learned world model shares (Alg. 6): the state encoding, input and output
+// normalisation fitted to the first data it sees, reward and continue heads (ReLU MLPs with MSE),
+// minibatch AdamW fitting with gradient clipping, and the guard that keeps non-finite
+// predictions out of the optimizer (counted in the metrics). A model only says how it predicts
+// x' from (x, u).
+#include <ATen/core/Generator.h>
+#include <torch/nn/module.h>
+
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "athletes/build_context.hpp"
+#include "athletes/config/types.hpp"
+#include "athletes/environment.hpp"
+#include "athletes/optim/flat_adamw.hpp"
+#include "athletes/physics.hpp"
+#include "athletes/precision.hpp"
+#include "athletes/world_model.hpp"
+#include "worlds/common/networks.hpp"
+#include "worlds/common/state_encoding.hpp"
+
+namespace athletes {
+
+struct Transitions;
+
+/// How a learned world model is fitted (Table C.1's world-model rows).
+struct WorldTraining {
+  config::Bounded<std::int64_t, 0, 100000000> num_sgd_iters = 2000;  // per update
+  config::Bounded<std::int64_t, 1, 100000000> batch_size = 256;
+  config::Bounded<double, 0.0, 1.0> lr = 1e-4;         // lr_dynamics
+  config::Bounded<double, 0.0, 1.0> lr_reward = 1e-4;  // reward and continue heads
+  config::Bounded<double, 0.0, 10.0> weight_decay = 1e-2;
+  config::Bounded<double, 0.0, 1e6> max_grad_norm = 10.0;  // 0: no clipping
+  bool learn_reward = true;    // false: the heads stay untrained (a surrogate borrows the real ones)
+  bool learn_continue = true;
+  std::vector<std::int64_t> reward_hidden{64, 64};
+  bool normalize = true;  // standardise inputs and scale outputs by the data's statistics
+  Precision precision = Precision::float32;
+};
+
+/// Mean and scale of features, fitted once from data; applied as an affine map (tensor or jet).
+struct Standardizer {
+  at::Tensor mean, inv_std;  // undefined: identity
+  void fit(const at::Tensor& features);
+  template <class V>
+  V operator()(const V& x) const {
+    if (!mean.defined()) return x;
+    return ops::affine(x, inv_std, -mean * inv_std);
+  }
+};
+
+class LearnedWorld : public WorldModel {
+ public:
+  at::Tensor dynamics(const at::Tensor& x, const at::Tensor& u, const Actor* actor) const override;
+  at::Tensor reward(const at::Tensor& x, const at::Tensor& u, const at::Tensor& x_next) const override;
+  at::Tensor continues(const at::Tensor& x_next) const override;
+  Metrics update(const TransitionBuffer& data, const Actor* actor) override;
+  void save(TensorMap& out, const std::string& prefix) const override;
+  void load(const TensorMap& in, const std::string& prefix) override;
+
+  /// Mean squared one-step error per state dimension on `data`, angles wrapped (no gradient).
+  at::Tensor one_step_error(const Transitions& data, const Actor* actor = nullptr) const;
+  const StateEncoding& encoding() const { return encoding_; }
+
+ protected:
+  LearnedWorld(const WorldTraining& training, BuildContext& ctx, bool raw_angles, std::int64_t degree);
+  /// Call at the end of the subclass's constructor, once its parameters are registered on net_.
+  void finish_construction();
+
+  /// x' from x [B, 2N] and u [B, U] in the model's dtype (angles unwrapped).
+  virtual at::Tensor predict(const at::Tensor& x, const at::Tensor& u, const Actor* actor, const ForwardMode& mode) const = 0;
+  /// Extra terms of the loss (e.g. regularisers) and their metrics; called once per SGD step.
+  virtual at::Tensor extra_loss(const Transitions& batch, Metrics& metrics) const { return {}; }
+  /// Fits the input standardisation and output scales to the first data seen.
+  virtual void fit_normalization(const Transitions& all);
+
+  /// Wrapped state difference a − b (angles into [−π, π)).
+  at::Tensor state_difference(const at::Tensor& a, const at::Tensor& b) const;
+
+  WorldTraining training_;
+  BuildContext ctx_;
+  EnvironmentSpec spec_;
+  std::shared_ptr<const Physics> physics_;
+  StateEncoding encoding_;
+  std::int64_t n_ = 0, u_dim_ = 0;
+  double dt_ = 0;
+  at::TensorOptions options_;
+  at::Tensor angle_mask_;      // [2N] bool
+  mutable at::Generator generator_;
+  std::shared_ptr<torch::nn::Module> net_;    // the dynamics parameters
+  std::shared_ptr<torch::nn::Module> heads_;  // reward and continue heads
+  Standardizer features_;      // of encoding_.features(x)
+  at::Tensor u_scale_;         // [U]: inputs are divided by it
+  at::Tensor delta_scale_;     // [2N]: std of the wrapped one-step change x' − x
+  bool fitted_ = false;
+
+ private:
+  at::Tensor head_input(const at::Tensor& x, const at::Tensor& u, const at::Tensor& x_next) const;
+  Mlp reward_head_, continue_head_;
+  std::unique_ptr<FlatAdamW> optimizer_, head_optimizer_;
+  std::int64_t updates_ = 0;
+};
+
+}  // namespace athletes

@@ -1,0 +1,147 @@
+#pragma once
+// The layers world models are built from, with one forward definition for plain tensors and for
+// jets (athletes/jet.hpp), so the Lagrangian network's derivatives come from the same code that
+// computes its value. Included only by .cpp files (they use the torch precompiled header).
+#include <ATen/ATen.h>
+#include <torch/nn/module.h>
+
+#include <cmath>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "athletes/config/types.hpp"
+#include "athletes/jet.hpp"
+
+namespace athletes {
+
+ATHLETES_ENUM(WorldActivation, relu, softplus, tanh, leaky_relu, elu)
+
+template <class V>
+V activate(const V& x, WorldActivation a) {
+  switch (a) {
+    case WorldActivation::relu: return ops::relu(x);
+    case WorldActivation::softplus: return ops::softplus(x);
+    case WorldActivation::tanh: return ops::tanh(x);
+    case WorldActivation::leaky_relu: return ops::leaky_relu(x);
+    case WorldActivation::elu: return ops::elu(x);
+  }
+  return x;
+}
+
+/// What a forward pass may do besides computing: dropout (training only) with its generator.
+struct ForwardMode {
+  bool training = false;
+  at::Generator* generator = nullptr;
+};
+
+/// torch::nn::Module refuses dots in parameter names: `member0.block1.fc.weight` -> `member0_block1_fc_weight`.
+inline std::string parameter_name(std::string name) {
+  for (auto& c : name)
+    if (c == '.') c = '_';
+  return name;
+}
+
+/// y = x Wᵀ + b with PyTorch's default initialisation U(−1/√in, 1/√in), drawn from `gen`.
+struct Dense {
+  at::Tensor W, b;
+
+  Dense() = default;
+  Dense(at::Tensor weight, at::Tensor bias) : W(std::move(weight)), b(std::move(bias)) {}
+  Dense(torch::nn::Module& owner, const std::string& name, std::int64_t in, std::int64_t out, at::Generator& gen,
+        double gain = 1.0) {
+    const double bound = gain / std::sqrt(static_cast<double>(in));
+    W = owner.register_parameter(parameter_name(name + ".weight"), (at::rand({out, in}, gen) * 2 - 1) * bound);
+    b = owner.register_parameter(parameter_name(name + ".bias"), (at::rand({out}, gen) * 2 - 1) * bound);
+  }
+  template <class V>
+  V operator()(const V& x) const {
+    return ops::linear(x, W, b);
+  }
+};
+
+/// Hidden layers with an activation, then a linear output.
+struct Mlp {
+  std::vector<Dense> layers;
+  WorldActivation activation = WorldActivation::relu;
+
+  Mlp() = default;
+  Mlp(torch::nn::Module& owner, const std::string& name, std::int64_t in, const std::vector<std::int64_t>& hidden,
+      std::int64_t out, WorldActivation act, at::Generator& gen, double output_gain = 1.0)
+      : activation(act) {
+    std::int64_t width = in;
+    for (std::size_t i = 0; i < hidden.size(); ++i) {
+      layers.emplace_back(owner, name + "." + std::to_string(i), width, hidden[i], gen);
+      width = hidden[i];
+    }
+    layers.emplace_back(owner, name + ".out", width, out, gen, output_gain);
+  }
+  template <class V>
+  V operator()(const V& x) const {
+    V h = x;
+    for (std::size_t i = 0; i + 1 < layers.size(); ++i) h = activate(layers[i](h), activation);
+    return layers.back()(h);
+  }
+};
+
+/// The thesis's "MobileNet-like" block: Linear → Softplus → LayerNorm → Dropout, a
+/// squeeze-and-excitation gate h · sigmoid(W2 softplus(W1 h)) (Softplus keeps second
+/// derivatives alive), and a residual connection (projected when the width changes).
+struct Block {
+  Dense fc, squeeze, excite, projection;
+  at::Tensor gamma, beta;
+  double dropout = 0.0;
+  bool project = false;
+
+  Block() = default;
+  Block(torch::nn::Module& owner, const std::string& name, std::int64_t in, std::int64_t out, std::int64_t se_ratio,
+        double p, at::Generator& gen)
+      : dropout(p), project(in != out) {
+    fc = Dense(owner, name + ".fc", in, out, gen);
+    gamma = owner.register_parameter(parameter_name(name + ".norm.weight"), at::ones({out}));
+    beta = owner.register_parameter(parameter_name(name + ".norm.bias"), at::zeros({out}));
+    const std::int64_t squeezed = std::max<std::int64_t>(1, out / se_ratio);
+    squeeze = Dense(owner, name + ".se.squeeze", out, squeezed, gen);
+    excite = Dense(owner, name + ".se.excite", squeezed, out, gen);
+    if (project) projection = Dense(owner, name + ".projection", in, out, gen);
+  }
+  template <class V>
+  V operator()(const V& x, const ForwardMode& mode) const {
+    V h = ops::layer_norm(ops::softplus(fc(x)), gamma, beta);
+    if (mode.training && dropout > 0) {
+      auto keep = at::bernoulli(at::full({1, gamma.size(0)}, 1 - dropout), *mode.generator).to(gamma.device()) / (1 - dropout);
+      h = ops::mask(h, keep.expand({batch_of(x), gamma.size(0)}).to(gamma.scalar_type()));
+    }
+    h = ops::mul(h, ops::sigmoid(excite(ops::softplus(squeeze(h)))));
+    return ops::add(h, project ? projection(x) : x);
+  }
+
+ private:
+  static std::int64_t batch_of(const at::Tensor& x) { return x.size(0); }
+  static std::int64_t batch_of(const Jet& x) { return x.value.size(0); }
+};
+
+/// An input layer, blocks of a constant width, and a linear output.
+struct BlockStack {
+  std::vector<Block> blocks;
+  Dense output;
+
+  BlockStack() = default;
+  BlockStack(torch::nn::Module& owner, const std::string& name, std::int64_t in, const std::vector<std::int64_t>& hidden,
+             std::int64_t out, std::int64_t se_ratio, double dropout, at::Generator& gen, double output_gain = 1.0) {
+    std::int64_t width = in;
+    for (std::size_t i = 0; i < hidden.size(); ++i) {
+      blocks.emplace_back(owner, name + ".block" + std::to_string(i), width, hidden[i], se_ratio, dropout, gen);
+      width = hidden[i];
+    }
+    output = Dense(owner, name + ".out", width, out, gen, output_gain);
+  }
+  template <class V>
+  V operator()(const V& x, const ForwardMode& mode) const {
+    V h = x;
+    for (const auto& b : blocks) h = b(h, mode);
+    return output(h);
+  }
+};
+
+}  // namespace athletes

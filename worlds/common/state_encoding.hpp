@@ -1,0 +1,73 @@
+#pragma once
+// What networks see of a generalised state x = (q, q̇): sin q and cos q of angular coordinates
+// (and, optionally, the wrapped angle itself: without a raw coordinate a term like u·q cannot be
+// represented, ∂L/∂q of a periodic function never being constant), the other coordinates and
+// all velocities as they are, and optionally their degree-2 products. The same code runs on
+// tensors and on jets.
+#include <cstdint>
+#include <vector>
+
+#include "athletes/environment.hpp"
+#include "athletes/jet.hpp"
+
+namespace athletes {
+
+struct StateEncoding {
+  std::int64_t n = 0;  // number of coordinates N
+  std::vector<std::int64_t> angles, others;
+  bool raw_angles = false;
+  std::int64_t degree = 1;  // 1: base features; 2: plus their pairwise products
+
+  StateEncoding() = default;
+  StateEncoding(const Coordinates& c, bool raw_angles_, std::int64_t degree_) : raw_angles(raw_angles_), degree(degree_) {
+    n = static_cast<std::int64_t>(c.size());
+    for (std::int64_t i = 0; i < n; ++i) (c.is_angle[static_cast<std::size_t>(i)] ? angles : others).push_back(i);
+  }
+
+  std::int64_t base_size() const {
+    return static_cast<std::int64_t>(angles.size()) * (raw_angles ? 3 : 2) + static_cast<std::int64_t>(others.size()) + n;
+  }
+  std::int64_t size() const {
+    const auto b = base_size();
+    return degree >= 2 ? b + b * (b + 1) / 2 : b;
+  }
+
+  template <class V>
+  V base(const V& x) const {
+    std::vector<V> parts;
+    if (!angles.empty()) {
+      V a = ops::columns(x, angles);
+      parts.push_back(ops::sin(a));
+      parts.push_back(ops::cos(a));
+      if (raw_angles) parts.push_back(ops::wrap_angle(a));
+    }
+    if (!others.empty()) parts.push_back(ops::columns(x, others));
+    std::vector<std::int64_t> velocities;
+    for (std::int64_t i = 0; i < n; ++i) velocities.push_back(n + i);
+    parts.push_back(ops::columns(x, velocities));
+    return ops::cat(parts);
+  }
+
+  template <class V>
+  V features(const V& x) const {
+    V b = base(x);
+    if (degree < 2) return b;
+    std::vector<std::int64_t> left, right;
+    const auto m = base_size();
+    for (std::int64_t i = 0; i < m; ++i)
+      for (std::int64_t j = i; j < m; ++j) {
+        left.push_back(i);
+        right.push_back(j);
+      }
+    return ops::cat({b, ops::mul(ops::columns(b, left), ops::columns(b, right))});
+  }
+
+  /// Which entries of x are angles (their differences are wrapped), [2N].
+  std::vector<bool> angle_mask() const {
+    std::vector<bool> m(static_cast<std::size_t>(2 * n), false);
+    for (auto i : angles) m[static_cast<std::size_t>(i)] = true;
+    return m;
+  }
+};
+
+}  // namespace athletes
