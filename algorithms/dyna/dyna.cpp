@@ -117,7 +117,9 @@ class Dyna final : public Agent {
         r.push_back(t.reward);
         c.push_back(t.continues);
       }
-      buffer_.append({at::cat(x), at::cat(u), at::cat(xn), at::cat(r), at::cat(c)});
+      const Transitions fresh{at::cat(x), at::cat(u), at::cat(xn), at::cat(r), at::cat(c)};
+      if (buffer_.size() > 0) measure_model(fresh, m);
+      buffer_.append(fresh);
       on_policy_.clear();
     }
     steps_ = 0;
@@ -180,6 +182,24 @@ class Dyna final : public Agent {
   }
 
  private:
+  // The world model's one-step error on real data it has not been fitted to yet, beside the
+  // constant-velocity predictor's (x' = (q + δt q̇, q̇)): RMS over the state, angles wrapped.
+  void measure_model(const Transitions& fresh, Metrics& m) const {
+    torch::NoGradGuard no_grad;
+    const std::int64_t N = static_cast<std::int64_t>(spec_.coordinates.size());
+    auto wrapped = [&](at::Tensor d) {
+      for (std::int64_t i = 0; i < N; ++i)
+        if (spec_.coordinates.is_angle[static_cast<std::size_t>(i)])
+          d.select(1, i).copy_(at::remainder(d.select(1, i) + M_PI, 2 * M_PI) - M_PI);
+      return d;
+    };
+    const at::Tensor predicted = world_->dynamics(fresh.x, fresh.u, model_free_->actor()).to(at::kCPU, at::kDouble);
+    const at::Tensor q = fresh.x.narrow(1, 0, N), v = fresh.x.narrow(1, N, N);
+    const at::Tensor constant_velocity = at::cat({q + spec_.dt * v, v}, 1);
+    m["world_model.fresh_rmse"] = wrapped(predicted - fresh.x_next).pow(2).mean().sqrt().item<double>();
+    m["world_model.fresh_rmse_constant_velocity"] = wrapped(constant_velocity - fresh.x_next).pow(2).mean().sqrt().item<double>();
+  }
+
   // The transition pending_x --pending_u--> (the state the step reached, before any auto-reset).
   void record(const StepResult& r) {
     const at::Tensor done = r.terminated.logical_or(r.truncated).unsqueeze(1);
@@ -209,12 +229,8 @@ class Dyna final : public Agent {
     model_free_->step(r);  // the reply to the last imagined action completes the rollout
     m["time.planning_rollout"] = std::chrono::duration<double>(clock::now() - start).count();
     const auto update_start = clock::now();
-    if (model_free_->ready()) {
-      UpdateContext imagined{world_.get(), true};
-      merge_metrics(m, model_free_->update(imagined), "model_free_agent.planning");
-    } else {
-      model_free_->discard_rollout();
-    }
+    UpdateContext imagined{world_.get(), true};
+    merge_metrics(m, model_free_->update(imagined), "model_free_agent.planning");
     m["time.planning_update"] = std::chrono::duration<double>(clock::now() - update_start).count();
     m["planning.episodes"] = static_cast<double>(imagined_episodes);
     if (imagined_episodes > 0) m["planning.return_mean"] = imagined_return / static_cast<double>(imagined_episodes);

@@ -383,7 +383,8 @@ void PPO::apply_learning_rate_schedule() {
 }
 
 Metrics PPO::update(UpdateContext& context) {
-  if (!ready()) return {};
+  // Whatever rows are recorded (a runner waits for ready(); a planning rollout may be shorter).
+  if (nets_->t == 0) return {};
   compute_targets();
   apply_learning_rate_schedule();
   Metrics metrics;

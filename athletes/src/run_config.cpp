@@ -11,8 +11,8 @@
 
 namespace athletes {
 
-// Until the LBPO configs land, the main job is PPO on CartPole.
-std::string default_config_name() { return "ppo/cartpole"; }
+// The main job: LBPO on Pendulum-v1 (configs/lbpo/pendulum.yaml).
+std::string default_config_name() { return "lbpo/pendulum"; }
 
 void apply_thread_count(int threads) {
   at::set_num_threads(threads);

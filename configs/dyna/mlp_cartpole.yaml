@@ -1,0 +1,33 @@
+# Dyna-MLP on cartpole (a thesis baseline): Dyna with the mlp world model and plain PPO (no dreaming);
+# otherwise as configs/lbpo/cartpole.yaml.
+defaults:
+  - env: cartpole
+  - agent: dyna
+  - agent/world_model: mlp
+  - agent/model_free_agent: ppo
+  - runner: on_policy
+  - _self_
+seed: 0
+agent:
+  rollout_steps: 32
+  num_planning_steps: 256
+  planning_batch_size: 32
+  capacity: 100000
+  model_free_agent:
+    rollout_steps: 32
+    gamma: 0.98
+    returns: gae
+    gae_lambda: 0.8
+    normalize_advantages: true
+    lr_actor: 1.0e-3
+    lr_critic: 1.0e-3
+    weight_decay: 0.0
+    updaters:
+      - type: Proximal
+        num_sgd_iters: 20
+        batch_size: 256
+        clip_eps: 0.2
+runner:
+  total_steps: 100000
+  report_every: 4096
+  eval_episodes: 10

@@ -1,0 +1,41 @@
+# LBPO on Acrobot-v1: Dyna(world_model: LNNc full with RK4 stages as the simulator,
+# model_free_agent: PPO(updaters: [Proximal, Dreaming])); §4.3.3 uses 256 hidden units and 1600
+# planning steps for Acrobot.
+defaults:
+  - env: acrobot
+  - agent: dyna
+  - agent/world_model: lnnc
+  - agent/model_free_agent: ppo_dreaming
+  - runner: on_policy
+  - _self_
+seed: 0
+agent:
+  rollout_steps: 50
+  num_planning_steps: 400
+  planning_batch_size: 32
+  capacity: 200000
+  world_model:
+    hidden: [256, 256]
+  model_free_agent:
+    rollout_steps: 50
+    gamma: 0.99
+    returns: gae
+    gae_lambda: 0.95
+    normalize_advantages: true
+    lr_actor: 1.0e-3
+    lr_critic: 1.0e-3
+    weight_decay: 0.0
+    updaters:
+      - type: Proximal
+        num_sgd_iters: 10
+        batch_size: 256
+        clip_eps: 0.2
+      - type: Dreaming
+        horizon: 5
+        num_sgd_iters: 5
+        batch_size: 1024
+        action_noise: 0.1
+runner:
+  total_steps: 200000
+  report_every: 8000
+  eval_episodes: 10

@@ -1,0 +1,39 @@
+# LBPO on CartPole-v1: Dyna(world_model: LNNc full, model_free_agent: PPO(updaters: [Proximal, Dreaming])).
+# The PPO settings are configs/ppo/cartpole.yaml's; dreaming uses straight-through Gumbel-softmax
+# actions through the LNN (physical input one_hot · ±10 N). Planning starts from recorded states.
+defaults:
+  - env: cartpole
+  - agent: dyna
+  - agent/world_model: lnnc
+  - agent/model_free_agent: ppo_dreaming
+  - runner: on_policy
+  - _self_
+seed: 0
+agent:
+  rollout_steps: 32
+  num_planning_steps: 256
+  planning_batch_size: 32
+  capacity: 100000
+  model_free_agent:
+    rollout_steps: 32
+    gamma: 0.98
+    returns: gae
+    gae_lambda: 0.8
+    normalize_advantages: true
+    lr_actor: 1.0e-3
+    lr_critic: 1.0e-3
+    weight_decay: 0.0
+    updaters:
+      - type: Proximal
+        num_sgd_iters: 20
+        batch_size: 256
+        clip_eps: 0.2
+      - type: Dreaming
+        horizon: 5
+        num_sgd_iters: 5
+        batch_size: 1024
+        action_noise: 0.1
+runner:
+  total_steps: 100000
+  report_every: 4096
+  eval_episodes: 10

@@ -1,0 +1,35 @@
+# PPO + dreaming over GroundTruth dynamics on Pendulum-v1 (thesis Fig. 4.1): the agent update
+# isolated from model error. Otherwise as configs/ppo/pendulum.yaml.
+defaults:
+  - env: pendulum
+  - agent: ppo
+  - runner: on_policy
+  - _self_
+seed: 0
+env:
+  num_envs: 16
+agent:
+  rollout_steps: 128
+  gamma: 0.9          # measured: 0.95 left evaluations between -230 and -400 at 150k steps
+  returns: gae
+  gae_lambda: 0.95
+  normalize_advantages: true
+  lr_actor: 1.0e-3
+  lr_critic: 1.0e-3
+  weight_decay: 0.0
+  initial_log_std: -0.5
+  updaters:
+    - type: Proximal
+      num_sgd_iters: 10
+      batch_size: 128
+      clip_eps: 0.2
+    - type: Dreaming
+      world_model: GroundTruth
+      horizon: 5
+      num_sgd_iters: 10
+      batch_size: 1024
+      action_noise: 0.1
+runner:
+  total_steps: 150000
+  report_every: 8192
+  eval_episodes: 10

@@ -1,0 +1,121 @@
+// Dyna, nested Dyna, the dreaming updater and the LBPO composition (CI-sized, fixed seeds).
+#include <catch2/catch.hpp>
+#include <torch/torch.h>
+
+#include "athletes/agent.hpp"
+#include "athletes/environment.hpp"
+#include "athletes/run_config.hpp"
+#include "athletes/training.hpp"
+#include "support/helpers.hpp"
+
+using namespace athletes;
+using namespace athletes::testing;
+
+namespace {
+
+std::string config_path(const std::string& name) { return std::string(ATHLETES_SOURCE_DIR) + "/configs/" + name; }
+
+// Steps the session's agent in its environment until it has updated `updates` times; returns
+// the metrics of every update.
+std::vector<Metrics> train_updates(Session& s, int updates) {
+  std::vector<Metrics> all;
+  UpdateContext ctx;
+  StepResult r = s.env().reset(0);
+  while (static_cast<int>(all.size()) < updates) {
+    at::Tensor a = s.agent().step(r);
+    if (s.agent().ready()) all.push_back(s.agent().update(ctx));
+    r = s.env().step(a);
+  }
+  return all;
+}
+
+void check_finite(const Metrics& m) {
+  for (const auto& [k, v] : m) {
+    INFO(k);
+    CHECK(std::isfinite(v));
+  }
+}
+
+}  // namespace
+
+TEST_CASE("LBPO on Pendulum: a short run completes with finite metrics and no non-finite world-model rows", "[dyna][lbpo]") {
+  auto run = load_run(config_path("lbpo/pendulum.yaml"),
+                      {"seed=3", "agent.num_planning_steps=64", "agent.world_model.training.num_sgd_iters=50",
+                       "runner.total_steps=4096", "runner.report_every=2048", "runner.eval_episodes=2"});
+  Session session(run);
+  auto metrics = train_updates(session, 2);
+  for (const auto& m : metrics) {
+    check_finite(m);
+    CHECK(m.at("world_model.non_finite_rows") == 0);
+    CHECK(m.count("model_free_agent.actor_loss"));               // the real update
+    CHECK(m.count("model_free_agent.planning.Dreaming.loss"));  // the planning update's dreaming
+  }
+}
+
+TEST_CASE("a Dyna run's world model beats constant velocity on fresh real transitions", "[dyna]") {
+  auto run = load_run(config_path("lbpo/pendulum.yaml"),
+                      {"seed=1", "agent.num_planning_steps=0", "agent.world_model.training.num_sgd_iters=400",
+                       "agent.model_free_agent.updaters=[Proximal]"});
+  Session session(run);
+  auto metrics = train_updates(session, 3);
+  const auto& last = metrics.back();
+  INFO("model " << last.at("world_model.fresh_rmse") << " constant velocity " << last.at("world_model.fresh_rmse_constant_velocity"));
+  CHECK(last.at("world_model.fresh_rmse") < 0.5 * last.at("world_model.fresh_rmse_constant_velocity"));
+}
+
+TEST_CASE("Dyna{Dyna{PPO}} builds, trains and names its metrics by nesting path", "[dyna][nested]") {
+  const auto dir = scratch_dir("nested_dyna");
+  write_text(dir / "nested.yaml", R"(
+seed: 0
+env: {type: Pendulum-v1, num_envs: 4}
+agent:
+  type: Dyna
+  rollout_steps: 16
+  num_planning_steps: 16
+  planning_batch_size: 4
+  world_model: {type: MLP, training: {num_sgd_iters: 5}}
+  model_free_agent:
+    type: Dyna
+    rollout_steps: 16
+    num_planning_steps: 8
+    planning_batch_size: 4
+    world_model: {type: GroundTruth}
+    model_free_agent: {type: PPO, rollout_steps: 16}
+runner: {type: OnPolicy, total_steps: 256, report_every: 64, eval_episodes: 1}
+)");
+  auto run = load_run((dir / "nested.yaml").string(), {});
+  Session session(run);
+  auto metrics = train_updates(session, 2);
+  for (const auto& m : metrics) check_finite(m);
+  CHECK(metrics.back().count("model_free_agent.model_free_agent.actor_loss"));
+  CHECK(metrics.back().count("model_free_agent.buffer_size"));
+  // And through the runner with a run directory, checkpoint and all.
+  auto result = run_command(cli() + " train " + (dir / "nested.yaml").string() + " --run-dir " + (dir / "run").string());
+  INFO(result.output);
+  CHECK(result.exit_code == 0);
+  CHECK(std::filesystem::exists(dir / "run" / "summary.json"));
+}
+
+TEST_CASE("dreaming on GroundTruth raises the imagined critic value it optimises", "[dyna][dreaming]") {
+  const auto dir = scratch_dir("dreaming");
+  write_text(dir / "dream.yaml", R"(
+seed: 0
+env: {type: Pendulum-v1, num_envs: 16}
+agent:
+  type: PPO
+  rollout_steps: 32
+  lr_actor: 1.0e-3
+  updaters:
+    - {type: Proximal, num_sgd_iters: 5}
+    - {type: Dreaming, world_model: GroundTruth, horizon: 5, num_sgd_iters: 40}
+runner: {type: OnPolicy, total_steps: 1024, report_every: 512}
+)");
+  auto run = load_run((dir / "dream.yaml").string(), {});
+  Session session(run);
+  auto metrics = train_updates(session, 2);
+  for (const auto& m : metrics) {
+    check_finite(m);
+    INFO("first " << m.at("Dreaming.value_first") << " last " << m.at("Dreaming.value_last"));
+    CHECK(m.at("Dreaming.value_last") > m.at("Dreaming.value_first"));
+  }
+}

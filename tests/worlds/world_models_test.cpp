@@ -1,0 +1,107 @@
+// The registered world models: they build for every physical environment, predict finite
+// states of the right shape, fit, save and load exactly; LNNc learns the pendulum (CI-sized).
+#include <catch2/catch.hpp>
+#include <torch/torch.h>
+
+#include "athletes/build_context.hpp"
+#include "athletes/config/yaml.hpp"
+#include "athletes/log.hpp"
+#include "athletes/physics.hpp"
+#include "athletes/spec.hpp"
+#include "athletes/transition_buffer.hpp"
+#include "athletes/world_model.hpp"
+#include "support/environments.hpp"
+#include "worlds/common/learned_world.hpp"
+#include "worlds/common/random_transitions.hpp"
+
+using namespace athletes;
+using namespace athletes::testing;
+
+namespace {
+
+std::unique_ptr<WorldModel> make_model(const std::string& yaml, const Environment& env, std::uint64_t seed = 0) {
+  BuildContext ctx;
+  ctx.logger = logger();
+  ctx.seed = seed;
+  ctx.env = std::make_shared<EnvironmentSpec>(env.spec());
+  ctx.physics = env.physics();
+  return Spec<WorldModel>::from_node(config::parse_yaml(yaml, "<test>"), "world_model").build(ctx);
+}
+
+// One-step θ̇ RMSE of the constant-velocity predictor on `data`.
+double constant_velocity_rmse(const Transitions& d, std::int64_t dim) { return (d.x_next.select(1, dim) - d.x.select(1, dim)).pow(2).mean().sqrt().item<double>(); }
+
+}  // namespace
+
+TEST_CASE("every world model builds, predicts, fits, saves and loads on every physical environment", "[worlds]") {
+  const std::vector<std::string> models = {
+      "{type: MLP, training: {num_sgd_iters: 5}}",
+      "{type: MLP, predicts: derivative, rk4: true, training: {num_sgd_iters: 5}}",
+      "{type: BlockNet, training: {num_sgd_iters: 5}}",
+      "{type: EnsembleBlockNet, members: 3, training: {num_sgd_iters: 5}}",
+      "{type: LNNc, training: {num_sgd_iters: 5}}",
+      "{type: LNNc, architecture: mlp, ensemble: 2, generalized: true, training: {num_sgd_iters: 5}}",
+      "{type: LNNc, mode: full, derivatives: autograd, integrator: rk4, training: {num_sgd_iters: 5}}",
+      "{type: GroundTruth}"};
+  for (const std::string id : {"Pendulum-v1", "CartPole-v1", "Acrobot-v1"}) {
+    auto env = make_env("{type: " + id + ", num_envs: 8}");
+    const Transitions data = random_transitions(*env, 8, 3);
+    TransitionBuffer buffer;
+    buffer.append(data);
+    for (const auto& yaml : models) {
+      INFO(id << " " << yaml);
+      auto model = make_model(yaml, *env);
+      Metrics m = model->update(buffer, nullptr);
+      auto next = model->dynamics(data.x, data.u, nullptr);
+      CHECK(next.sizes() == data.x.sizes());
+      CHECK(next.isfinite().all().item<bool>());
+      CHECK(model->reward(data.x, data.u, next).size(0) == data.size());
+      CHECK(model->continues(next).size(0) == data.size());
+      for (const auto& [k, v] : m) CHECK(std::isfinite(v));
+      TensorMap saved;
+      model->save(saved, "w.");
+      auto copy = make_model(yaml, *env, 99);  // other initial parameters
+      copy->load(saved, "w.");
+      CHECK(copy->dynamics(data.x, data.u, nullptr).equal(next));
+    }
+  }
+}
+
+TEST_CASE("LNNc's closed-form and autograd derivative paths give the same model", "[worlds][lnnc]") {
+  auto env = make_env("{type: CartPole-v1, num_envs: 8}");
+  const Transitions data = random_transitions(*env, 4, 5);
+  auto closed = make_model("{type: LNNc, training: {precision: float64}}", *env);
+  auto autograd = make_model("{type: LNNc, derivatives: autograd, training: {precision: float64}}", *env);
+  auto a = closed->dynamics(data.x, data.u, nullptr), b = autograd->dynamics(data.x, data.u, nullptr);
+  CHECK(((a - b).abs().max() / b.abs().max()).item<double>() <= 1e-10);
+}
+
+TEST_CASE("LNNc learns the pendulum: one-step θ̇ RMSE ≤ 10% of constant velocity's (CI-sized)", "[worlds][lnnc][learning]") {
+  auto env = make_env("{type: Pendulum-v1, num_envs: 32}");
+  TransitionBuffer train;
+  train.append(random_transitions(*env, 625, 1));  // 20,000 random-action transitions
+  const Transitions held_out = random_transitions(*env, 63, 2);
+  auto model = make_model(
+      "{type: LNNc, architecture: mlp, num_lagrangians: 1000, training: {num_sgd_iters: 1500, lr: 1.0e-3, weight_decay: 0.0,"
+      " learn_reward: false, learn_continue: false}}",
+      *env);
+  Metrics m = model->update(train, nullptr);
+  const double rmse = std::sqrt(dynamic_cast<LearnedWorld&>(*model).one_step_error(held_out)[1].item<double>());
+  const double baseline = constant_velocity_rmse(held_out, 1);
+  INFO("θ̇ RMSE " << rmse << " vs constant velocity " << baseline << ", non-finite rows " << m["non_finite_rows"]);
+  CHECK(rmse <= 0.1 * baseline);
+  CHECK(m["non_finite_rows"] == 0);
+}
+
+TEST_CASE("transition buffers refuse non-finite rows and keep the newest up to their capacity", "[worlds][buffer]") {
+  TransitionBuffer buffer(5);
+  auto x = at::arange(8, at::kDouble).reshape({4, 2});
+  Transitions t{x, at::ones({4, 1}, at::kDouble), x + 1, at::zeros({4}, at::kDouble), at::ones({4}, at::kDouble)};
+  t.x_next[1][0] = NAN;
+  buffer.append(t);
+  CHECK(buffer.size() == 3);
+  CHECK(buffer.rejected() == 1);
+  buffer.append({x + 10, at::ones({4, 1}, at::kDouble), x + 11, at::zeros({4}, at::kDouble), at::ones({4}, at::kDouble)});
+  CHECK(buffer.size() == 5);
+  CHECK(buffer.all().x[0][0].item<double>() == 6.0);  // the oldest rows went first
+}
