@@ -21,4 +21,6 @@ add_dependencies(athletes_tests athletes-cli)
 athletes_link_allocator(athletes_tests)
 # Each TEST_CASE becomes a CTest test, run from a scratch folder so runs/ never lands in the tree.
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/work)
-catch_discover_tests(athletes_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/work)
+# One BLAS thread: OpenBLAS ignores torch::set_num_threads and would spin on the other core.
+catch_discover_tests(athletes_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/work
+  PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
