@@ -36,15 +36,8 @@ struct Rollouts {
   double energy_error = 0;          // mean over trajectories of Σ_t |ΔE − W|
 };
 
-at::Tensor wrapped(const at::Tensor& d, const std::vector<bool>& is_angle) {
-  auto out = d.clone();
-  for (std::size_t i = 0; i < is_angle.size(); ++i)
-    if (is_angle[i]) out.select(1, static_cast<std::int64_t>(i)).copy_(at::remainder(d.select(1, static_cast<std::int64_t>(i)) + M_PI, 2 * M_PI) - M_PI);
-  return out;
-}
-
 Rollouts rollout(const Physics& physics, const std::function<at::Tensor(const at::Tensor&, const at::Tensor&)>& step,
-                 const at::Tensor& start, const at::Tensor& inputs, const std::vector<bool>& is_angle) {
+                 const at::Tensor& start, const at::Tensor& inputs, const Coordinates& coords) {
   torch::NoGradGuard no_grad;
   Rollouts r;
   at::Tensor xm = start.clone(), xs = start.clone();
@@ -59,7 +52,7 @@ Rollouts rollout(const Physics& physics, const std::function<at::Tensor(const at
     }
     xm = xm_next;
     xs = xs_next;
-    auto err = wrapped(xm - xs, is_angle).pow(2).sum(1).sqrt();
+    auto err = wrap_angles(xm - xs, coords).pow(2).sum(1).sqrt();
     r.state_error.push_back(err.mean().item<double>());
   }
   r.energy_error = energy.mean().item<double>();
@@ -95,12 +88,10 @@ int main(int argc, char** argv) {
     buffer.append(train);
     const auto& coords = env->spec().coordinates;
     const std::int64_t N = static_cast<std::int64_t>(coords.size());
-    std::vector<bool> is_angle(2 * N, false);
-    for (std::int64_t i = 0; i < N; ++i) is_angle[i] = coords.is_angle[i];
     // The constant-velocity predictor.
     const double dt = env->spec().dt;
     auto cv_next = at::cat({held_out.x.narrow(1, 0, N) + dt * held_out.x.narrow(1, N, N), held_out.x.narrow(1, N, N)}, 1);
-    const at::Tensor cv_mse = wrapped(cv_next - held_out.x_next, is_angle).pow(2).mean(0);
+    const at::Tensor cv_mse = wrap_angles(cv_next - held_out.x_next, coords).pow(2).mean(0);
     // Rollout inputs: 64 held-out starts, random physical inputs held for 100 steps each.
     auto gen = at::make_generator<at::CPUGeneratorImpl>(3);
     const at::Tensor starts = held_out.x.index_select(0, at::randperm(held_out.size(), gen, at::kLong).narrow(0, 0, 64));
@@ -117,7 +108,7 @@ int main(int argc, char** argv) {
     csv << "step";
     std::vector<Rollouts> curves;
     const auto simulator = rollout(*physics, [&](const at::Tensor& x, const at::Tensor& u) { return physics->step(x, u); },
-                                   starts, inputs, is_angle);
+                                   starts, inputs, coords);
     for (const auto& model_yaml : models) {
       BuildContext mctx = ctx.child("world_model");
       mctx.env = std::make_shared<EnvironmentSpec>(env->spec());
@@ -136,7 +127,7 @@ int main(int argc, char** argv) {
       for (std::int64_t d = 0; d < 2 * N; ++d) std::printf(" %10.4g", std::sqrt(mse[d].item<double>()));
       const double ratio = std::sqrt(mse[2 * N - 1].item<double>() / cv_mse[2 * N - 1].item<double>());
       auto r = rollout(*physics, [&](const at::Tensor& x, const at::Tensor& u) { return model->dynamics(x, u, nullptr); },
-                       starts, inputs, is_angle);
+                       starts, inputs, coords);
       double mean_err = 0;
       for (double e : r.state_error) mean_err += e / static_cast<double>(r.state_error.size());
       std::printf(" %9.3f %9.3g %11.3g %11.3g   (non-finite rows %g)\n", ratio, r.state_error.back(), mean_err, r.energy_error,

@@ -187,17 +187,11 @@ class Dyna final : public Agent {
   void measure_model(const Transitions& fresh, Metrics& m) const {
     torch::NoGradGuard no_grad;
     const std::int64_t N = static_cast<std::int64_t>(spec_.coordinates.size());
-    auto wrapped = [&](at::Tensor d) {
-      for (std::int64_t i = 0; i < N; ++i)
-        if (spec_.coordinates.is_angle[static_cast<std::size_t>(i)])
-          d.select(1, i).copy_(at::remainder(d.select(1, i) + M_PI, 2 * M_PI) - M_PI);
-      return d;
-    };
     const at::Tensor predicted = world_->dynamics(fresh.x, fresh.u, model_free_->actor()).to(at::kCPU, at::kDouble);
     const at::Tensor q = fresh.x.narrow(1, 0, N), v = fresh.x.narrow(1, N, N);
     const at::Tensor constant_velocity = at::cat({q + spec_.dt * v, v}, 1);
-    m["world_model.fresh_rmse"] = wrapped(predicted - fresh.x_next).pow(2).mean().sqrt().item<double>();
-    m["world_model.fresh_rmse_constant_velocity"] = wrapped(constant_velocity - fresh.x_next).pow(2).mean().sqrt().item<double>();
+    m["world_model.fresh_rmse"] = wrap_angles(predicted - fresh.x_next, spec_.coordinates).pow(2).mean().sqrt().item<double>();
+    m["world_model.fresh_rmse_constant_velocity"] = wrap_angles(constant_velocity - fresh.x_next, spec_.coordinates).pow(2).mean().sqrt().item<double>();
   }
 
   // The transition pending_x --pending_u--> (the state the step reached, before any auto-reset).

@@ -1,3 +1,4 @@
+#include "athletes/jet.hpp"
 #include "athletes/environment.hpp"
 
 #include <ATen/ATen.h>
@@ -18,6 +19,16 @@ at::Tensor physical_input(const EnvironmentSpec& spec, const at::Tensor& action)
   if (action.dim() != 2 || action.size(1) != n)
     throw std::invalid_argument(spec.id + ": a relaxed discrete action must be [B, " + std::to_string(n) + "]");
   return action.matmul(forces.to(action.scalar_type())).unsqueeze(1);
+}
+
+at::Tensor wrap_angles(const at::Tensor& d, const Coordinates& coordinates) {
+  at::Tensor out = d.clone();
+  for (std::size_t i = 0; i < coordinates.size(); ++i)
+    if (coordinates.is_angle[i]) {
+      const auto column = static_cast<std::int64_t>(i);
+      out.select(1, column).copy_(ops::wrap_angle(d.select(1, column)));
+    }
+  return out;
 }
 
 }  // namespace athletes

@@ -100,5 +100,9 @@ class Environment {
 /// one-hot or relaxed [B, n] -> a · action_forces (differentiable); Box [B, U] -> itself.
 at::Tensor physical_input(const EnvironmentSpec& spec, const at::Tensor& action);
 
+/// A difference of generalised states [B, 2N] with its angular coordinates wrapped into [−π, π)
+/// (the error of a prediction across the ±π seam is small, not 2π).
+at::Tensor wrap_angles(const at::Tensor& state_difference, const Coordinates& coordinates);
+
 
 }  // namespace athletes
