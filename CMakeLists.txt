@@ -93,6 +93,15 @@ endif()
 if(ATHLETES_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+# Examples built in the tree (examples/custom_agent is built against the installed package instead).
+add_executable(switch_example examples/switch/switch_example.cpp)
+target_link_libraries(switch_example PRIVATE athletes)
+athletes_share_pch(switch_example)
+athletes_link_allocator(switch_example)
+if(ATHLETES_BUILD_TESTS)
+  add_test(NAME "switch example: an agent alternates real and surrogate segments" COMMAND switch_example --quick)
+  set_tests_properties("switch example: an agent alternates real and surrogate segments" PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+endif()
 
 # ---- install and the exported CMake package (find_package(Athletes)) --------------------------------
 install(TARGETS athletes athletes-cli EXPORT AthletesTargets

@@ -149,20 +149,32 @@ StepResult SurrogateEnvironment::reset_where(const at::Tensor& mask) {
 StepResult SurrogateEnvironment::step(const at::Tensor& action) {
   at::NoGradGuard no_grad;
   const at::Tensor u = physical_input(spec_, action.to(x_.device())).to(x_.scalar_type());
-  const at::Tensor x_next = model_->dynamics(x_, u, nullptr).detach().to(x_.scalar_type());
-  const at::Tensor reward = (options_.borrow.reward ? physics_->reward(x_, u, x_next) : model_->reward(x_, u, x_next))
-                                .to(at::kCPU, at::kDouble);
+  at::Tensor x_next = model_->dynamics(x_, u, nullptr).detach().to(x_.scalar_type());
+  // A diverged model (non-finite state) ends the episode as a termination from the last finite
+  // state with no reward; leaving the state bounds truncates it (the critic bootstraps, so an
+  // imagined episode's end is neither a reward nor a punishment: Pendulum's rewards are all
+  // negative, and ending there as a termination taught the agent to spin out of bounds).
+  const at::Tensor diverged = x_next.isfinite().logical_not().any(1);
+  const bool any_diverged = options_.end_outside_bounds && diverged.any().item<bool>();
+  if (any_diverged) x_next = at::where(diverged.unsqueeze(1), x_, x_next);
+  at::Tensor reward = (options_.borrow.reward ? physics_->reward(x_, u, x_next) : model_->reward(x_, u, x_next))
+                          .to(at::kCPU, at::kDouble);
   at::Tensor terminated = options_.borrow.termination ? physics_->terminated(x_next) : model_->continues(x_next) < 0.5;
+  at::Tensor outside = at::zeros({x_next.size(0)}, at::kBool);
   if (options_.end_outside_bounds) {
-    at::Tensor leave = x_next.isfinite().logical_not().any(1);
-    if (low_.defined()) leave = leave.logical_or((x_next < low_).any(1)).logical_or((x_next > high_).any(1));
-    terminated = terminated.logical_or(leave);
+    if (low_.defined()) outside = (x_next < low_).any(1).logical_or((x_next > high_).any(1)).to(at::kCPU);
+    if (any_diverged) {
+      const at::Tensor d = diverged.to(at::kCPU);
+      terminated = terminated.to(at::kCPU).logical_or(d);
+      reward = reward.masked_fill(d, 0.0);
+    }
   }
   terminated = terminated.to(at::kCPU);
   elapsed_ += 1;
   returns_ += reward;
   const std::int64_t limit = spec_.max_episode_steps;
-  const at::Tensor truncated = limit > 0 ? elapsed_ >= limit : at::zeros_like(terminated);
+  at::Tensor truncated = limit > 0 ? elapsed_ >= limit : at::zeros_like(terminated);
+  truncated = truncated.logical_or(outside.logical_and(terminated.logical_not()));
   const at::Tensor done = terminated.logical_or(truncated);
   const at::Tensor final_obs = observe(x_next);
   const at::Tensor ep_return = at::where(done, returns_, at::zeros_like(returns_));

@@ -1,7 +1,8 @@
 #pragma once
 // Any world model behind the Environment interface (§3.3, §B.3.1). It may borrow the real
 // environment's reward, termination rule, time limit and reset distribution, or start from
-// states sampled from recorded data. Imagined episodes also end when they leave the state bounds.
+// states sampled from recorded data. Imagined episodes are also truncated when they leave the
+// state bounds and terminated when the model diverges (non-finite states).
 #include <ATen/core/Generator.h>
 
 #include <memory>
