@@ -124,7 +124,8 @@ Metrics LearnedWorld::update(const TransitionBuffer& data, const Actor* actor) {
       pred = predict(batch.x, batch.u, actor, mode);
       error = state_difference(pred, batch.x_next) / delta_scale_;
     }
-    at::Tensor loss = error.pow(2).mean();
+    at::Tensor loss = training_.huber_delta ? at::huber_loss(error, at::zeros_like(error), at::Reduction::Mean, *training_.huber_delta)
+                                            : error.pow(2).mean();
     Metrics extra;
     at::Tensor more = extra_loss(batch, extra);
     if (more.defined()) loss = loss + more;

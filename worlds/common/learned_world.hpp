@@ -36,7 +36,10 @@ struct WorldTraining {
   bool learn_reward = true;    // false: the heads stay untrained (a surrogate borrows the real ones)
   bool learn_continue = true;
   std::vector<std::int64_t> reward_hidden{64, 64};
-  bool normalize = true;  // standardise inputs and scale outputs by the data's statistics
+  bool normalize = true;
+  /// Huber loss on the normalised error with this threshold instead of the squared error:
+  /// a few wild predictions (an ill-conditioned mass matrix) then cannot swamp the gradient.
+  std::optional<double> huber_delta;  // standardise inputs and scale outputs by the data's statistics
   Precision precision = Precision::float32;
 };
 

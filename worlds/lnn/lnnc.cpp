@@ -46,6 +46,7 @@ class LNNc final : public LearnedWorld {
     config::Bounded<double, 0.0, 0.9> dropout = 0.0;
     config::Bounded<double, 0.0, 1e6> mass_regularizer = 1e-3;      // εI added to M
     config::Bounded<double, 0.0, 1e6> velocity_regularizer = 0.0;   // c|q̇|² added to L
+    config::Bounded<double, 0.0, 1e6> mass_penalty = 0.0;  // weight of mean relu(−λ_min(M))² in the loss
     std::optional<Integrator> integrator;  // default: the simulator's scheme
     DerivativePath derivatives = DerivativePath::closed_form;
     WorldAction world_action = WorldAction::taken;
@@ -143,7 +144,16 @@ class LNNc final : public LearnedWorld {
       };
       terms = lagrangian_terms(hessian_autograd(L, x, /*create_graph=*/true), n_);
     }
-    if (mode.training) record_mass_statistics(terms.mass);
+    if (mode.training) {
+      record_mass_statistics(terms.mass);
+      if (config_.mass_penalty > 0) {
+        // A physical mass matrix is positive definite: penalise negative eigenvalues.
+        const at::Tensor M = 0.5 * (terms.mass + terms.mass.transpose(1, 2));
+        const at::Tensor lowest = n_ == 1 ? M.select(2, 0).select(1, 0) : std::get<0>(at::linalg_eigh(M)).select(1, 0);
+        const at::Tensor p = at::relu(-lowest).pow(2).nan_to_num(0.0, 0.0, 0.0).mean();
+        mass_penalty_ = mass_penalty_.defined() ? mass_penalty_ + p : p;
+      }
+    }
     return euler_lagrange_accelerations(terms, qdot, forces(x, u), config_.mass_regularizer);
   }
 
@@ -162,7 +172,11 @@ class LNNc final : public LearnedWorld {
   at::Tensor extra_loss(const Transitions&, Metrics& metrics) const override {
     if (mass_samples_ > 0) metrics["mass_not_pd_fraction"] = not_pd_ / mass_samples_;
     not_pd_ = mass_samples_ = 0;
-    return {};
+    at::Tensor penalty = mass_penalty_;
+    mass_penalty_ = at::Tensor();
+    if (!penalty.defined()) return {};
+    metrics["mass_penalty"] = penalty.item<double>();
+    return config_.mass_penalty.value * penalty;
   }
 
   Config config_;
@@ -172,6 +186,7 @@ class LNNc final : public LearnedWorld {
   at::Tensor input_matrix_;  // B in F = B·u
   Mlp force_net_;
   mutable double not_pd_ = 0, mass_samples_ = 0;
+  mutable at::Tensor mass_penalty_;  // of the current SGD step's predictions
 };
 
 ATHLETES_REGISTER(WorldModel, LNNc, "LNNc");
