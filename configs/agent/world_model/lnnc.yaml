@@ -13,6 +13,7 @@ raw_angles: true
 action_input: both
 mass_regularizer: 1.0e-3
 training:
+  huber_delta: 1.0   # measured: with the squared error full mode's loss blew up (to 5e5) once the actor moved
   num_sgd_iters: 300
   batch_size: 256
   lr: 1.0e-3
