@@ -19,6 +19,7 @@
 #include "worlds/common/networks.hpp"
 #include "worlds/common/random_transitions.hpp"
 #include "worlds/lnn/euler_lagrange.hpp"
+#include "worlds/lnn/mlp_lagrangian.hpp"
 
 using namespace athletes;
 
@@ -60,7 +61,8 @@ int main() {
     auto target = torch::randn({s.B, s.N});
     auto step = [&](bool closed) {
       for (auto& p : owner.parameters()) p.mutable_grad().reset();
-      LagrangianTerms t = closed ? lagrangian_terms(net(Jet::variable(x)), s.N)
+      const Dense& out = net.layers.back();
+      LagrangianTerms t = closed ? lagrangian_terms(mlp_scalar_derivatives(net, out, Jet::variable(x)), s.N)
                                  : lagrangian_terms(hessian_autograd([&](const at::Tensor& z) { return net(z).squeeze(1); }, x, true), s.N);
       auto qdd = euler_lagrange_accelerations(t, x.narrow(1, s.N, s.N), {}, 1e-3);
       torch::mse_loss(qdd, target).backward();

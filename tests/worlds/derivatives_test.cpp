@@ -8,6 +8,7 @@
 #include "athletes/jet.hpp"
 #include "athletes/optim/flat_adamw.hpp"
 #include "worlds/common/networks.hpp"
+#include "worlds/lnn/mlp_lagrangian.hpp"
 
 using namespace athletes;
 
@@ -123,4 +124,13 @@ TEST_CASE("FlatAdamW refuses a non-finite gradient and leaves the parameters as 
   CHECK_FALSE(opt.step_if_finite(1.0, &norm));
   CHECK_FALSE(std::isfinite(norm));
   CHECK(p.detach().eq(1).all().item<bool>());
+}
+
+TEST_CASE("the contracted closed form of an MLP scalar equals autograd, inputs with curvature included", "[derivatives]") {
+  Nets nets;
+  auto x = at::randn({6, 5}, at::kDouble);
+  const Derivatives closed = mlp_scalar_derivatives(nets.mlp, nets.mlp.layers.back(), ops::sin(Jet::variable(x)));
+  const Derivatives reference = hessian_autograd([&](const at::Tensor& z) { return nets.mlp(at::sin(z)).squeeze(1); }, x);
+  CHECK(max_rel(closed.gradient, reference.gradient) <= 1e-11);
+  CHECK(max_rel(closed.hessian, reference.hessian) <= 1e-11);
 }

@@ -74,6 +74,11 @@ TEST_CASE("LNNc's closed-form and autograd derivative paths give the same model"
   auto autograd = make_model("{type: LNNc, derivatives: autograd, training: {precision: float64}}", *env);
   auto a = closed->dynamics(data.x, data.u, nullptr), b = autograd->dynamics(data.x, data.u, nullptr);
   CHECK(((a - b).abs().max() / b.abs().max()).item<double>() <= 1e-10);
+  // The plain-MLP Lagrangian's contracted closed form, with an ensemble and the |q̇|² term.
+  const std::string mlp = "architecture: mlp, ensemble: 2, velocity_regularizer: 0.1, training: {precision: float64}}";
+  auto mlp_closed = make_model("{type: LNNc, " + mlp, *env), mlp_autograd = make_model("{type: LNNc, derivatives: autograd, " + mlp, *env);
+  auto c = mlp_closed->dynamics(data.x, data.u, nullptr), d = mlp_autograd->dynamics(data.x, data.u, nullptr);
+  CHECK(((c - d).abs().max() / d.abs().max()).item<double>() <= 1e-10);
 }
 
 TEST_CASE("LNNc learns the pendulum: one-step θ̇ RMSE ≤ 10% of constant velocity's (CI-sized)", "[worlds][lnnc][learning]") {

@@ -20,6 +20,7 @@
 #include "worlds/common/integrate.hpp"
 #include "worlds/common/learned_world.hpp"
 #include "worlds/lnn/euler_lagrange.hpp"
+#include "worlds/lnn/mlp_lagrangian.hpp"
 
 namespace athletes {
 
@@ -93,9 +94,38 @@ class LNNc final : public LearnedWorld {
 
   // L(x, u) [B, 1] on tensors or jets; `action` is the action's representation in the same type.
   template <class V>
-  V lagrangian(const V& x, const V* action, const ForwardMode& mode) const {
+  V lagrangian_input(const V& x, const V* action) const {
     V in = features_(encoding_.features(x));
     if (action) in = ops::cat({in, ops::affine(*action, 1.0 / u_scale_, at::Tensor())});
+    return in;
+  }
+
+  // The plain-MLP Lagrangian's gradient and Hessian in closed form, contracted with the output
+  // first (mlp_lagrangian.hpp): much cheaper than pushing dense jets through every layer.
+  Derivatives mlp_lagrangian_derivatives(const Jet& X, const Jet* action) const {
+    const Jet in = lagrangian_input(X, action);
+    Derivatives sum;
+    for (const auto& net : mlp_members_) {
+      const Dense& out = net.layers.back();
+      Derivatives d = mlp_scalar_derivatives(net, Dense{out.W.sum(0, true), out.b.sum(0, true)}, in);
+      sum.gradient = sum.gradient.defined() ? sum.gradient + d.gradient : d.gradient;
+      sum.hessian = sum.hessian.defined() ? sum.hessian + d.hessian : d.hessian;
+    }
+    const double members = static_cast<double>(mlp_members_.size());
+    if (members > 1) {
+      sum.gradient = sum.gradient / members;
+      sum.hessian = sum.hessian / members;
+    }
+    if (config_.velocity_regularizer > 0) {  // c|q̇|²: 2c on the q̇ block of the Hessian
+      auto diag = at::cat({at::zeros({n_}, sum.hessian.options()), at::full({n_}, 2 * config_.velocity_regularizer.value, sum.hessian.options())});
+      sum.hessian = sum.hessian + at::diag_embed(diag).unsqueeze(0);
+    }
+    return sum;
+  }
+
+  template <class V>
+  V lagrangian(const V& x, const V* action, const ForwardMode& mode) const {
+    V in = lagrangian_input(x, action);
     const std::size_t members = static_cast<std::size_t>(config_.ensemble.value);
     V L = member_lagrangian(0, in, mode);
     for (std::size_t m = 1; m < members; ++m) L = ops::add(L, member_lagrangian(m, in, mode));
@@ -132,7 +162,11 @@ class LNNc final : public LearnedWorld {
       } else if (action_in_l) {
         A = Jet::constant(u, 2 * n_);
       }
-      terms = lagrangian_terms(lagrangian(X, action_in_l ? &A : nullptr, mode), n_);
+      const bool dropout = mode.training && config_.dropout > 0;
+      if (config_.architecture == LagrangianArchitecture::mlp && !dropout)
+        terms = lagrangian_terms(mlp_lagrangian_derivatives(X, action_in_l ? &A : nullptr), n_);
+      else
+        terms = lagrangian_terms(lagrangian(X, action_in_l ? &A : nullptr, mode), n_);
     } else {
       auto L = [&](const at::Tensor& xs) {
         at::Tensor a = u;
