@@ -65,7 +65,8 @@ file(GLOB ATHLETES_LIGHT_SOURCES athletes/src/config/*.cpp athletes/src/cli/*_co
 list(FILTER ATHLETES_LIGHT_SOURCES EXCLUDE REGEX "eval_plot")
 athletes_light_sources(${ATHLETES_LIGHT_SOURCES}
   athletes/src/registry.cpp athletes/src/build_context.cpp athletes/src/log.cpp athletes/src/plugin.cpp
-  athletes/src/space.cpp athletes/src/run_directory.cpp athletes/src/csv.cpp athletes/src/plot.cpp)
+  athletes/src/space.cpp athletes/src/run_directory.cpp athletes/src/csv.cpp athletes/src/plot.cpp athletes/src/blas.cpp
+  athletes/src/allocator.cpp)
 
 function(athletes_link_allocator target)
   if(ATHLETES_USE_JEMALLOC AND JEMALLOC_FOUND)

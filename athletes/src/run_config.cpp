@@ -1,5 +1,7 @@
 #include "athletes/run_config.hpp"
 
+#include "athletes/blas.hpp"
+
 #include <ATen/Context.h>
 #include <ATen/Parallel.h>
 #include <c10/core/Device.h>
@@ -15,6 +17,7 @@ namespace athletes {
 std::string default_config_name() { return "lbpo/pendulum"; }
 
 void apply_thread_count(int threads) {
+  select_blas_kernels();
   at::set_num_threads(threads);
   // OpenBLAS keeps its own pool; look the setter up so that any BLAS works.
   using Setter = void (*)(int);

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "athletes/agent.hpp"
+#include "athletes/blas.hpp"
 #include "athletes/csv.hpp"
 #include "athletes/environment.hpp"
 #include "athletes/log.hpp"
@@ -14,6 +15,7 @@ namespace athletes {
 
 Session::Session(const LoadedRun& run) : run_(run) {
   apply_thread_count(run.config.threads);
+  logger()->debug("{}", select_blas_kernels());
   at::manual_seed(run.config.seed);
   context_.device = c10::Device(run.config.device);
   context_.seed = run.config.seed;

@@ -11,6 +11,7 @@
 #include <optional>
 
 #include "athletes/agent.hpp"
+#include "athletes/allocator.hpp"
 #include "athletes/build_context.hpp"
 #include "athletes/config/yaml.hpp"
 #include "athletes/environment.hpp"
@@ -119,6 +120,7 @@ class OnPolicy final : public Runner {
       at::Tensor action = ctx.agent.step(result);
       if (ctx.agent.ready()) {
         last_update = ctx.agent.update(update_context);
+        release_free_memory();  // the resident size stays at one iteration's peak
         std::string bad;
         if (!all_finite(last_update, bad)) {
           log->error("non-finite value in '{}' at {} env steps: training stopped (no checkpoint of it is written)", bad, env_steps_);
