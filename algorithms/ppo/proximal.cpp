@@ -17,12 +17,20 @@ class Proximal final : public Updater {
   struct Config {
     config::Bounded<std::int64_t, 1, 100000> num_sgd_iters = 30;
     BatchSize batch_size;  // `all`: every iteration uses the whole batch
+    // Instead of batch_size: the batch split into this many minibatches (CleanRL's setting), so an
+    // imagined batch ten times the real one gets as many SGD steps as the real one, not ten times more.
+    std::optional<config::Bounded<std::int64_t, 1, 1000000>> num_minibatches;
     config::Bounded<double, 0.0, 10.0> clip_eps = 0.2;
     double entropy_coef = 0.0;
     config::Bounded<double, 0.0, 1000.0> kl_coef = 0.0;
     std::optional<double> target_kl;  // stop the iterations once the KL exceeds it
     config::Bounded<double, 0.0, 1000.0> max_grad_norm = 0.5;  // 0: no clipping
     bool update_critic = true;
+
+    std::optional<config::Invalid> invalid() const {
+      if (num_minibatches && batch_size.value != 0) return config::Invalid{"num_minibatches", "give batch_size or num_minibatches, not both"};
+      return std::nullopt;
+    }
   };
 
   Proximal(const Config& config, BuildContext& ctx) : config_(config), generator_(at::make_generator<at::CPUGeneratorImpl>(ctx.seed)) {}
@@ -31,7 +39,9 @@ class Proximal final : public Updater {
     auto& n = dynamic_cast<PpoNetworks&>(target);
     const auto& b = n.batch;
     const std::int64_t N = b.observations.size(0);
-    const std::int64_t M = config_.batch_size.value == 0 ? N : std::min<std::int64_t>(config_.batch_size.value, N);
+    const std::int64_t M = config_.num_minibatches ? std::max<std::int64_t>(N / config_.num_minibatches->value, 1)
+                           : config_.batch_size.value == 0 ? N
+                                                           : std::min<std::int64_t>(config_.batch_size.value, N);
     double actor_loss = 0, critic_loss = 0, entropy = 0, kl = 0, clip_fraction = 0;
     std::int64_t steps = 0, iterations = 0;
     ActionDistribution old;
@@ -88,7 +98,8 @@ class Proximal final : public Updater {
     }
     const double s = std::max<std::int64_t>(steps, 1);
     return {{"actor_loss", actor_loss / s}, {"critic_loss", critic_loss / s}, {"entropy", entropy / s},
-            {"kl", kl / s}, {"clip_fraction", clip_fraction / s}, {"sgd_iterations", static_cast<double>(iterations)}};
+            {"kl", kl / s}, {"clip_fraction", clip_fraction / s}, {"sgd_iterations", static_cast<double>(iterations)},
+            {"sgd_steps", static_cast<double>(steps)}};
   }
 
   void save(TensorMap& out, const std::string& prefix) const override { out[prefix + "generator"] = generator_.get_state(); }

@@ -1,11 +1,14 @@
 // PPO and the OnPolicy runner: learning, returns, checkpoints, resume exactness, signals.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <csignal>
 #include <fstream>
 #include <thread>
 
+#include "athletes/csv.hpp"
 #include "athletes/run_config.hpp"
+#include "athletes/run_directory.hpp"
 #include "athletes/tensor_map.hpp"
 #include "athletes/training.hpp"
 #include "support/helpers.hpp"
@@ -133,4 +136,31 @@ TEST_CASE("train with several seeds runs one process per seed and aggregates the
   CHECK_THAT(read(dir / "seed-4" / "config.yaml"), Contains("seed: 4"));
   auto aggregate = read(dir / "aggregate.csv");
   CHECK_THAT(aggregate, Contains("env_steps,seeds,eval_return_mean,eval_return_std") && Contains("4096,2,"));
+}
+
+TEST_CASE("Proximal's num_minibatches splits any batch into that many SGD steps per iteration", "[ppo][minibatches]") {
+  // CartPole: 8 envs × 32 steps = 256 rows; 3 minibatches of 85 (the remainder is left out) × 2 iterations.
+  auto run = load_run(config_path("ppo/cartpole.yaml"),
+                      {"runner.total_steps=512", "runner.report_every=256", "runner.eval_episodes=0", "runner.progress_bar=false",
+                       "agent.updaters.0.batch_size=all", "agent.updaters.0.num_minibatches=3", "agent.updaters.0.num_sgd_iters=2"});
+  Session session(run);
+  const auto dir = scratch_dir("minibatches");
+  RunDirectory rd(dir / "run", false);
+  session.run(&rd, nullptr, false);
+  CHECK_THAT(read(dir / "run" / "metrics.csv"), Contains("sgd_steps"));
+  std::ifstream in(dir / "run" / "metrics.csv");
+  std::string header, row, line;
+  std::getline(in, header);
+  while (std::getline(in, line)) row = line;  // the last report follows an update
+  auto cols = split_csv_line(header), cells = split_csv_line(row);
+  const auto at = std::find(cols.begin(), cols.end(), "sgd_steps") - cols.begin();
+  REQUIRE(at < static_cast<std::ptrdiff_t>(cells.size()));
+  CHECK(std::stod(cells[static_cast<std::size_t>(at)]) == 6);
+  // Both at once is refused before anything runs.
+  auto bad = run_command(cli() + " train " + config_path("ppo/cartpole.yaml") +
+                         " agent.updaters.0.batch_size=64 agent.updaters.0.num_minibatches=3 --run-dir " + (dir / "bad").string());
+  CHECK(bad.exit_code == 2);
+  CHECK_THAT(bad.output, Contains("batch_size or num_minibatches") && Contains("agent.updaters.0.num_minibatches") &&
+                             Contains("line"));
+  CHECK_FALSE(std::filesystem::exists(dir / "bad" / "metrics.csv"));
 }

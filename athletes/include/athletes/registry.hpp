@@ -116,6 +116,12 @@ struct Registrar {
     e.decode = [owner](const config::Node& n, const std::string& path) -> std::shared_ptr<const void> {
       auto cfg = std::make_shared<Config>();
       config::decode(n, *cfg, path, owner);
+      if constexpr (requires(const Config& c) { c.invalid(); }) {
+        if (const auto bad = cfg->invalid()) {
+          const config::Node* at = n.is_map() ? n.find(bad->key) : nullptr;
+          throw config::ConfigError(at ? at->mark() : n.mark(), config::join_path(path, bad->key), bad->problem);
+        }
+      }
       return cfg;
     };
     e.encode = [](const void* cfg) { return config::encode(*static_cast<const Config*>(cfg)); };

@@ -21,6 +21,14 @@ class ConfigError : public std::runtime_error {
   std::string problem_;
 };
 
+/// What a config's `std::optional<config::Invalid> invalid() const` reports when its fields are
+/// fine one by one but not together: the key to point at, and the problem. The registry turns it
+/// into a ConfigError at that key's place in the file.
+struct Invalid {
+  std::string key;
+  std::string problem;
+};
+
 /// "did you mean 'x'?" for the closest candidate within a small edit distance, else "".
 std::string did_you_mean(std::string_view word, const std::vector<std::string>& candidates);
 /// "a, b, c"
