@@ -98,6 +98,24 @@ TEST_CASE("LNNc learns the pendulum: one-step θ̇ RMSE ≤ 10% of constant velo
   CHECK(m["non_finite_rows"] == 0);
 }
 
+TEST_CASE("LNNc starts from the sign of L under which the mass matrix is positive definite", "[worlds][lnnc]") {
+  // A random Lagrangian's M = ∂²L/∂q̇² is negative on most states for about half the seeds;
+  // L and −L give the same motion, and the model flips to the positive one on its first data.
+  auto env = make_env("{type: Pendulum-v1, num_envs: 32}");
+  TransitionBuffer data;
+  data.append(random_transitions(*env, 8, 1));
+  for (const char* arch : {"mlp", "blocks"}) {
+    for (std::uint64_t seed = 0; seed < 8; ++seed) {
+      auto model = make_model(std::string("{type: LNNc, architecture: ") + arch +
+                                  ", hidden: [32, 32], num_lagrangians: 4, training: {num_sgd_iters: 1, lr: 1.0e-9}}",
+                              *env, seed);
+      const Metrics m = model->update(data, nullptr);
+      INFO(arch << " seed " << seed);
+      CHECK(m.at("mass_not_pd_fraction") < 0.5);
+    }
+  }
+}
+
 TEST_CASE("transition buffers refuse non-finite rows and keep the newest up to their capacity", "[worlds][buffer]") {
   TransitionBuffer buffer(5);
   auto x = at::arange(8, at::kDouble).reshape({4, 2});

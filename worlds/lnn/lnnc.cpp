@@ -148,10 +148,10 @@ class LNNc final : public LearnedWorld {
     return F;
   }
 
-  at::Tensor accelerations(const at::Tensor& x, const at::Tensor& u, const Actor* actor, const ForwardMode& mode) const {
+  // M, C and ∇_q L of the Euler–Lagrange equation at the states x.
+  LagrangianTerms euler_lagrange_terms(const at::Tensor& x, const at::Tensor& u, const Actor* actor, const ForwardMode& mode) const {
     const bool action_in_l = config_.action_input != ActionInput::force;
     const bool full = config_.mode == LagrangianMode::full && actor && action_in_l;
-    const at::Tensor qdot = x.narrow(1, n_, n_);
     LagrangianTerms terms;
     if (config_.derivatives == DerivativePath::closed_form) {
       const Jet X = Jet::variable(x);
@@ -178,6 +178,12 @@ class LNNc final : public LearnedWorld {
       };
       terms = lagrangian_terms(hessian_autograd(L, x, /*create_graph=*/true), n_);
     }
+    return terms;
+  }
+
+  at::Tensor accelerations(const at::Tensor& x, const at::Tensor& u, const Actor* actor, const ForwardMode& mode) const {
+    const at::Tensor qdot = x.narrow(1, n_, n_);
+    const LagrangianTerms terms = euler_lagrange_terms(x, u, actor, mode);
     if (mode.training) {
       record_mass_statistics(terms.mass);
       if (config_.mass_penalty > 0) {
@@ -193,6 +199,34 @@ class LNNc final : public LearnedWorld {
 
   at::Tensor predict(const at::Tensor& x, const at::Tensor& u, const Actor* actor, const ForwardMode& mode) const override {
     return integrate(x, dt_, integrator_, [&](const at::Tensor& s) { return accelerations(s, u, actor, mode); });
+  }
+
+  void fit_normalization(const Transitions& all) override {
+    LearnedWorld::fit_normalization(all);
+    orient_kinetic_energy(all);
+  }
+
+  // L and −L (with −F) describe the same motion, but M + εI is well conditioned only where M is
+  // positive definite. A random Lagrangian may start with M negative on most states (measured:
+  // one seed in three on Pendulum); fitted from there, M changed sign across the state space,
+  // its singular states gave q̈ outliers and the model ended worse than constant velocity. So
+  // the initial sign is chosen under which M is positive definite on most of the first data.
+  void orient_kinetic_energy(const Transitions& all) {
+    torch::NoGradGuard no_grad;
+    const std::int64_t rows = std::min<std::int64_t>(all.size(), 1024);
+    const LagrangianTerms t = euler_lagrange_terms(all.x.narrow(0, 0, rows), all.u.narrow(0, 0, rows).reshape({rows, u_dim_}), nullptr, ForwardMode{});
+    const at::Tensor M = 0.5 * (t.mass + t.mass.transpose(1, 2));
+    const double positive = (std::get<1>(at::linalg_cholesky_ex(M)) == 0).to(at::kDouble).mean().item<double>();
+    if (positive >= 0.5) return;
+    for (auto& m : mlp_members_) negate(m.layers.back());
+    for (auto& m : block_members_) negate(m.output);
+    if (input_matrix_.defined()) input_matrix_.neg_();
+    if (config_.generalized) negate(force_net_.layers.back());
+  }
+
+  static void negate(const Dense& d) {
+    d.W.neg_();
+    d.b.neg_();
   }
 
   void record_mass_statistics(const at::Tensor& M) const {
