@@ -3,7 +3,7 @@
 // held-out transitions (one-step RMSE per state dimension, beside the constant-velocity
 // predictor x' = (q + δt q̇, q̇)), on 64 open-loop rollouts of 100 steps against the simulator
 // (state error), and on the energy balance |ΔE − W| along the imagined trajectories.
-//   world_accuracy [--env ID]... [--model YAML]... [--iters N] [--out DIR]
+//   world_accuracy [--env ID]... [--model YAML]... [--iters N] [--out DIR]   (DIR defaults to runs/world_accuracy)
 #include <ATen/CPUGeneratorImpl.h>
 #include <torch/torch.h>
 
@@ -32,8 +32,9 @@ using namespace athletes;
 namespace {
 
 struct Rollouts {
-  std::vector<double> state_error;  // mean over trajectories, per step
-  double energy_error = 0;          // mean over trajectories of Σ_t |ΔE − W|
+  std::vector<double> state_error;   // mean over trajectories, per step
+  std::vector<double> energy_curve;  // mean over trajectories of Σ_{s≤t} |ΔE − W|, per step
+  double energy_error = 0;           // mean over trajectories of Σ_t |ΔE − W|
 };
 
 Rollouts rollout(const Physics& physics, const std::function<at::Tensor(const at::Tensor&, const at::Tensor&)>& step,
@@ -54,6 +55,7 @@ Rollouts rollout(const Physics& physics, const std::function<at::Tensor(const at
     xs = xs_next;
     auto err = wrap_angles(xm - xs, coords).pow(2).sum(1).sqrt();
     r.state_error.push_back(err.mean().item<double>());
+    r.energy_curve.push_back(energy.mean().item<double>());
   }
   r.energy_error = energy.mean().item<double>();
   return r;
@@ -65,7 +67,7 @@ int main(int argc, char** argv) {
   apply_thread_count(1);
   std::vector<std::string> envs, models;
   std::int64_t iters = 3000;
-  std::string out_dir = "world_accuracy";
+  std::string out_dir = "runs/world_accuracy";  // runs/ is ignored by git
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--env") envs.push_back(argv[i + 1]);
@@ -104,8 +106,10 @@ int main(int argc, char** argv) {
     std::printf("%-44s %8s", "constant velocity", "-");
     for (std::int64_t d = 0; d < 2 * N; ++d) std::printf(" %10.4g", std::sqrt(cv_mse[d].item<double>()));
     std::printf(" %9s\n", "1.000");
-    std::ofstream csv(out_dir + "/" + id + "_rollout_error.csv");
+    const std::string state_csv = out_dir + "/" + id + "_rollout_error.csv", energy_csv = out_dir + "/" + id + "_energy_error.csv";
+    std::ofstream csv(state_csv), ecsv(energy_csv);
     csv << "step";
+    ecsv << "step,simulator";
     std::vector<Rollouts> curves;
     const auto simulator = rollout(*physics, [&](const at::Tensor& x, const at::Tensor& u) { return physics->step(x, u); },
                                    starts, inputs, coords);
@@ -132,17 +136,38 @@ int main(int argc, char** argv) {
       for (double e : r.state_error) mean_err += e / static_cast<double>(r.state_error.size());
       std::printf(" %9.3f %9.3g %11.3g %11.3g   (non-finite rows %g)\n", ratio, r.state_error.back(), mean_err, r.energy_error,
                   m["non_finite_rows"]);
-      csv << "," << model_yaml.substr(0, model_yaml.find(',')) << "";
+      const std::string label = model_yaml.substr(0, model_yaml.find(',')) + (model_yaml.find(',') == std::string::npos ? "" : "}");
+      csv << "," << label;
+      ecsv << "," << label;
       curves.push_back(r);
       std::fflush(stdout);
     }
     std::printf("%-44s %8s %*s |dE-W| sum %.3g (the simulator's own integration error)\n", "simulator", "-",
                 static_cast<int>(11 * 2 * N + 32), "", simulator.energy_error);
     csv << "\n";
+    ecsv << "\n";
     for (std::size_t t = 0; t < 100; ++t) {
       csv << t + 1;
-      for (const auto& c : curves) csv << "," << c.state_error[t];
+      ecsv << t + 1 << "," << simulator.energy_curve[t];
+      for (const auto& c : curves) {
+        csv << "," << c.state_error[t];
+        ecsv << "," << c.energy_curve[t];
+      }
       csv << "\n";
+      ecsv << "\n";
+    }
+    csv.close();
+    ecsv.close();
+    // The thesis's Fig. 4.5/4.6: state error and energy error along the imagined trajectories.
+    try {
+      plot_csv_columns(state_csv, out_dir + "/" + id + "_rollout_error.png", id + ": open-loop state error (64 rollouts)",
+                       "step", "mean |x_model - x_sim|", true);
+      if (physics->has_energy())
+        plot_csv_columns(energy_csv, out_dir + "/" + id + "_energy_error.png", id + ": energy error (64 rollouts)", "step",
+                         "mean cumulative |dE - W|", true);
+      std::printf("curves: %s/%s_{rollout,energy}_error.{csv,png}\n", out_dir.c_str(), id.c_str());
+    } catch (const std::exception& e) {
+      std::printf("no curves drawn: %s\n", e.what());
     }
   }
   return 0;

@@ -1,10 +1,14 @@
 // The `athletes` command: config printing, listing, and bad input that runs nothing.
 #include <catch2/catch.hpp>
 
+#include <fstream>
+#include <iterator>
+
 #include "support/helpers.hpp"
 
 using namespace athletes::testing;
 using Catch::Matchers::Contains;
+using Catch::Matchers::StartsWith;
 
 TEST_CASE("athletes list prints every component with its fields", "[cli]") {
   auto r = run_command(cli() + " list Environment");
@@ -63,4 +67,38 @@ TEST_CASE("athletes config prints the resolved tree with defaults and overrides"
   INFO(r.output);
   CHECK_THAT(r.output, Contains("type: Pendulum-v1") && Contains("max_episode_steps: 9") && Contains("seed: 4") &&
                            Contains("threads: 1") && Contains("device: cpu"));
+}
+
+TEST_CASE("athletes plot draws one labelled curve per group; a --seeds directory stands for its runs", "[cli][plot]") {
+  const auto dir = scratch_dir("plot");
+  auto metrics = [&](const std::filesystem::path& run, double offset) {
+    write_text(run / "metrics.csv", "env_steps,return_mean,eval_return_mean\n1000,-900," + std::to_string(-800 + offset) +
+                                        "\n2000,-500," + std::to_string(-300 + offset) + "\n");
+  };
+  metrics(dir / "ppo" / "seed-0", 0);
+  metrics(dir / "ppo" / "seed-1", 40);
+  metrics(dir / "lbpo-s0", 100);
+  const auto out = dir / "curves.svg";
+  auto r = run_command(cli() + " plot PPO=" + (dir / "ppo").string() + " LBPO=" + (dir / "lbpo-s0").string() + " --threshold -200 -o " +
+                       out.string());
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const std::string svg = [&] {
+    std::ifstream in(out);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }();
+  CHECK_THAT(svg, Contains("PPO (2 runs") && Contains("LBPO (1 run,") && Contains("target -200"));
+  // The group's mean at 2000 steps is (-300 + -260) / 2.
+  std::ifstream data(dir / "curves.0.dat");
+  std::string first, second;
+  std::getline(data, first);
+  std::getline(data, second);
+  CHECK_THAT(second, StartsWith("2000 -280"));
+
+  auto bad = run_command(cli() + " plot " + (dir / "nothing").string() + " -o " + out.string());
+  CHECK(bad.exit_code == 2);
+  std::filesystem::create_directories(dir / "empty");
+  bad = run_command(cli() + " plot " + (dir / "empty").string() + " -o " + out.string());
+  CHECK(bad.exit_code == 2);
+  CHECK_THAT(bad.output, Contains("neither metrics.csv nor seed-*/metrics.csv"));
 }

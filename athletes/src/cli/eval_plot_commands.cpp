@@ -2,7 +2,11 @@
 // athletes plot RUN_DIR... -o FILE.png|svg: learning curves, mean ± std across runs.
 #include <ATen/ATen.h>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <optional>
+#include <sstream>
 #include <iostream>
 
 #include "athletes/agent.hpp"
@@ -65,18 +69,57 @@ Command add_eval(CLI::App& app, GlobalOptions& global) {
           }};
 }
 
+namespace {
+
+// `[LABEL=]DIR[,DIR...]`: one curve. A directory without metrics.csv that holds seed-* runs
+// (what `train --seeds` writes) stands for those runs.
+CurveGroup parse_curve(const std::string& arg) {
+  CurveGroup g;
+  std::string dirs = arg;
+  if (const auto eq = arg.find('='); eq != std::string::npos) {
+    g.label = arg.substr(0, eq);
+    dirs = arg.substr(eq + 1);
+  }
+  std::stringstream list(dirs);
+  for (std::string d; std::getline(list, d, ',');) {
+    const std::filesystem::path dir(d);
+    if (!std::filesystem::is_directory(dir)) throw CLI::ValidationError("runs", "not a directory: " + d);
+    if (std::filesystem::exists(dir / "metrics.csv")) {
+      g.runs.push_back(dir);
+      continue;
+    }
+    std::vector<std::filesystem::path> seeds;
+    for (const auto& e : std::filesystem::directory_iterator(dir))
+      if (e.is_directory() && e.path().filename().string().rfind("seed-", 0) == 0 && std::filesystem::exists(e.path() / "metrics.csv"))
+        seeds.push_back(e.path());
+    if (seeds.empty()) throw CLI::ValidationError("runs", d + " holds neither metrics.csv nor seed-*/metrics.csv");
+    std::sort(seeds.begin(), seeds.end());
+    g.runs.insert(g.runs.end(), seeds.begin(), seeds.end());
+  }
+  if (g.runs.empty()) throw CLI::ValidationError("runs", "no run directories in '" + arg + "'");
+  if (g.label.empty()) g.label = std::filesystem::path(dirs.substr(0, dirs.find(','))).lexically_normal().filename().string();
+  return g;
+}
+
+}  // namespace
+
 Command add_plot(CLI::App& app, GlobalOptions&) {
   auto* sub = app.add_subcommand("plot", "Draw learning curves (mean ± std across runs) with gnuplot");
   struct Options {
-    std::vector<std::string> runs;
+    std::vector<std::string> curves;
     std::string output;
+    std::optional<double> threshold;
   };
   auto o = std::make_shared<Options>();
-  sub->add_option("runs", o->runs, "Run directories")->required()->check(CLI::ExistingDirectory);
+  sub->add_option("curves", o->curves,
+                  "One curve each: [LABEL=]RUN_DIR[,RUN_DIR...]; a `train --seeds` directory stands for its seed runs")
+      ->required();
   sub->add_option("-o,--output", o->output, "Output .png or .svg")->required();
+  sub->add_option("--threshold", o->threshold, "Draw a target return as a dashed line");
   return {sub, [o] {
-            std::vector<std::filesystem::path> runs(o->runs.begin(), o->runs.end());
-            plot_learning_curves(runs, o->output);
+            std::vector<CurveGroup> groups;
+            for (const auto& c : o->curves) groups.push_back(parse_curve(c));
+            plot_learning_curves(groups, o->output, o->threshold);
             std::cout << "wrote " << o->output << "\n";
             return int(kOk);
           }};
