@@ -29,45 +29,44 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor> activation_derivatives(const at::
   return {a, at::ones_like(a), at::Tensor()};
 }
 
-// W applied to each direction of a Jacobian [B, H, D] -> [B, O, D], as one matrix product.
-at::Tensor apply_to_directions(const at::Tensor& W, const at::Tensor& J) {
-  return at::matmul(J.transpose(1, 2), W.t()).transpose(1, 2);
-}
-
 }  // namespace
 
 Derivatives mlp_scalar_derivatives(const Mlp& net, const Dense& head, const Jet& z) {
   const std::size_t hidden = net.layers.size() - 1;
-  std::vector<at::Tensor> J(hidden), g1(hidden), g2(hidden);
-  at::Tensor h = z.value, Jh = z.jacobian;
+  const std::int64_t B = z.value.size(0), D = z.inputs();
+  // Value and directions are stacked row-wise, [B, 1 + D, width]: each layer is then one
+  // contiguous matrix product for the value and all D directional derivatives together.
+  std::vector<at::Tensor> J(hidden), g1(hidden), g2(hidden);  // J_l = ∂a_l/∂x, direction-major [B, D, H]
+  at::Tensor stacked = at::cat({z.value.unsqueeze(1), z.jacobian.transpose(1, 2)}, 1);
   for (std::size_t l = 0; l < hidden; ++l) {
     const Dense& layer = net.layers[l];
-    const at::Tensor a = ops::linear(h, layer.W, layer.b);
-    J[l] = apply_to_directions(layer.W, Jh);  // ∂a_l/∂x [B, H, D]
+    const std::int64_t H = layer.W.size(0);
+    const at::Tensor out = at::mm(stacked.reshape({B * (1 + D), stacked.size(2)}), layer.W.t()).reshape({B, 1 + D, H});
+    const at::Tensor a = out.select(1, 0) + layer.b;
+    J[l] = out.narrow(1, 1, D);
     auto [g, d1, d2] = activation_derivatives(a, net.activation);
     g1[l] = d1;
     g2[l] = d2;
-    h = g;
-    Jh = d1.unsqueeze(2) * J[l];
+    if (l + 1 < hidden) stacked = at::cat({g.unsqueeze(1), d1.unsqueeze(1) * J[l]}, 1);
   }
   // Backward sweep of adjoints from L = h · w + b.
-  at::Tensor delta = head.W.reshape({1, -1}).expand({h.size(0), h.size(1)});  // ∂L/∂h_last
-  const std::int64_t D = z.inputs();
-  at::Tensor hessian = at::zeros({h.size(0), D, D}, h.options());
-  at::Tensor dz;
+  at::Tensor delta = head.W.reshape({1, -1}).expand({B, head.W.size(1)});  // ∂L/∂h_last
+  at::Tensor hessian;
   for (std::size_t l = hidden; l-- > 0;) {
     if (g2[l].defined()) {
-      const at::Tensor weights = (delta * g2[l]).unsqueeze(2);          // [B, H, 1]
-      hessian = hessian + at::bmm((J[l] * weights).transpose(1, 2), J[l]);  // J_lᵀ diag(·) J_l
+      const at::Tensor weights = (delta * g2[l]).unsqueeze(1);  // [B, 1, H]
+      const at::Tensor term = at::bmm(J[l] * weights, J[l].transpose(1, 2));  // J_lᵀ diag(·) J_l, [B, D, D]
+      hessian = hessian.defined() ? hessian + term : term;
     }
     const at::Tensor da = delta * g1[l];  // ∂L/∂a_l
     delta = at::mm(da, net.layers[l].W);  // ∂L/∂h_{l-1}
   }
-  dz = delta;  // ∂L/∂z [B, F]
+  if (!hessian.defined()) hessian = at::zeros({B, D, D}, z.value.options());
+  const at::Tensor dz = delta;  // ∂L/∂z [B, F]
   Derivatives d;
   d.gradient = at::bmm(dz.unsqueeze(1), z.jacobian).squeeze(1);
   if (z.hessian.defined()) {
-    const std::int64_t B = dz.size(0), F = dz.size(1);
+    const std::int64_t F = dz.size(1);
     hessian = hessian + at::bmm(dz.unsqueeze(1), z.hessian.reshape({B, F, D * D})).reshape({B, D, D});
   }
   d.hessian = hessian;
