@@ -27,6 +27,13 @@
 
 namespace athletes {
 
+// When planning runs: every iteration (Alg. 3), or only while the world model's one-step error on
+// the newest real transitions, measured before it is fitted to them, is below the
+// constant-velocity predictor's: a model that lies teaches the agent its lies (measured: an LNNc
+// whose mass matrix changed sign fitted worse than constant velocity, and PPO trained on its
+// imagined returns of -100 while the real ones stayed at -1100).
+ATHLETES_ENUM(PlanningGate, always, model_beats_constant_velocity)
+
 class Dyna final : public Agent {
  public:
   struct Config {
@@ -41,6 +48,7 @@ class Dyna final : public Agent {
     Borrowing borrow = Borrowing{true, true, true, false};
     bool end_outside_bounds = true;
     std::optional<std::int64_t> planning_episode_steps;  // when the time limit is not borrowed
+    PlanningGate planning_gate = PlanningGate::always;
   };
 
   Dyna(const Config& c, BuildContext& ctx) : config_(c), ctx_(ctx), buffer_(c.capacity) {
@@ -118,7 +126,7 @@ class Dyna final : public Agent {
         c.push_back(t.continues);
       }
       const Transitions fresh{at::cat(x), at::cat(u), at::cat(xn), at::cat(r), at::cat(c)};
-      if (buffer_.size() > 0) measure_model(fresh, m);
+      if (buffer_.size() > 0) model_trusted_ = measure_model(fresh, m) || config_.planning_gate == PlanningGate::always;
       buffer_.append(fresh);
       on_policy_.clear();
     }
@@ -134,7 +142,10 @@ class Dyna final : public Agent {
       model_free_->discard_rollout();
     }
     m["time.real_update"] = seconds(start);
-    if (config_.num_planning_steps > 0 && iterations_ >= config_.warmup_iterations && buffer_.size() > 0) plan(m);
+    if (config_.num_planning_steps > 0 && iterations_ >= config_.warmup_iterations && buffer_.size() > 0) {
+      if (model_trusted_) plan(m);
+      m["planning.skipped"] = model_trusted_ ? 0.0 : 1.0;
+    }
     m["buffer_size"] = static_cast<double>(buffer_.size());
     ++iterations_;
     return m;
@@ -145,7 +156,8 @@ class Dyna final : public Agent {
     model_free_->save(out, prefix + "model_free_agent.");
     buffer_.save(out, prefix + "buffer.");
     surrogate_->save(out, prefix + "planning_env.");
-    out[prefix + "counters"] = at::tensor({steps_, iterations_, static_cast<std::int64_t>(has_pending_)}, at::kLong);
+    out[prefix + "counters"] =
+        at::tensor({steps_, iterations_, static_cast<std::int64_t>(has_pending_), static_cast<std::int64_t>(model_trusted_)}, at::kLong);
     if (has_pending_) {
       out[prefix + "pending.x"] = pending_x_;
       out[prefix + "pending.u"] = pending_u_;
@@ -169,6 +181,7 @@ class Dyna final : public Agent {
     steps_ = c[0].item<std::int64_t>();
     iterations_ = c[1].item<std::int64_t>();
     has_pending_ = c[2].item<std::int64_t>() != 0;
+    model_trusted_ = c.size(0) < 4 || c[3].item<std::int64_t>() != 0;
     if (has_pending_) {
       pending_x_ = require(in, prefix + "pending.x");
       pending_u_ = require(in, prefix + "pending.u");
@@ -184,14 +197,18 @@ class Dyna final : public Agent {
  private:
   // The world model's one-step error on real data it has not been fitted to yet, beside the
   // constant-velocity predictor's (x' = (q + δt q̇, q̇)): RMS over the state, angles wrapped.
-  void measure_model(const Transitions& fresh, Metrics& m) const {
+  // True when the model's is the smaller.
+  bool measure_model(const Transitions& fresh, Metrics& m) const {
     torch::NoGradGuard no_grad;
     const std::int64_t N = static_cast<std::int64_t>(spec_.coordinates.size());
     const at::Tensor predicted = world_->dynamics(fresh.x, fresh.u, model_free_->actor()).to(at::kCPU, at::kDouble);
     const at::Tensor q = fresh.x.narrow(1, 0, N), v = fresh.x.narrow(1, N, N);
     const at::Tensor constant_velocity = at::cat({q + spec_.dt * v, v}, 1);
-    m["world_model.fresh_rmse"] = wrap_angles(predicted - fresh.x_next, spec_.coordinates).pow(2).mean().sqrt().item<double>();
-    m["world_model.fresh_rmse_constant_velocity"] = wrap_angles(constant_velocity - fresh.x_next, spec_.coordinates).pow(2).mean().sqrt().item<double>();
+    const double model = wrap_angles(predicted - fresh.x_next, spec_.coordinates).pow(2).mean().sqrt().item<double>();
+    const double baseline = wrap_angles(constant_velocity - fresh.x_next, spec_.coordinates).pow(2).mean().sqrt().item<double>();
+    m["world_model.fresh_rmse"] = model;
+    m["world_model.fresh_rmse_constant_velocity"] = baseline;
+    return model < baseline;  // false for a non-finite error too
   }
 
   // The transition pending_x --pending_u--> (the state the step reached, before any auto-reset).
@@ -242,6 +259,7 @@ class Dyna final : public Agent {
   std::vector<Transitions> on_policy_;
   std::int64_t steps_ = 0, iterations_ = 0;
   bool has_pending_ = false;
+  bool model_trusted_ = true;  // by the planning gate, after the last measurement
   at::Tensor pending_x_, pending_u_;
 };
 

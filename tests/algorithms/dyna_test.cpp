@@ -119,3 +119,23 @@ runner: {type: OnPolicy, total_steps: 1024, report_every: 512}
     CHECK(m.at("Dreaming.value_last") > m.at("Dreaming.value_first"));
   }
 }
+
+TEST_CASE("Dyna's planning gate skips planning while the model is worse than constant velocity", "[dyna][gate]") {
+  // An MLP fitted with one SGD step of a tiny learning rate predicts far worse than "velocity
+  // unchanged"; the gate then skips planning, and `always` plans regardless.
+  for (const char* gate : {"model_beats_constant_velocity", "always"}) {
+    auto run = load_run(config_path("dyna/mlp_pendulum.yaml"),
+                        {"agent.world_model.training.num_sgd_iters=1", "agent.world_model.training.lr=1.0e-9",
+                         "agent.rollout_steps=16", "agent.model_free_agent.rollout_steps=16", "agent.num_planning_steps=8",
+                         std::string("agent.planning_gate=") + gate});
+    Session session(run);
+    const auto updates = train_updates(session, 3);
+    const bool gated = std::string(gate) != "always";
+    for (std::size_t i = 1; i < updates.size(); ++i) {
+      INFO(gate << ", update " << i);
+      CHECK(updates[i].at("world_model.fresh_rmse") > updates[i].at("world_model.fresh_rmse_constant_velocity"));
+      CHECK(updates[i].at("planning.skipped") == (gated ? 1.0 : 0.0));
+      CHECK(updates[i].count("model_free_agent.planning.actor_loss") == (gated ? 0u : 1u));
+    }
+  }
+}
