@@ -25,7 +25,7 @@ agent:
     updaters:
       - type: Proximal
         num_sgd_iters: 20
-        batch_size: 256
+        num_minibatches: 1    # the 256 real rows whole; an imagined batch gets as many SGD steps
         clip_eps: 0.2
 runner:
   total_steps: 100000

@@ -28,7 +28,7 @@ agent:
     updaters:
       - type: Proximal
         num_sgd_iters: 10
-        batch_size: 128
+        num_minibatches: 16   # minibatches of 128 real rows; an imagined batch gets as many SGD steps
         clip_eps: 0.2
 runner:
   total_steps: 50000

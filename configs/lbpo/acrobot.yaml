@@ -28,7 +28,7 @@ agent:
     updaters:
       - type: Proximal
         num_sgd_iters: 10
-        batch_size: 256
+        num_minibatches: 3    # minibatches of 266 of the 800 real rows; an imagined batch gets as many SGD steps
         clip_eps: 0.2
       - type: Dreaming
         horizon: 5

@@ -12,6 +12,7 @@ polynomial_degree: 2
 raw_angles: true
 action_input: both
 mass_regularizer: 1.0e-3
+mass_penalty: 10.0   # measured: without it M changed sign on up to 1/3 of the states of an LBPO run and the model fitted worse than constant velocity
 training:
   huber_delta: 1.0   # measured: with the squared error full mode's loss blew up (to 5e5) once the actor moved
   num_sgd_iters: 300
