@@ -3,6 +3,7 @@
 #include <ATen/CPUGeneratorImpl.h>
 #include <torch/torch.h>
 
+#include <chrono>
 #include <cmath>
 
 #include "algorithms/ppo/ppo_networks.hpp"
@@ -389,8 +390,11 @@ Metrics PPO::update(UpdateContext& context) {
   apply_learning_rate_schedule();
   Metrics metrics;
   for (std::size_t i = 0; i < updaters_.size(); ++i) {
+    const auto start = std::chrono::steady_clock::now();
     Metrics m = updaters_[i]->update(*nets_, context);
     merge_metrics(metrics, m, config_.updaters[i].type() == "Proximal" ? "" : config_.updaters[i].type());
+    // Each updater's share of the update (LBPO's wall-time split: proximal vs dreaming).
+    metrics["time." + config_.updaters[i].type()] += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
   metrics["return_scale"] = nets_->return_std;
   nets_->t = 0;

@@ -28,7 +28,7 @@ std::string read(const std::filesystem::path& p) {
   return s.str();
 }
 
-// metrics.csv without the timing column, for exact comparison.
+// metrics.csv without the timing columns (sps, time.*), for exact comparison.
 std::vector<std::string> metrics_without_timing(const std::filesystem::path& dir) {
   std::ifstream in(dir / "metrics.csv");
   std::string line;
@@ -44,7 +44,7 @@ std::vector<std::string> metrics_without_timing(const std::filesystem::path& dir
     std::stringstream ss(line);
     std::string c, kept;
     for (std::size_t i = 0; std::getline(ss, c, ','); ++i)
-      if (i < cols.size() && cols[i] != "sps") kept += c + ",";
+      if (i < cols.size() && cols[i] != "sps" && cols[i].find("time.") == std::string::npos) kept += c + ",";
     rows.push_back(kept);
   }
   return rows;
