@@ -62,7 +62,7 @@ void run_gnuplot(const std::filesystem::path& script) {
 }  // namespace
 
 void plot_learning_curves(const std::vector<CurveGroup>& groups, const std::filesystem::path& output,
-                          std::optional<double> threshold) {
+                          const PlotOptions& options) {
   if (groups.empty()) throw std::invalid_argument("nothing to plot");
   std::vector<Series> series;
   bool any_eval = false;
@@ -93,12 +93,14 @@ void plot_learning_curves(const std::vector<CurveGroup>& groups, const std::file
           << "' notitle, " << quoted(data) << " using 1:2 with lines lw 2 lc rgb '" << colour << "' title "
           << quoted(groups[i].label + " (" + std::to_string(n) + " run" + (n == 1 ? "" : "s") + ", mean ± std)");
   }
-  if (threshold) plots << ", " << *threshold << " with lines dt 2 lc rgb '#555555' title 'target " << *threshold << "'";
+  if (options.threshold)
+    plots << ", " << *options.threshold << " with lines dt 2 lc rgb '#555555' title 'target " << *options.threshold << "'";
   const auto script = stem.string() + ".gp";
   {
     std::ofstream gp(script);
     gp << terminal << "set output " << quoted(output.string()) << "\n";
     gp << "set xlabel 'real environment steps'\nset ylabel '" << (any_eval ? "evaluation" : "training") << " return'\n";
+    if (options.max_steps) gp << "set xrange [0:" << *options.max_steps << "]\n";
     gp << "set grid\nset key bottom right\nplot " << plots.str() << "\n";
   }
   run_gnuplot(script);

@@ -79,7 +79,7 @@ TEST_CASE("athletes plot draws one labelled curve per group; a --seeds directory
   metrics(dir / "ppo" / "seed-1", 40);
   metrics(dir / "lbpo-s0", 100);
   const auto out = dir / "curves.svg";
-  auto r = run_command(cli() + " plot PPO=" + (dir / "ppo").string() + " LBPO=" + (dir / "lbpo-s0").string() + " --threshold -200 -o " +
+  auto r = run_command(cli() + " plot PPO=" + (dir / "ppo").string() + " LBPO=" + (dir / "lbpo-s0").string() + " --threshold -200 --max-steps 3000 -o " +
                        out.string());
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
@@ -88,6 +88,7 @@ TEST_CASE("athletes plot draws one labelled curve per group; a --seeds directory
     return std::string(std::istreambuf_iterator<char>(in), {});
   }();
   CHECK_THAT(svg, Contains("PPO (2 runs") && Contains("LBPO (1 run,") && Contains("target -200"));
+  CHECK_THAT(svg, Contains("> 3000<"));  // the x axis's last tick
   // The group's mean at 2000 steps is (-300 + -260) / 2.
   std::ifstream data(dir / "curves.0.dat");
   std::string first, second;

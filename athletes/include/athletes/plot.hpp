@@ -12,12 +12,17 @@ struct CurveGroup {
   std::vector<std::filesystem::path> runs;
 };
 
+struct PlotOptions {
+  std::optional<double> threshold;  // a dashed horizontal line (a target return)
+  std::optional<double> max_steps;  // the x axis ends here
+};
+
 /// Draws evaluation return over env steps from each run's metrics.csv with gnuplot, one curve
-/// (mean ± std band across its runs) per group, into a .png or .svg; `threshold` adds a dashed
-/// horizontal line (a target return). The training return is drawn where no run has evaluations.
-/// Throws if a run has no metrics, or if gnuplot is missing or fails.
+/// (mean ± std band across its runs) per group, into a .png or .svg. The training return is
+/// drawn where no run has evaluations. Throws if a run has no metrics, or if gnuplot is missing
+/// or fails.
 void plot_learning_curves(const std::vector<CurveGroup>& groups, const std::filesystem::path& output,
-                          std::optional<double> threshold = std::nullopt);
+                          const PlotOptions& options = {});
 
 /// One group of runs (labelled by the output's name).
 void plot_learning_curves(const std::vector<std::filesystem::path>& run_dirs, const std::filesystem::path& output);

@@ -108,18 +108,19 @@ Command add_plot(CLI::App& app, GlobalOptions&) {
   struct Options {
     std::vector<std::string> curves;
     std::string output;
-    std::optional<double> threshold;
+    PlotOptions options;
   };
   auto o = std::make_shared<Options>();
   sub->add_option("curves", o->curves,
                   "One curve each: [LABEL=]RUN_DIR[,RUN_DIR...]; a `train --seeds` directory stands for its seed runs")
       ->required();
   sub->add_option("-o,--output", o->output, "Output .png or .svg")->required();
-  sub->add_option("--threshold", o->threshold, "Draw a target return as a dashed line");
+  sub->add_option("--threshold", o->options.threshold, "Draw a target return as a dashed line");
+  sub->add_option("--max-steps", o->options.max_steps, "End the x axis at this many env steps");
   return {sub, [o] {
             std::vector<CurveGroup> groups;
             for (const auto& c : o->curves) groups.push_back(parse_curve(c));
-            plot_learning_curves(groups, o->output, o->threshold);
+            plot_learning_curves(groups, o->output, o->options);
             std::cout << "wrote " << o->output << "\n";
             return int(kOk);
           }};
