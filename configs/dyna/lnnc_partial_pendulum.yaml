@@ -9,7 +9,7 @@ defaults:
   - _self_
 seed: 0
 env:
-  num_envs: 16
+  num_envs: 8   # as configs/lbpo/pendulum.yaml
 agent:
   rollout_steps: 128
   num_planning_steps: 800
@@ -28,7 +28,7 @@ agent:
     updaters:
       - type: Proximal
         num_sgd_iters: 10
-        num_minibatches: 16   # minibatches of 128 real rows; an imagined batch gets as many SGD steps
+        num_minibatches: 8    # minibatches of 128 real rows; an imagined batch gets as many SGD steps
         clip_eps: 0.2
 runner:
   total_steps: 50000

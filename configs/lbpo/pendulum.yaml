@@ -2,7 +2,8 @@
 #   Dyna(world_model: LNNc full, model_free_agent: PPO(updaters: [Proximal, Dreaming])).
 # Table C.1's structure; the PPO settings are configs/ppo/pendulum.yaml's (Table C.1's
 # lr_actor 5e-5 with 30 full-batch iterations reached only -348 after 500k steps in a PyTorch
-# reference), and Dyna's real rollout length T equals PPO's.
+# reference), except for 8 environments instead of 16 (twice the updates per real step), and
+# Dyna's real rollout length T equals PPO's.
 defaults:
   - env: pendulum
   - agent: dyna
@@ -12,7 +13,7 @@ defaults:
   - _self_
 seed: 0
 env:
-  num_envs: 16
+  num_envs: 8   # measured (LBPO, 3 seeds): -200 reached at 16k real steps with 8 envs (1024 per iteration), 20-27k with 16
 agent:
   rollout_steps: 128
   num_planning_steps: 800
@@ -31,7 +32,7 @@ agent:
     updaters:
       - type: Proximal
         num_sgd_iters: 10
-        num_minibatches: 16   # minibatches of 128 real rows; an imagined batch gets as many SGD steps
+        num_minibatches: 8    # minibatches of 128 real rows; an imagined batch gets as many SGD steps
         clip_eps: 0.2
       - type: Dreaming
         horizon: 5
