@@ -9,7 +9,8 @@ target_include_directories(athletes_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 athletes_share_pch(athletes_tests)
 # Tests that need no torch skip the PCH (it costs more to load than they cost to compile).
 file(GLOB ATHLETES_LIGHT_TESTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp ${CMAKE_CURRENT_SOURCE_DIR}/core/config_*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/core/yaml_*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/core/compose_*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/core/yaml_*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/core/compose_*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/core/runtime_*.cpp)
 athletes_light_sources(${ATHLETES_LIGHT_TESTS})
 target_compile_definitions(athletes_tests PRIVATE
   ATHLETES_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
