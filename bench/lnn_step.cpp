@@ -1,6 +1,7 @@
 // One LNN training step — forward, q̈ from the Euler–Lagrange equation, MSE, backward — for a
-// 2-layer softplus Lagrangian L(q, q̇) at the three sizes, by closed-form jets and by
-// batched autograd (double backward), plus the default LNNc world model's fitting step.
+// 2-layer softplus Lagrangian L(q, q̇) at the three sizes: closed form in the N + 1
+// directions the equation needs (what LNNc runs), closed form in all 2N input directions, and
+// batched autograd (double backward); plus the default LNNc world model's fitting step.
 #include <torch/torch.h>
 
 #include <algorithm>
@@ -52,26 +53,34 @@ int main() {
                         {"CartPole", 2, 256, 4096, "211 ms", "140 ms"},
                         {"Hopper", 6, 256, 4096, "493 ms", "300 ms"}};
   std::printf("LNN training step (2-layer softplus Lagrangian, forward + q̈ + MSE + backward), float32, one thread\n");
-  std::printf("%-9s %3s %6s %5s %14s %14s %14s %10s\n", "size", "N", "width", "B", "closed form", "autograd", "Python here", "target");
+  std::printf("%-9s %3s %6s %5s %14s %14s %14s %14s %10s\n", "size", "N", "width", "B", "N+1 dirs", "2N dirs", "autograd",
+              "Python here", "target");
   for (const auto& s : sizes) {
     torch::nn::Module owner;
     auto gen = at::make_generator<at::CPUGeneratorImpl>(0);
     Mlp net(owner, "L", 2 * s.N, {s.width, s.width}, 1, WorldActivation::softplus, gen);
     auto x = torch::randn({s.B, 2 * s.N});
     auto target = torch::randn({s.B, s.N});
-    auto step = [&](bool closed) {
+    enum class Path { directional, closed, autograd };
+    auto step = [&](Path path) {
       for (auto& p : owner.parameters()) p.mutable_grad().reset();
       const Dense& out = net.layers.back();
-      LagrangianTerms t = closed ? lagrangian_terms(mlp_scalar_derivatives(net, out, Jet::variable(x)), s.N)
-                                 : lagrangian_terms(hessian_autograd([&](const at::Tensor& z) { return net(z).squeeze(1); }, x, true), s.N);
+      // Closed form in the N + 1 directions the equation needs (what LNNc runs), in all 2N, or autograd.
+      LagrangianTerms t =
+          path == Path::directional
+              ? lagrangian_terms_directional(mlp_scalar_directional(net, out, Jet::variable(x), euler_lagrange_directions(x)), s.N)
+          : path == Path::closed
+              ? lagrangian_terms(mlp_scalar_derivatives(net, out, Jet::variable(x)), s.N)
+              : lagrangian_terms(hessian_autograd([&](const at::Tensor& z) { return net(z).squeeze(1); }, x, true), s.N);
       auto qdd = euler_lagrange_accelerations(t, x.narrow(1, s.N, s.N), {}, 1e-3);
       torch::mse_loss(qdd, target).backward();
     };
     const int runs = s.B > 1000 ? 5 : 50;
-    const double closed = median_ms(runs, [&] { step(true); });
-    const double autograd = median_ms(runs, [&] { step(false); });
-    std::printf("%-9s %3lld %6lld %5lld %11.3f ms %11.3f ms %14s %10s\n", s.name, static_cast<long long>(s.N),
-                static_cast<long long>(s.width), static_cast<long long>(s.B), closed, autograd, s.python, s.target);
+    const double directional = median_ms(runs, [&] { step(Path::directional); });
+    const double closed = median_ms(runs, [&] { step(Path::closed); });
+    const double autograd = median_ms(runs, [&] { step(Path::autograd); });
+    std::printf("%-9s %3lld %6lld %5lld %11.3f ms %11.3f ms %11.3f ms %14s %10s\n", s.name, static_cast<long long>(s.N),
+                static_cast<long long>(s.width), static_cast<long long>(s.B), directional, closed, autograd, s.python, s.target);
   }
   // The registered LNNc's fitting step at Pendulum size (B = 256), reward and continue heads included.
   BuildContext ctx;

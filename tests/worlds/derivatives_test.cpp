@@ -8,6 +8,7 @@
 #include "athletes/jet.hpp"
 #include "athletes/optim/flat_adamw.hpp"
 #include "worlds/common/networks.hpp"
+#include "worlds/lnn/euler_lagrange.hpp"
 #include "worlds/lnn/mlp_lagrangian.hpp"
 
 using namespace athletes;
@@ -133,4 +134,20 @@ TEST_CASE("the contracted closed form of an MLP scalar equals autograd, inputs w
   const Derivatives reference = hessian_autograd([&](const at::Tensor& z) { return nets.mlp(at::sin(z)).squeeze(1); }, x);
   CHECK(max_rel(closed.gradient, reference.gradient) <= 1e-11);
   CHECK(max_rel(closed.hessian, reference.hessian) <= 1e-11);
+}
+
+TEST_CASE("the MLP scalar in N + 1 directions gives the Euler-Lagrange terms of the full Hessian", "[derivatives][lagrangian]") {
+  Nets nets;  // 5 inputs: take the first 4 as x = (q, q̇) with N = 2 and a constant fifth
+  const std::int64_t N = 2;
+  auto x = at::randn({7, 2 * N}, at::kDouble);
+  auto features = [&](const Jet& X) { return ops::cat({ops::sin(X), Jet::constant(at::ones({7, 1}, at::kDouble), 2 * N)}); };
+  const Jet z = features(Jet::variable(x));
+  const LagrangianTerms full = lagrangian_terms(mlp_scalar_derivatives(nets.mlp, nets.mlp.layers.back(), z), N);
+  const LagrangianTerms directional =
+      lagrangian_terms_directional(mlp_scalar_directional(nets.mlp, nets.mlp.layers.back(), z, euler_lagrange_directions(x)), N);
+  const at::Tensor qdot = x.narrow(1, N, N);
+  CHECK(max_rel(directional.grad_q, full.grad_q) <= 1e-12);
+  CHECK(max_rel(directional.mass, full.mass) <= 1e-12);
+  CHECK(max_rel(directional.coupling_velocity, at::matmul(full.coupling, qdot.unsqueeze(2)).squeeze(2)) <= 1e-12);
+  CHECK(max_rel(euler_lagrange_accelerations(directional, qdot, {}, 1e-3), euler_lagrange_accelerations(full, qdot, {}, 1e-3)) <= 1e-10);
 }

@@ -13,15 +13,22 @@
 namespace athletes {
 
 struct LagrangianTerms {
-  at::Tensor grad_q;    // ∇_q L [B, N]
-  at::Tensor mass;      // M [B, N, N]
-  at::Tensor coupling;  // C [B, N, N]
+  at::Tensor grad_q;             // ∇_q L [B, N]
+  at::Tensor mass;               // M [B, N, N]
+  at::Tensor coupling;           // C [B, N, N], or undefined when only C q̇ is known:
+  at::Tensor coupling_velocity;  // C q̇ [B, N] (used when `coupling` is undefined)
 };
 
 /// From the jet of L [B, 1] with respect to x = (q, q̇).
 LagrangianTerms lagrangian_terms(const Jet& L, std::int64_t N);
 /// From L's gradient and Hessian with respect to x = (q, q̇) (any derivative path).
 LagrangianTerms lagrangian_terms(const Derivatives& d, std::int64_t N);
+
+/// The N + 1 directions (e_{q̇_1}, ..., e_{q̇_N}, (q̇, 0)) at the states x [B, 2N]: [B, 2N, N + 1].
+at::Tensor euler_lagrange_directions(const at::Tensor& x);
+/// From L's gradient and its Hessian in euler_lagrange_directions(x): M and C q̇ without the rest
+/// of the Hessian.
+LagrangianTerms lagrangian_terms_directional(const Derivatives& d, std::int64_t N);
 
 /// q̈ [B, N]; force [B, N] or undefined (none).
 at::Tensor euler_lagrange_accelerations(const LagrangianTerms& t, const at::Tensor& qdot, const at::Tensor& force,

@@ -100,14 +100,16 @@ class LNNc final : public LearnedWorld {
     return in;
   }
 
-  // The plain-MLP Lagrangian's gradient and Hessian in closed form, contracted with the output
-  // first (mlp_lagrangian.hpp): much cheaper than pushing dense jets through every layer.
-  Derivatives mlp_lagrangian_derivatives(const Jet& X, const Jet* action) const {
+  // The plain-MLP Lagrangian's Euler–Lagrange terms in closed form, contracted with the output
+  // first and taken in the N + 1 directions the equation needs (mlp_lagrangian.hpp): much
+  // cheaper than pushing dense jets through every layer.
+  LagrangianTerms mlp_lagrangian_terms(const Jet& X, const Jet* action) const {
     const Jet in = lagrangian_input(X, action);
+    const at::Tensor directions = euler_lagrange_directions(X.value);
     Derivatives sum;
     for (const auto& net : mlp_members_) {
       const Dense& out = net.layers.back();
-      Derivatives d = mlp_scalar_derivatives(net, Dense{out.W.sum(0, true), out.b.sum(0, true)}, in);
+      Derivatives d = mlp_scalar_directional(net, Dense{out.W.sum(0, true), out.b.sum(0, true)}, in, directions);
       sum.gradient = sum.gradient.defined() ? sum.gradient + d.gradient : d.gradient;
       sum.hessian = sum.hessian.defined() ? sum.hessian + d.hessian : d.hessian;
     }
@@ -116,11 +118,10 @@ class LNNc final : public LearnedWorld {
       sum.gradient = sum.gradient / members;
       sum.hessian = sum.hessian / members;
     }
-    if (config_.velocity_regularizer > 0) {  // c|q̇|²: 2c on the q̇ block of the Hessian
-      auto diag = at::cat({at::zeros({n_}, sum.hessian.options()), at::full({n_}, 2 * config_.velocity_regularizer.value, sum.hessian.options())});
-      sum.hessian = sum.hessian + at::diag_embed(diag).unsqueeze(0);
-    }
-    return sum;
+    LagrangianTerms terms = lagrangian_terms_directional(sum, n_);
+    if (config_.velocity_regularizer > 0)  // c|q̇|²: 2c on M's diagonal
+      terms.mass = terms.mass + 2 * config_.velocity_regularizer.value * at::eye(n_, terms.mass.options());
+    return terms;
   }
 
   template <class V>
@@ -164,7 +165,7 @@ class LNNc final : public LearnedWorld {
       }
       const bool dropout = mode.training && config_.dropout > 0;
       if (config_.architecture == LagrangianArchitecture::mlp && !dropout)
-        terms = lagrangian_terms(mlp_lagrangian_derivatives(X, action_in_l ? &A : nullptr), n_);
+        terms = mlp_lagrangian_terms(X, action_in_l ? &A : nullptr);
       else
         terms = lagrangian_terms(lagrangian(X, action_in_l ? &A : nullptr, mode), n_);
     } else {

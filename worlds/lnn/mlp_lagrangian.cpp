@@ -29,15 +29,16 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor> activation_derivatives(const at::
   return {a, at::ones_like(a), at::Tensor()};
 }
 
-}  // namespace
-
-Derivatives mlp_scalar_derivatives(const Mlp& net, const Dense& head, const Jet& z) {
+// z's value [B, F], its derivatives in D directions (J [B, F, D], H [B, F, D, D] or undefined) and
+// its full Jacobian [B, F, inputs] (for the gradient, which every direction needs).
+Derivatives contract(const Mlp& net, const Dense& head, const at::Tensor& value, const at::Tensor& jacobian,
+                     const at::Tensor& hessian_z, const at::Tensor& full_jacobian) {
   const std::size_t hidden = net.layers.size() - 1;
-  const std::int64_t B = z.value.size(0), D = z.inputs();
+  const std::int64_t B = value.size(0), D = jacobian.size(2);
   // Value and directions are stacked row-wise, [B, 1 + D, width]: each layer is then one
   // contiguous matrix product for the value and all D directional derivatives together.
   std::vector<at::Tensor> J(hidden), g1(hidden), g2(hidden);  // J_l = ∂a_l/∂x, direction-major [B, D, H]
-  at::Tensor stacked = at::cat({z.value.unsqueeze(1), z.jacobian.transpose(1, 2)}, 1);
+  at::Tensor stacked = at::cat({value.unsqueeze(1), jacobian.transpose(1, 2)}, 1);
   for (std::size_t l = 0; l < hidden; ++l) {
     const Dense& layer = net.layers[l];
     const std::int64_t H = layer.W.size(0);
@@ -61,16 +62,32 @@ Derivatives mlp_scalar_derivatives(const Mlp& net, const Dense& head, const Jet&
     const at::Tensor da = delta * g1[l];  // ∂L/∂a_l
     delta = at::mm(da, net.layers[l].W);  // ∂L/∂h_{l-1}
   }
-  if (!hessian.defined()) hessian = at::zeros({B, D, D}, z.value.options());
+  if (!hessian.defined()) hessian = at::zeros({B, D, D}, value.options());
   const at::Tensor dz = delta;  // ∂L/∂z [B, F]
   Derivatives d;
-  d.gradient = at::bmm(dz.unsqueeze(1), z.jacobian).squeeze(1);
-  if (z.hessian.defined()) {
+  d.gradient = at::bmm(dz.unsqueeze(1), full_jacobian).squeeze(1);
+  if (hessian_z.defined()) {
     const std::int64_t F = dz.size(1);
-    hessian = hessian + at::bmm(dz.unsqueeze(1), z.hessian.reshape({B, F, D * D})).reshape({B, D, D});
+    hessian = hessian + at::bmm(dz.unsqueeze(1), hessian_z.reshape({B, F, D * D})).reshape({B, D, D});
   }
   d.hessian = hessian;
   return d;
+}
+
+}  // namespace
+
+Derivatives mlp_scalar_derivatives(const Mlp& net, const Dense& head, const Jet& z) {
+  return contract(net, head, z.value, z.jacobian, z.hessian, z.jacobian);
+}
+
+Derivatives mlp_scalar_directional(const Mlp& net, const Dense& head, const Jet& z, const at::Tensor& directions) {
+  const at::Tensor J = at::bmm(z.jacobian, directions);  // [B, F, K]
+  at::Tensor H;
+  if (z.hessian.defined()) {  // Uᵀ H_f U for every feature f: [B, F, K, K]
+    const at::Tensor HU = at::matmul(z.hessian, directions.unsqueeze(1));
+    H = at::matmul(directions.transpose(1, 2).unsqueeze(1), HU);
+  }
+  return contract(net, head, z.value, J, H, z.jacobian);
 }
 
 }  // namespace athletes

@@ -15,4 +15,9 @@ namespace athletes {
 /// `net`'s hidden layers with the summed output head (w, b) applied to the jet z [B, F] of x.
 Derivatives mlp_scalar_derivatives(const Mlp& net, const Dense& head, const Jet& z);
 
+/// The same in K directions U [B, D, K] of the inputs: the full gradient [B, D] and the Hessian
+/// block Uᵀ H U [B, K, K]. The Euler–Lagrange equation needs only M = H_q̇q̇ and (∂²L/∂q̇∂q) q̇,
+/// that is the N velocity directions and the one direction (q̇, 0): N + 1 directions, not 2N.
+Derivatives mlp_scalar_directional(const Mlp& net, const Dense& head, const Jet& z, const at::Tensor& directions);
+
 }  // namespace athletes
