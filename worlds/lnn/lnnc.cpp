@@ -105,11 +105,14 @@ class LNNc final : public LearnedWorld {
   // cheaper than pushing dense jets through every layer.
   LagrangianTerms mlp_lagrangian_terms(const Jet& X, const Jet* action) const {
     const Jet in = lagrangian_input(X, action);
-    const at::Tensor directions = euler_lagrange_directions(X.value);
+    // With one coordinate N + 1 = 2N: the plain closed form then saves building the directions.
+    const bool directional = n_ > 1;
+    const at::Tensor directions = directional ? euler_lagrange_directions(X.value) : at::Tensor();
     Derivatives sum;
     for (const auto& net : mlp_members_) {
       const Dense& out = net.layers.back();
-      Derivatives d = mlp_scalar_directional(net, Dense{out.W.sum(0, true), out.b.sum(0, true)}, in, directions);
+      const Dense head{out.W.sum(0, true), out.b.sum(0, true)};
+      Derivatives d = directional ? mlp_scalar_directional(net, head, in, directions) : mlp_scalar_derivatives(net, head, in);
       sum.gradient = sum.gradient.defined() ? sum.gradient + d.gradient : d.gradient;
       sum.hessian = sum.hessian.defined() ? sum.hessian + d.hessian : d.hessian;
     }
@@ -118,7 +121,7 @@ class LNNc final : public LearnedWorld {
       sum.gradient = sum.gradient / members;
       sum.hessian = sum.hessian / members;
     }
-    LagrangianTerms terms = lagrangian_terms_directional(sum, n_);
+    LagrangianTerms terms = directional ? lagrangian_terms_directional(sum, n_) : lagrangian_terms(sum, n_);
     if (config_.velocity_regularizer > 0)  // c|q̇|²: 2c on M's diagonal
       terms.mass = terms.mass + 2 * config_.velocity_regularizer.value * at::eye(n_, terms.mass.options());
     return terms;
