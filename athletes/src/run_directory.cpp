@@ -113,7 +113,12 @@ void RunDirectory::append_metrics(const Metrics& row) {
     added.clear();
   }
   const bool fresh = columns_.empty();
-  if (fresh) columns_ = added;
+  if (fresh) {
+    // The step counter first, the rest in name order.
+    columns_ = added;
+    auto steps = std::find(columns_.begin(), columns_.end(), "env_steps");
+    if (steps != columns_.end()) std::rotate(columns_.begin(), steps, steps + 1);
+  }
   std::ofstream out(file("metrics.csv"), std::ios::app);
   if (fresh) {
     for (std::size_t i = 0; i < columns_.size(); ++i) out << (i ? "," : "") << columns_[i];

@@ -164,3 +164,32 @@ TEST_CASE("Proximal's num_minibatches splits any batch into that many SGD steps 
                              Contains("line"));
   CHECK_FALSE(std::filesystem::exists(dir / "bad" / "metrics.csv"));
 }
+
+TEST_CASE("a report row averages every update since the last report, and sums their times", "[ppo][runner][report]") {
+  // CartPole: 256 steps per update; reports every 768 steps hold three updates each.
+  auto run = load_run(config_path("ppo/cartpole.yaml"),
+                      {"runner.total_steps=2304", "runner.report_every=768", "runner.eval_episodes=0", "runner.progress_bar=false"});
+  Session session(run);
+  const auto dir = scratch_dir("report-window");
+  RunDirectory rd(dir / "run", false);
+  session.run(&rd, nullptr, false);
+  std::ifstream in(dir / "run" / "metrics.csv");
+  std::string header, line;
+  std::getline(in, header);
+  const auto cols = split_csv_line(header);
+  auto col = [&](const std::string& name) { return static_cast<std::size_t>(std::find(cols.begin(), cols.end(), name) - cols.begin()); };
+  int rows = 0;
+  while (std::getline(in, line)) {
+    const auto cells = split_csv_line(line);
+    ++rows;
+    INFO("row " << rows << ": " << line);
+    REQUIRE(col("updates") < cells.size());
+    // The first window's first update has no previous reply yet: the agent updates at 256, 512
+    // (and 768 is the reply that completes the third rollout), so count what the rows say.
+    const double updates = std::stod(cells[col("updates")]);
+    CHECK(updates >= 2);
+    CHECK(std::stod(cells[col("sgd_steps")]) == 20);  // a mean over the window, not a sum
+    CHECK(std::stod(cells[col("time.Proximal")]) > 0);
+  }
+  CHECK(rows == 3);
+}

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <optional>
 
 #include "athletes/agent.hpp"
@@ -92,7 +93,8 @@ class OnPolicy final : public Runner {
       returns_ = to_vector(require(state, "runner.returns"));
       lengths_ = to_vector(require(state, "runner.lengths"));
       for (const auto& [k, v] : state)
-        if (k.rfind("runner.last_update.", 0) == 0) last_update_[k.substr(19)] = v.item<double>();
+        if (k.rfind("runner.window.", 0) == 0) window_[k.substr(14)] = {v[0].item<double>(), v[1].item<double>()};
+      if (state.count("runner.window_updates")) window_updates_ = state.at("runner.window_updates").item<std::int64_t>();
       ctx.dir->truncate_after(static_cast<double>(env_steps_));
       log->info("resumed from {} at {} env steps", file.string(), env_steps_);
       resumed = true;
@@ -104,7 +106,7 @@ class OnPolicy final : public Runner {
       next_checkpoint_ = checkpoint_every;
     }
     UpdateContext update_context;
-    auto& last_update = last_update_;
+    Metrics last_update;
     auto& returns = returns_;
     auto& lengths = lengths_;
     auto& last_eval_mean = last_eval_mean_;
@@ -128,6 +130,11 @@ class OnPolicy final : public Runner {
           outcome.non_finite = true;
           break;
         }
+        for (const auto& [k, v] : last_update) {
+          window_[k].sum += v;
+          window_[k].count += 1;
+        }
+        ++window_updates_;
       }
       result = ctx.env.step(action);
       env_steps_ += B;
@@ -141,7 +148,7 @@ class OnPolicy final : public Runner {
       }
       if (env_steps_ >= next_report_) {
         const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - report_start).count();
-        Metrics row = last_update;
+        Metrics row = window_metrics();
         row["env_steps"] = static_cast<double>(env_steps_);
         row["episodes"] = static_cast<double>(episodes_);
         row["return_mean"] = mean(returns);
@@ -266,7 +273,8 @@ class OnPolicy final : public Runner {
     state["runner.last_eval"] = at::tensor({last_eval_mean_, last_eval_std_}, at::kDouble);
     state["runner.returns"] = at::tensor(returns_, at::kDouble);
     state["runner.lengths"] = at::tensor(lengths_, at::kDouble);
-    for (const auto& [k, v] : last_update_) state["runner.last_update." + k] = at::scalar_tensor(v, at::kDouble);
+    for (const auto& [k, w] : window_) state["runner.window." + k] = at::tensor({w.sum, w.count}, at::kDouble);
+    state["runner.window_updates"] = at::scalar_tensor(window_updates_, at::kLong);
     state["result.observation"] = result.observation.clone();
     state["result.reward"] = result.reward.clone();
     state["result.terminated"] = result.terminated.clone();
@@ -321,7 +329,28 @@ class OnPolicy final : public Runner {
   Config config_;
   std::unique_ptr<Environment> eval_env_;
   std::int64_t env_steps_ = 0, episodes_ = 0, next_report_ = 0, next_eval_ = 0, next_checkpoint_ = 0, evaluations_ = 0;
-  Metrics last_update_;
+  // The updates since the last report: a row shows their mean (times: their sum, so that the
+  // rows of a run add up to its totals) and their count, not just the last one's.
+  // (A metric some updates lack, planning's when the gate skipped it, is averaged over those
+  // that have it.)
+  struct Accumulated {
+    double sum = 0, count = 0;
+  };
+  std::map<std::string, Accumulated> window_;
+  std::int64_t window_updates_ = 0;
+
+  Metrics window_metrics() {
+    Metrics row;
+    if (window_updates_ == 0) return row;
+    for (const auto& [k, w] : window_) {
+      const bool time = k.rfind("time.", 0) == 0 || k.find(".time.") != std::string::npos;
+      row[k] = time ? w.sum : w.sum / w.count;
+    }
+    row["updates"] = static_cast<double>(window_updates_);
+    window_.clear();
+    window_updates_ = 0;
+    return row;
+  }
   std::vector<double> returns_, lengths_;  // episodes finished since the last report
   double last_eval_mean_ = NAN, last_eval_std_ = NAN;
   bool bar_drawn_ = false;
