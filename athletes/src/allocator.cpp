@@ -3,7 +3,6 @@
 #include <dlfcn.h>
 
 #include <cstddef>
-#include <string>
 
 namespace athletes {
 
@@ -12,9 +11,8 @@ void release_free_memory() {
   // Looked up, not linked: plugins and embedders may run under another allocator.
   static const auto mallctl = reinterpret_cast<Mallctl>(dlsym(RTLD_DEFAULT, "mallctl"));
   if (!mallctl) return;
-  // MALLCTL_ARENAS_ALL (4096): every arena's free pages back to the kernel.
-  static const std::string purge_all = "arena." + std::to_string(4096) + ".purge";
-  mallctl(purge_all.c_str(), nullptr, nullptr, nullptr, 0);
+  // Arena index 4096 is MALLCTL_ARENAS_ALL: every arena's free pages back to the kernel.
+  mallctl("arena.4096.purge", nullptr, nullptr, nullptr, 0);
 }
 
 }  // namespace athletes
