@@ -23,6 +23,7 @@ find_package(yaml-cpp REQUIRED CONFIG)
 find_package(spdlog REQUIRED CONFIG)
 find_package(CLI11 REQUIRED CONFIG)
 find_package(Boost 1.81 REQUIRED CONFIG)  # header-only Boost.PFR
+find_package(BLAS REQUIRED)  # HostMlp's products (the BLAS libtorch itself uses on Debian)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(JEMALLOC IMPORTED_TARGET jemalloc)
 
@@ -44,7 +45,7 @@ target_include_directories(athletes PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/athletes/components>)
 # torch PUBLIC: its -D_GLIBCXX_USE_CXX11_ABI flag must reach every target.
-target_link_libraries(athletes PUBLIC torch yaml-cpp spdlog::spdlog Boost::headers PRIVATE ${CMAKE_DL_LIBS})
+target_link_libraries(athletes PUBLIC torch yaml-cpp spdlog::spdlog Boost::headers PRIVATE BLAS::BLAS ${CMAKE_DL_LIBS})
 set_source_files_properties(athletes/src/config/compose.cpp PROPERTIES COMPILE_DEFINITIONS
   "ATHLETES_SOURCE_CONFIG_DIR=\"${PROJECT_SOURCE_DIR}/configs\";ATHLETES_INSTALL_CONFIG_DIR=\"${CMAKE_INSTALL_FULL_DATADIR}/athletes/configs\"")
 # The one shared precompiled header holds <torch/torch.h>: a TU that needs torch costs ~30 s
@@ -66,7 +67,10 @@ list(FILTER ATHLETES_LIGHT_SOURCES EXCLUDE REGEX "eval_plot")
 athletes_light_sources(${ATHLETES_LIGHT_SOURCES}
   athletes/src/registry.cpp athletes/src/build_context.cpp athletes/src/log.cpp athletes/src/plugin.cpp
   athletes/src/space.cpp athletes/src/run_directory.cpp athletes/src/csv.cpp athletes/src/plot.cpp athletes/src/blas.cpp
-  athletes/src/allocator.cpp)
+  athletes/src/allocator.cpp athletes/src/nn/vector_kernels.cpp athletes/src/nn/host_mlp.cpp)
+# Layer-wide loops (vector_kernels.hpp): allowed to vectorise and contract; NaNs still propagate.
+set_source_files_properties(athletes/src/nn/vector_kernels.cpp PROPERTIES COMPILE_OPTIONS
+  "-O3;-fno-math-errno;-fno-trapping-math;-ffp-contract=fast")
 
 function(athletes_link_allocator target)
   if(ATHLETES_USE_JEMALLOC AND JEMALLOC_FOUND)

@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstring>
 
 #include "algorithms/ppo/ppo_networks.hpp"
 #include "athletes/config/error.hpp"
@@ -116,6 +117,7 @@ PpoNetworks::PpoNetworks(const PPO::Config& c, const EnvironmentSpec& s, c10::De
   if (!discrete) actor_params.push_back(log_std);
   actor_optimizer = std::make_unique<FlatAdamW>(actor_params, c.lr_actor, c.weight_decay);
   critic_optimizer = std::make_unique<FlatAdamW>(critic->parameters(), c.lr_critic, c.weight_decay);
+  if (c.host_kernels && HostNetworks::supported(*this)) host = std::make_unique<HostNetworks>(*this);
 }
 
 ActionDistribution PpoNetworks::policy(const at::Tensor& observation) const {
@@ -146,6 +148,16 @@ at::Tensor PpoNetworks::value(const at::Tensor& observation, const at::Tensor& p
 
 at::Tensor PpoNetworks::to_environment(const at::Tensor& action) const {
   if (discrete) return action.to(at::kCPU, at::kLong);
+  if (action.is_cpu() && action.scalar_type() == at::kFloat) {  // in one pass, as the tensor ops below
+    auto clipped = action.contiguous().clone();
+    float* a = clipped.data_ptr<float>();
+    const std::int64_t A = action_dim, rows = clipped.numel() / A;
+    for (std::int64_t i = 0; i < rows; ++i)
+      for (std::int64_t k = 0; k < A; ++k)
+        a[i * A + k] = std::max(std::min(a[i * A + k], static_cast<float>(spec.action_space.high[k])),
+                                static_cast<float>(spec.action_space.low[k]));
+    return clipped;
+  }
   auto lo = torch::tensor(spec.action_space.low, torch::TensorOptions().dtype(at::kFloat).device(action.device()));
   auto hi = torch::tensor(spec.action_space.high, torch::TensorOptions().dtype(at::kFloat).device(action.device()));
   return torch::max(torch::min(action, hi), lo).to(at::kCPU);
@@ -258,6 +270,7 @@ const Actor* PPO::actor() const { return actor_.get(); }
 PPO::~PPO() = default;
 
 at::Tensor PPO::step(const StepResult& result) {
+  if (can_use_host(result)) return step_on_host(result);
   torch::NoGradGuard no_grad;
   auto& n = *nets_;
   const auto dev = ctx_.device;
@@ -305,69 +318,233 @@ at::Tensor PPO::step(const StepResult& result) {
 }
 
 at::Tensor PPO::act(const at::Tensor& observation, bool deterministic) {
+  if (nets_->host && observation.is_cpu() && observation.scalar_type() == at::kFloat)
+    return act_on_host(observation, deterministic);
   torch::NoGradGuard no_grad;
   auto dist = nets_->policy(observation.to(ctx_.device));
   return nets_->to_environment(deterministic ? dist.mode() : dist.sample(nets_->generator));
 }
 
+// ---- the same steps through HostNetworks ------------------------------------------------------------
+
+namespace {
+
+// dst[t] = src. A memcpy for host tensors of one type: a rollout step writes ten rows, and as
+// tensor operations that is ~20 dispatches, more than the step's arithmetic.
+void write_row(at::Tensor& dst, std::int64_t t, const at::Tensor& src) {
+  const std::int64_t row = dst.numel() / std::max<std::int64_t>(dst.size(0), 1);
+  if (dst.is_cpu() && src.is_cpu() && dst.scalar_type() == src.scalar_type() && dst.is_contiguous() &&
+      src.is_contiguous() && src.numel() == row) {
+    std::memcpy(static_cast<char*>(dst.data_ptr()) + t * row * dst.element_size(), src.data_ptr(),
+                static_cast<std::size_t>(row * dst.element_size()));
+  } else {
+    dst[t].copy_(src);
+  }
+}
+
+at::Tensor host_float(const at::Tensor& x) { return x.to(at::kCPU, at::kFloat).contiguous(); }
+
+}  // namespace
+
+bool PPO::can_use_host(const StepResult& result) const {
+  return nets_->host && result.observation.is_cpu() && result.observation.scalar_type() == at::kFloat;
+}
+
+// step() with the policy and critic evaluated by HostNetworks and the rollout rows written in
+// place; the same random draws as the autograd path (one at::rand / at::randn per step).
+at::Tensor PPO::step_on_host(const StepResult& result) {
+  torch::NoGradGuard no_grad;
+  auto& n = *nets_;
+  auto& host = *n.host;
+  const std::int64_t B = result.observation.size(0), A = n.action_dim;
+  const auto f32 = torch::TensorOptions().dtype(at::kFloat);
+  if (!n.last_action.defined() || n.last_action.size(0) != B) n.last_action = torch::zeros({B, A}, f32);
+  n.last_action = n.last_action.contiguous();
+  // The critic's encoding of the pending action: one-hot for discrete, the action itself otherwise.
+  auto encode_pending = [&]() {
+    if (!n.discrete) return host_float(n.pending_act);
+    auto one_hot = torch::zeros({B, A}, f32);
+    const auto act = n.pending_act.to(at::kLong).contiguous();
+    for (std::int64_t e = 0; e < B; ++e) one_hot.data_ptr<float>()[e * A + act.data_ptr<std::int64_t>()[e]] = 1.0f;
+    return one_hot;
+  };
+  if (n.has_pending) {
+    // The reply to the pending action completes row t (Alg. 8's row indexing: r_{t+1} with o_t).
+    const auto t = n.t;
+    ensure_rows(t + 1, B);
+    if (n.states.defined() && n.pending_state.defined()) write_row(n.states, t, n.pending_state);
+    write_row(n.obs, t, n.pending_obs);
+    write_row(n.act, t, n.pending_act);
+    write_row(n.prev_act, t, n.pending_prev);
+    write_row(n.logp, t, n.pending_logp);
+    write_row(n.val, t, n.pending_val);
+    write_row(n.rew, t, result.reward.to(at::kDouble));
+    write_row(n.term, t, result.terminated.to(at::kBool));
+    write_row(n.trunc, t, result.truncated.to(at::kBool));
+    const bool* term = n.term[t].data_ptr<bool>();
+    const bool* trunc = n.trunc[t].data_ptr<bool>();
+    const auto encoded = encode_pending();
+    // Truncated episodes bootstrap from the last observation before the auto-reset.
+    bool any_truncated_only = false;
+    for (std::int64_t e = 0; e < B; ++e) any_truncated_only |= trunc[e] && !term[e];
+    float* boot = n.boot_value[t].data_ptr<float>();
+    if (any_truncated_only) {
+      const auto final_obs = host_float(result.final_observation);
+      const float* v = host.value(final_obs.data_ptr<float>(), encoded.data_ptr<float>(), B);
+      std::copy(v, v + B, boot);
+    } else {
+      std::fill(boot, boot + B, 0.0f);
+    }
+    n.t += 1;
+    // Episodes that ended start again with "no previous action".
+    float* last = n.last_action.data_ptr<float>();
+    const float* enc = encoded.data_ptr<float>();
+    for (std::int64_t e = 0; e < B; ++e)
+      for (std::int64_t j = 0; j < A; ++j) last[e * A + j] = term[e] || trunc[e] ? 0.0f : enc[e * A + j];
+  }
+  auto obs = result.observation.contiguous().clone();  // the environment may reuse its buffer
+  const float* out = host.policy(obs.data_ptr<float>(), B);
+  auto logp = torch::empty({B}, f32);
+  at::Tensor action;
+  if (n.discrete) {
+    const auto uniform = at::rand({B, A}, n.generator, f32);
+    action = torch::empty({B}, torch::TensorOptions().dtype(at::kLong));
+    sample_categorical(out, uniform.data_ptr<float>(), B, A, action.data_ptr<std::int64_t>(), logp.data_ptr<float>());
+  } else {
+    const auto normal = at::randn({B, A}, n.generator, f32);
+    action = torch::empty({B, A}, f32);
+    sample_gaussian(out, host.log_std(), normal.data_ptr<float>(), B, A, action.data_ptr<float>(), logp.data_ptr<float>());
+  }
+  auto value = torch::empty({B}, f32);
+  const float* v = host.value(obs.data_ptr<float>(), n.last_action.data_ptr<float>(), B);
+  std::copy(v, v + B, value.data_ptr<float>());
+  n.pending_obs = obs;
+  n.pending_act = action;
+  n.pending_prev = n.last_action.clone();
+  n.pending_logp = logp;
+  n.pending_val = value;
+  n.pending_state = result.state.defined() ? result.state.clone() : torch::Tensor();
+  n.has_pending = true;
+  return n.to_environment(action);
+}
+
+at::Tensor PPO::act_on_host(const at::Tensor& observation, bool deterministic) {
+  torch::NoGradGuard no_grad;
+  auto& n = *nets_;
+  const auto obs = observation.contiguous();
+  const std::int64_t B = obs.size(0), A = n.action_dim;
+  const auto f32 = torch::TensorOptions().dtype(at::kFloat);
+  const float* out = n.host->policy(obs.data_ptr<float>(), B);
+  at::Tensor action;
+  if (n.discrete) {
+    action = torch::empty({B}, torch::TensorOptions().dtype(at::kLong));
+    std::int64_t* a = action.data_ptr<std::int64_t>();
+    if (deterministic) {
+      for (std::int64_t e = 0; e < B; ++e) a[e] = std::max_element(out + e * A, out + (e + 1) * A) - (out + e * A);
+    } else {
+      const auto uniform = at::rand({B, A}, n.generator, f32);
+      std::vector<float> logp(static_cast<std::size_t>(B));
+      sample_categorical(out, uniform.data_ptr<float>(), B, A, a, logp.data());
+    }
+  } else {
+    action = torch::empty({B, A}, f32);
+    if (deterministic) {
+      std::copy(out, out + B * A, action.data_ptr<float>());
+    } else {
+      const auto normal = at::randn({B, A}, n.generator, f32);
+      std::vector<float> logp(static_cast<std::size_t>(B));
+      sample_gaussian(out, n.host->log_std(), normal.data_ptr<float>(), B, A, action.data_ptr<float>(), logp.data());
+    }
+  }
+  return n.to_environment(action);
+}
+
 bool PPO::ready() const { return nets_->t >= config_.rollout_steps; }
 
 // Alg. 8 (Monte-Carlo returns) or GAE(λ), then Alg. 9 (standardise, advantages against v_old).
+// Computed on the host for any device: T·B numbers in a backward recursion per environment,
+// where a tensor operation per time step would cost more than the arithmetic.
 void PPO::compute_targets() {
   torch::NoGradGuard no_grad;
   auto& n = *nets_;
-  const std::int64_t T = n.t;
+  const std::int64_t T = n.t, B = n.rew.size(1);
   const double gamma = config_.gamma, lambda = config_.gae_lambda;
   const double mu = n.return_mean, sigma = n.return_std;
+  auto host = [&](const at::Tensor& x, at::ScalarType type) { return x.narrow(0, 0, T).to(at::kCPU, type).contiguous(); };
+  const auto rew_t = host(n.rew, at::kDouble), term_t = host(n.term, at::kBool), trunc_t = host(n.trunc, at::kBool);
+  const auto boot_t = host(n.boot_value, at::kFloat), val_t = host(n.val, at::kFloat);
+  const auto last_t = n.pending_val.to(at::kCPU, at::kFloat).contiguous();  // v(o_T): the buffer ends mid-episode
+  const double* rew = rew_t.data_ptr<double>();
+  const bool* term = term_t.data_ptr<bool>();
+  const bool* trunc = trunc_t.data_ptr<bool>();
+  const float* boot = boot_t.data_ptr<float>();
+  const float* val = val_t.data_ptr<float>();
+  const float* last = last_t.data_ptr<float>();
   // Values on the raw return scale: the critic predicts standardised returns.
-  auto raw = [&](const at::Tensor& v) { return v.to(at::kDouble) * sigma + mu; };
-  auto last_value = raw(n.pending_val);  // v(o_T): the buffer ends mid-episode
-  auto returns = torch::zeros({T, n.rew.size(1)}, n.rew.options());
-  auto next_return = last_value;
-  auto next_value = last_value;
-  auto gae = torch::zeros_like(last_value);
-  for (std::int64_t t = T - 1; t >= 0; --t) {
-    auto term = n.term[t].to(at::kDouble), trunc = n.trunc[t].to(at::kDouble);
-    auto not_term = 1.0 - term;
-    auto boot = raw(n.boot_value[t]);
-    auto ended = torch::clamp_max(term + trunc, 1.0);
-    // The value of the next state: 0 after termination, the bootstrap after truncation.
-    auto v_next = not_term * ((1.0 - trunc) * next_value + trunc * boot);
-    if (config_.returns == ReturnEstimator::monte_carlo) {
-      auto r_next = (1.0 - ended) * next_return + trunc * not_term * boot;
-      returns[t] = n.rew[t] + gamma * r_next;
-    } else {
-      auto v_t = raw(n.val[t]);
-      auto delta = n.rew[t] + gamma * v_next - v_t;
-      gae = delta + gamma * lambda * (1.0 - ended) * gae;
-      returns[t] = gae + v_t;
+  auto raw = [&](float v) { return static_cast<double>(v) * sigma + mu; };
+  std::vector<double> returns(static_cast<std::size_t>(T * B));
+  for (std::int64_t e = 0; e < B; ++e) {
+    double next_return = raw(last[e]), next_value = raw(last[e]), gae = 0;
+    for (std::int64_t t = T - 1; t >= 0; --t) {
+      const std::int64_t i = t * B + e;
+      const bool ended = term[i] || trunc[i];
+      const double bootstrap = raw(boot[i]);
+      // The value of the next state: 0 after termination, the bootstrap after truncation.
+      const double v_next = term[i] ? 0.0 : trunc[i] ? bootstrap : next_value;
+      double r;
+      if (config_.returns == ReturnEstimator::monte_carlo) {
+        r = rew[i] + gamma * ((ended ? 0.0 : next_return) + (trunc[i] && !term[i] ? bootstrap : 0.0));
+      } else {
+        const double v_t = raw(val[i]);
+        gae = rew[i] + gamma * v_next - v_t + gamma * lambda * (ended ? 0.0 : 1.0) * gae;
+        r = gae + v_t;
+      }
+      returns[static_cast<std::size_t>(i)] = r;
+      next_return = r;
+      next_value = raw(val[i]);
     }
-    next_return = returns[t];
-    next_value = raw(n.val[t]);
   }
-  const double r_mean = returns.mean().item<double>();
-  const double r_std = returns.numel() > 1 ? returns.std().item<double>() : 1.0;
-  auto standardised = (returns - r_mean) / (r_std + 1e-8);
-  auto flat = [&](const at::Tensor& x) { return x.reshape({T * x.size(1)}); };
+  const std::size_t count = returns.size();
+  double r_mean = 0;
+  for (double r : returns) r_mean += r;
+  r_mean /= static_cast<double>(count);
+  double r_std = 1.0;
+  if (count > 1) {
+    double squares = 0;
+    for (double r : returns) squares += (r - r_mean) * (r - r_mean);
+    r_std = std::sqrt(squares / static_cast<double>(count - 1));
+  }
+  const double scale = r_std + 1e-8;
+  auto standardised = torch::empty({T * B}, torch::TensorOptions().dtype(at::kFloat));
+  auto advantages = torch::empty({T * B}, torch::TensorOptions().dtype(at::kFloat));
+  float* st = standardised.data_ptr<float>();
+  float* adv = advantages.data_ptr<float>();
+  for (std::size_t i = 0; i < count; ++i) {
+    st[i] = static_cast<float>((returns[i] - r_mean) / scale);
+    // Alg. 9: R̃ − v_old (Monte Carlo); GAE's advantages on the same scale.
+    adv[i] = config_.returns == ReturnEstimator::monte_carlo ? st[i] - val[i]
+                                                             : static_cast<float>((returns[i] - raw(val[i])) / scale);
+  }
+  if (config_.normalize_advantages) {
+    double a_mean = 0, a_squares = 0;
+    for (std::size_t i = 0; i < count; ++i) a_mean += adv[i];
+    a_mean /= static_cast<double>(count);
+    for (std::size_t i = 0; i < count; ++i) a_squares += (adv[i] - a_mean) * (adv[i] - a_mean);
+    const double a_std = count > 1 ? std::sqrt(a_squares / static_cast<double>(count - 1)) : 0.0;
+    for (std::size_t i = 0; i < count; ++i) adv[i] = static_cast<float>((adv[i] - a_mean) / (a_std + 1e-8));
+  }
   auto& b = n.batch;
   auto rows = [&](const at::Tensor& x) { return x.narrow(0, 0, T); };
-  b.observations = rows(n.obs).reshape({-1, n.obs.size(2)});
-  b.actions = n.discrete ? flat(rows(n.act)) : rows(n.act).reshape({-1, n.action_dim});
-  b.previous_actions = rows(n.prev_act).reshape({-1, n.action_dim});
-  b.log_probs = flat(rows(n.logp));
-  b.values = flat(rows(n.val));
+  b.observations = rows(n.obs).reshape({-1, n.obs.size(2)}).contiguous();
+  b.actions = (n.discrete ? rows(n.act).reshape({T * B}) : rows(n.act).reshape({-1, n.action_dim})).contiguous();
+  b.previous_actions = rows(n.prev_act).reshape({-1, n.action_dim}).contiguous();
+  b.log_probs = rows(n.logp).reshape({T * B}).contiguous();
+  b.values = rows(n.val).reshape({T * B}).contiguous();
   b.states = n.states.defined() ? rows(n.states).reshape({-1, n.states.size(2)}) : torch::Tensor();
-  b.returns = flat(standardised).to(at::kFloat);
-  if (config_.returns == ReturnEstimator::monte_carlo) {
-    b.advantages = b.returns - b.values;  // Alg. 9: R̃ − v_old
-  } else {
-    auto adv = returns - raw(n.val.narrow(0, 0, T));
-    b.advantages = flat(adv / (r_std + 1e-8)).to(at::kFloat);
-  }
-  if (config_.normalize_advantages)
-    b.advantages = (b.advantages - b.advantages.mean()) / (b.advantages.std() + 1e-8);
+  b.returns = standardised.to(ctx_.device);
+  b.advantages = advantages.to(ctx_.device);
   n.return_mean = r_mean;
-  n.return_std = r_std + 1e-8;
+  n.return_std = scale;
 }
 
 void PPO::apply_learning_rate_schedule() {

@@ -11,12 +11,12 @@
 #include "athletes/agent.hpp"
 #include "athletes/build_context.hpp"
 #include "athletes/config/types.hpp"
+#include "athletes/nn/activation.hpp"
 #include "athletes/spec.hpp"
 
 namespace athletes {
 
 ATHLETES_ENUM(ReturnEstimator, monte_carlo, gae)
-ATHLETES_ENUM(Activation, tanh, relu, leaky_relu, softplus, elu)
 
 /// `all` or a positive number of samples.
 struct BatchSize {
@@ -48,6 +48,9 @@ class PPO final : public Agent {
     std::optional<std::int64_t> cosine_restart_period;  // updates per cosine cycle (warm restarts)
     config::Bounded<double, 1.0, 100.0> cosine_period_mult = 1.0;
     config::Bounded<double, 0.0, 1.0> lr_min_fraction = 0.0;
+    // CPU: act and run the proximal update through hand-written kernels (host_networks.hpp), 4-5x
+    // faster at these sizes; false: through libtorch's autograd, the reference (other devices always).
+    bool host_kernels = true;
     // (Not a braced list: GCC 12 crashes counting the fields of an aggregate with one here.)
     std::vector<Spec<Updater>> updaters = std::vector<Spec<Updater>>(1, Spec<Updater>("Proximal"));
   };
@@ -71,6 +74,10 @@ class PPO final : public Agent {
 
  private:
   void compute_targets();
+  // step() and act() through HostNetworks (CPU, float32 observations).
+  bool can_use_host(const StepResult& result) const;
+  at::Tensor step_on_host(const StepResult& result);
+  at::Tensor act_on_host(const at::Tensor& observation, bool deterministic);
   void apply_learning_rate_schedule();
 
   Config config_;

@@ -4,6 +4,7 @@
 #include <torch/nn/module.h>
 #include <torch/nn/modules/container/sequential.h>
 #include "athletes/optim/flat_adamw.hpp"
+#include "algorithms/ppo/host_networks.hpp"
 #include "algorithms/ppo/ppo.hpp"
 #include "athletes/environment.hpp"
 #include "athletes/updater.hpp"
@@ -64,6 +65,7 @@ struct PpoNetworks : UpdateTarget {
   std::unique_ptr<FlatAdamW> actor_optimizer;
   std::unique_ptr<FlatAdamW> critic_optimizer;
   at::Generator generator;  // action sampling
+  std::unique_ptr<HostNetworks> host;  // set on CPU unless config.host_kernels is false
 
   // Rollout storage, T x B.
   std::int64_t t = 0;  // rows complete

@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include "athletes/src/nn/vector_kernels.hpp"
+
 namespace athletes {
 
 FlatAdamW::FlatAdamW(std::vector<torch::Tensor> params, double lr, double weight_decay, double beta1, double beta2,
@@ -69,6 +71,36 @@ bool FlatAdamW::step_if_finite(double max_norm, double* norm_out) {
   if (max_norm > 0 && norm > max_norm) g.mul_(max_norm / (norm + 1e-6));
   apply(g);
   return true;
+}
+
+bool FlatAdamW::on_host() const { return flat_.device().is_cpu() && flat_.scalar_type() == at::kFloat; }
+
+float* FlatAdamW::data() { return flat_.data_ptr<float>(); }
+
+std::int64_t FlatAdamW::size() const { return flat_.numel(); }
+
+double FlatAdamW::step_host(float* g, double max_norm) {
+  if (!on_host()) throw std::logic_error("FlatAdamW::step_host: the parameters are not float32 host memory");
+  const std::int64_t n = flat_.numel();
+  double norm = 0;
+  if (max_norm > 0) {
+    norm = std::sqrt(vec::sum_squares(g, n));
+    if (norm > max_norm) vec::scale(g, n, static_cast<float>(max_norm / (norm + 1e-6)));
+  }
+  ++steps_;
+  const double bias1 = 1 - std::pow(beta1_, static_cast<double>(steps_));
+  const double bias2 = 1 - std::pow(beta2_, static_cast<double>(steps_));
+  vec::AdamWStep c;
+  c.decay = static_cast<float>(1 - lr_ * weight_decay_);
+  c.beta1 = static_cast<float>(beta1_);
+  c.one_minus_beta1 = static_cast<float>(1 - beta1_);
+  c.beta2 = static_cast<float>(beta2_);
+  c.one_minus_beta2 = static_cast<float>(1 - beta2_);
+  c.sqrt_bias2 = static_cast<float>(std::sqrt(bias2));
+  c.eps = static_cast<float>(eps_);
+  c.step = static_cast<float>(-lr_ / bias1);
+  vec::adamw(flat_.data_ptr<float>(), exp_avg_.data_ptr<float>(), exp_avg_sq_.data_ptr<float>(), g, n, c);
+  return norm;
 }
 
 void FlatAdamW::save(TensorMap& out, const std::string& prefix) const {

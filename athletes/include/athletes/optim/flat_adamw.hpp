@@ -21,6 +21,15 @@ class FlatAdamW {
   double step(double max_norm = 0);
   /// As step(), but a non-finite gradient is refused (nothing changes): returns false then.
   bool step_if_finite(double max_norm, double* norm = nullptr);
+  /// The same step from a gradient the caller computed by hand (no autograd), in one pass over
+  /// host memory; `gradient` (one float per parameter, flat order) is clipped in place. CPU
+  /// float32 parameters only (see on_host()).
+  double step_host(float* gradient, double max_norm = 0);
+  /// Whether the parameters are float32 host memory, so step_host() and data() may be used.
+  bool on_host() const;
+  /// The flat parameters (host memory, see on_host()).
+  float* data();
+  std::int64_t size() const;
   void set_lr(double lr) { lr_ = lr; }
   double lr() const { return lr_; }
   const std::vector<torch::Tensor>& parameters() const { return params_; }

@@ -1,0 +1,47 @@
+#pragma once
+// A multilayer perceptron computed by hand on float32 host memory: forward, backward and the
+// parameter gradient through BLAS products and plain loops, with no operator dispatch and no
+// autograd graph. Why: PPO's networks hold ~5k parameters and see minibatches of 256 rows; there
+// libtorch spends ~1 ms per SGD step dispatching ~130 small operators and this path ~0.2 ms on
+// the arithmetic itself (bench/ppo_sps).
+//
+// Parameters are one flat buffer in torch::nn::Linear order, layer by layer: W (out × in,
+// row-major), then b (out) — the layout FlatAdamW gives a Sequential of Linear layers.
+#include <cstdint>
+#include <vector>
+
+#include "athletes/nn/activation.hpp"
+
+namespace athletes {
+
+class HostMlp {
+ public:
+  /// widths: input, hidden..., output. The activation follows every layer but the last.
+  HostMlp(std::vector<std::int64_t> widths, Activation activation);
+
+  std::int64_t parameter_count() const { return parameter_count_; }
+  std::int64_t input_width() const { return widths_.front(); }
+  std::int64_t output_width() const { return widths_.back(); }
+
+  /// y [rows, out] of x [rows, in]; keeps x's address and every layer's output for backward().
+  /// The result stays valid until the next forward().
+  const float* forward(const float* params, const float* x, std::int64_t rows);
+  /// dL/dθ (overwritten, same layout as params) for dL/dy [rows, out] of the last forward().
+  void backward(const float* params, const float* grad_output, float* grad);
+
+ private:
+  std::vector<std::int64_t> widths_;
+  Activation activation_;
+  std::int64_t parameter_count_ = 0;
+  std::vector<std::int64_t> weight_offsets_, bias_offsets_;
+  std::vector<std::vector<float>> outputs_;  // per layer, [rows, width]
+  std::vector<float> delta_, delta_below_;
+  const float* input_ = nullptr;
+  std::int64_t rows_ = 0;
+};
+
+/// C = op(A) op(B) (+ C if accumulate), column-major as BLAS sees it.
+void host_gemm(bool transpose_a, bool transpose_b, std::int64_t m, std::int64_t n, std::int64_t k, const float* a,
+               std::int64_t lda, const float* b, std::int64_t ldb, bool accumulate, float* c, std::int64_t ldc);
+
+}  // namespace athletes
