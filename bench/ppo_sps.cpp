@@ -29,8 +29,8 @@ int main(int argc, char** argv) {
   const std::string steps = argc > 1 ? argv[1] : "40960";
   const int runs = argc > 2 ? std::stoi(argv[2]) : 5;
   const std::string root = ATHLETES_BENCH_CONFIGS;
-  std::printf("%-14s %-10s %10s %13s %12s %12s %8s\n", "config", "kernels", "env steps", "steps/wall-s", "steps/CPU-s",
-              "vs autograd", "vs SB3");
+  std::printf("%-14s %-10s %10s %8s %13s %12s %12s %8s\n", "config", "kernels", "env steps", "CPU s", "steps/wall-s",
+              "steps/CPU-s", "vs autograd", "vs SB3");
   for (const std::string name : {"ppo/cartpole", "ppo/pendulum", "ppo/acrobot"}) {
     // Host kernels and the autograd path alternate run by run, so a noisy neighbour hits both alike.
     std::vector<double> wall_rates[2], cpu_rates[2];
@@ -55,8 +55,11 @@ int main(int argc, char** argv) {
     const double host_cpu = median(cpu_rates[0]), autograd_cpu = median(cpu_rates[1]);
     for (int path = 0; path < 2; ++path) {
       const double cpu = path == 0 ? host_cpu : autograd_cpu;
-      std::printf("%-14s %-10s %10s %13.0f %12.0f %11.2fx %7.1fx\n", name.c_str(), path == 0 ? "host" : "autograd",
-                  steps.c_str(), median(wall_rates[path]), cpu, cpu / autograd_cpu, name == "ppo/cartpole" ? cpu / 1700.0 : 0.0);
+      // SB3's 1.7k steps per CPU second was measured with the CartPole (rl-zoo) settings only.
+      char vs_sb3[32] = "-";
+      if (name == "ppo/cartpole") std::snprintf(vs_sb3, sizeof vs_sb3, "%.1fx", cpu / 1700.0);
+      std::printf("%-14s %-10s %10s %8.2f %13.0f %12.0f %11.2fx %8s\n", name.c_str(), path == 0 ? "host" : "autograd",
+                  steps.c_str(), std::stod(steps) / cpu, median(wall_rates[path]), cpu, cpu / autograd_cpu, vs_sb3);
     }
   }
 }
