@@ -8,6 +8,7 @@
 #include <cstring>
 
 #include "algorithms/ppo/ppo_networks.hpp"
+#include "algorithms/ppo/returns.hpp"
 #include "athletes/config/error.hpp"
 #include "athletes/environment.hpp"
 #include "athletes/physics.hpp"
@@ -110,6 +111,20 @@ PpoNetworks::PpoNetworks(const PPO::Config& c, const EnvironmentSpec& s, c10::De
   action_dim = discrete ? s.action_space.n : s.action_space.flat_size();
   actor = make_mlp(obs_dim, c.actor_hidden, action_dim, c.actor_activation);
   critic = make_mlp(obs_dim + (c.critic_uses_previous_action ? action_dim : 0), c.critic_hidden, 1, c.critic_activation);
+  if (c.orthogonal_init) {
+    torch::NoGradGuard no_grad;
+    auto initialise = [](torch::nn::Sequential& net, double output_gain) {
+      std::vector<torch::nn::Linear> layers;
+      for (auto& m : net->children())
+        if (auto linear = std::dynamic_pointer_cast<torch::nn::LinearImpl>(m)) layers.emplace_back(linear);
+      for (std::size_t i = 0; i < layers.size(); ++i) {
+        torch::nn::init::orthogonal_(layers[i]->weight, i + 1 == layers.size() ? output_gain : std::sqrt(2.0));
+        layers[i]->bias.zero_();
+      }
+    };
+    initialise(actor, 0.01);
+    initialise(critic, 1.0);
+  }
   actor->to(device);
   critic->to(device);
   log_std = torch::full({action_dim}, c.initial_log_std, torch::TensorOptions().device(device)).requires_grad_(!discrete);
@@ -482,28 +497,23 @@ void PPO::compute_targets() {
   const float* last = last_t.data_ptr<float>();
   // Values on the raw return scale: the critic predicts standardised returns.
   auto raw = [&](float v) { return static_cast<double>(v) * sigma + mu; };
-  std::vector<double> returns(static_cast<std::size_t>(T * B));
-  for (std::int64_t e = 0; e < B; ++e) {
-    double next_return = raw(last[e]), next_value = raw(last[e]), gae = 0;
-    for (std::int64_t t = T - 1; t >= 0; --t) {
-      const std::int64_t i = t * B + e;
-      const bool ended = term[i] || trunc[i];
-      const double bootstrap = raw(boot[i]);
-      // The value of the next state: 0 after termination, the bootstrap after truncation.
-      const double v_next = term[i] ? 0.0 : trunc[i] ? bootstrap : next_value;
-      double r;
-      if (config_.returns == ReturnEstimator::monte_carlo) {
-        r = rew[i] + gamma * ((ended ? 0.0 : next_return) + (trunc[i] && !term[i] ? bootstrap : 0.0));
-      } else {
-        const double v_t = raw(val[i]);
-        gae = rew[i] + gamma * v_next - v_t + gamma * lambda * (ended ? 0.0 : 1.0) * gae;
-        r = gae + v_t;
-      }
-      returns[static_cast<std::size_t>(i)] = r;
-      next_return = r;
-      next_value = raw(val[i]);
-    }
+  std::vector<double> raw_values(static_cast<std::size_t>(T * B)), raw_boot(raw_values.size()), raw_last(static_cast<std::size_t>(B));
+  for (std::size_t i = 0; i < raw_values.size(); ++i) {
+    raw_values[i] = raw(val[i]);
+    raw_boot[i] = raw(boot[i]);
   }
+  for (std::int64_t e = 0; e < B; ++e) raw_last[static_cast<std::size_t>(e)] = raw(last[e]);
+  RolloutRewards rollout;
+  rollout.steps = T;
+  rollout.envs = B;
+  rollout.reward = rew;
+  rollout.terminated = term;
+  rollout.truncated = trunc;
+  rollout.bootstrap = raw_boot.data();
+  rollout.last_value = raw_last.data();
+  const std::vector<double> returns = config_.returns == ReturnEstimator::monte_carlo
+                                          ? monte_carlo_returns(rollout, gamma)
+                                          : gae_returns(rollout, raw_values.data(), gamma, lambda);
   const std::size_t count = returns.size();
   double r_mean = 0;
   for (double r : returns) r_mean += r;
@@ -514,16 +524,18 @@ void PPO::compute_targets() {
     for (double r : returns) squares += (r - r_mean) * (r - r_mean);
     r_std = std::sqrt(squares / static_cast<double>(count - 1));
   }
-  const double scale = r_std + 1e-8;
+  // The critic's new scale: the batch's (Alg. 9), or (0, 1) when it regresses raw returns.
+  const double center = config_.standardize_returns ? r_mean : 0.0;
+  const double scale = config_.standardize_returns ? r_std + 1e-8 : 1.0;
   auto standardised = torch::empty({T * B}, torch::TensorOptions().dtype(at::kFloat));
   auto advantages = torch::empty({T * B}, torch::TensorOptions().dtype(at::kFloat));
   float* st = standardised.data_ptr<float>();
   float* adv = advantages.data_ptr<float>();
   for (std::size_t i = 0; i < count; ++i) {
-    st[i] = static_cast<float>((returns[i] - r_mean) / scale);
+    st[i] = static_cast<float>((returns[i] - center) / scale);
     // Alg. 9: R̃ − v_old (Monte Carlo); GAE's advantages on the same scale.
     adv[i] = config_.returns == ReturnEstimator::monte_carlo ? st[i] - val[i]
-                                                             : static_cast<float>((returns[i] - raw(val[i])) / scale);
+                                                             : static_cast<float>((returns[i] - raw_values[i]) / scale);
   }
   if (config_.normalize_advantages) {
     double a_mean = 0, a_squares = 0;
@@ -543,7 +555,7 @@ void PPO::compute_targets() {
   b.states = n.states.defined() ? rows(n.states).reshape({-1, n.states.size(2)}) : torch::Tensor();
   b.returns = standardised.to(ctx_.device);
   b.advantages = advantages.to(ctx_.device);
-  n.return_mean = r_mean;
+  n.return_mean = center;
   n.return_std = scale;
 }
 

@@ -36,6 +36,9 @@ class PPO final : public Agent {
     ReturnEstimator returns = ReturnEstimator::monte_carlo;
     config::Bounded<double, 0.0, 1.0> gae_lambda = 0.95;
     bool normalize_advantages = false;  // on top of the standardised returns
+    // Alg. 9: the critic regresses the returns standardised over each batch; false: the raw returns
+    // (Stable-Baselines3's critic), advantages on the raw scale.
+    bool standardize_returns = true;
     std::vector<std::int64_t> actor_hidden{64, 64};
     std::vector<std::int64_t> critic_hidden{64, 64};
     Activation actor_activation = Activation::tanh;
@@ -45,6 +48,10 @@ class PPO final : public Agent {
     config::Bounded<double, 0.0, 1.0> lr_critic = 1e-3;
     config::Bounded<double, 0.0, 10.0> weight_decay = 1e-2;
     double initial_log_std = 0.0;       // Gaussian policies
+    // Orthogonal initial weights (gain √2 in hidden layers, 0.01 for the policy's output, 1 for the
+    // value's) and zero biases, as Stable-Baselines3 and CleanRL start; false: torch.nn.Linear's
+    // default (Kaiming-uniform).
+    bool orthogonal_init = false;
     std::optional<std::int64_t> cosine_restart_period;  // updates per cosine cycle (warm restarts)
     config::Bounded<double, 1.0, 100.0> cosine_period_mult = 1.0;
     config::Bounded<double, 0.0, 1.0> lr_min_fraction = 0.0;

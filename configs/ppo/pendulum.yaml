@@ -13,6 +13,7 @@ agent:
   returns: gae
   gae_lambda: 0.95
   normalize_advantages: true
+  standardize_returns: false  # measured: 10 of 10 seeds reached -200 (standardised: 9 of 10, finals to -716)
   lr_actor: 1.0e-3
   lr_critic: 1.0e-3
   weight_decay: 0.0

@@ -6,7 +6,9 @@
 #include <fstream>
 #include <thread>
 
+#include "athletes/agent.hpp"
 #include "athletes/csv.hpp"
+#include "athletes/environment.hpp"
 #include "athletes/run_config.hpp"
 #include "athletes/run_directory.hpp"
 #include "athletes/tensor_map.hpp"
@@ -163,6 +165,26 @@ TEST_CASE("Proximal's num_minibatches splits any batch into that many SGD steps 
   CHECK_THAT(bad.output, Contains("batch_size or num_minibatches") && Contains("agent.updaters.0.num_minibatches") &&
                              Contains("line"));
   CHECK_FALSE(std::filesystem::exists(dir / "bad" / "metrics.csv"));
+}
+
+TEST_CASE("the critic regresses standardised returns (Alg. 9) or, if asked, raw ones", "[ppo][returns]") {
+  for (const bool standardize : {true, false}) {
+    auto run = load_run(config_path("ppo/cartpole.yaml"),
+                        {"runner.total_steps=512", "runner.eval_episodes=0", "runner.progress_bar=false",
+                         std::string("agent.standardize_returns=") + (standardize ? "true" : "false")});
+    Session session(run);
+    auto result = session.env().reset(0);
+    UpdateContext context;
+    Metrics metrics;
+    while (metrics.empty()) {
+      auto action = session.agent().step(result);
+      if (session.agent().ready()) metrics = session.agent().update(context);
+      result = session.env().step(action);
+    }
+    // The batch's standard deviation (≈ 1.1 here) against the fixed unit scale.
+    if (standardize) CHECK(metrics.at("return_scale") != Approx(1.0).margin(0.02));
+    else CHECK(metrics.at("return_scale") == 1.0);
+  }
 }
 
 TEST_CASE("a report row averages every update since the last report, and sums their times", "[ppo][runner][report]") {
