@@ -21,17 +21,21 @@ std::vector<std::int64_t> widths(std::int64_t in, const std::vector<std::int64_t
 
 const float kHalfLog2Pi = static_cast<float>(0.5 * std::log(2 * M_PI));
 
+// log Σ_j e^{x_j}, shifted by the maximum as torch's log_softmax is.
+float log_sum_exp(const float* x, std::int64_t n) {
+  const float top = *std::max_element(x, x + n);
+  float sum = 0.0f;
+  for (std::int64_t j = 0; j < n; ++j) sum += std::exp(x[j] - top);
+  return top + std::log(sum);
+}
+
 }  // namespace
 
 void log_softmax_rows(const float* logits, std::int64_t rows, std::int64_t n, float* out) {
   for (std::int64_t i = 0; i < rows; ++i) {
     const float* x = logits + i * n;
-    float* y = out + i * n;
-    const float top = *std::max_element(x, x + n);
-    float sum = 0.0f;
-    for (std::int64_t j = 0; j < n; ++j) sum += std::exp(x[j] - top);
-    const float log_sum = std::log(sum);
-    for (std::int64_t j = 0; j < n; ++j) y[j] = x[j] - top - log_sum;
+    const float normaliser = log_sum_exp(x, n);
+    for (std::int64_t j = 0; j < n; ++j) out[i * n + j] = x[j] - normaliser;
   }
 }
 
@@ -50,10 +54,7 @@ void sample_categorical(const float* logits, const float* uniform, std::int64_t 
       }
     }
     action[i] = best;
-    const float top = *std::max_element(x, x + n);
-    float sum = 0.0f;
-    for (std::int64_t j = 0; j < n; ++j) sum += std::exp(x[j] - top);
-    log_prob[i] = x[best] - top - std::log(sum);
+    log_prob[i] = x[best] - log_sum_exp(x, n);
   }
 }
 
@@ -190,32 +191,38 @@ HostNetworks::Surrogate HostNetworks::actor_gradient(const Minibatch& b, double 
         g[j] = d_log_prob * ((j == a ? 1.0f : 0.0f) - p[j]) + c_entropy * p[j] * (lp[j] + entropy) + c_kl * (p[j] - q[j]);
     }
   } else {
+    // Per dimension: σ, σ², σ_old² (log σ is shared by every row).
+    log_probs_.resize(static_cast<std::size_t>(5 * A));
+    float* sigma = log_probs_.data();
+    float* var = sigma + A;
+    float* old_var = var + A;
+    float* z = old_var + A;     // the row's (a − μ)/σ
+    float* diff = z + A;        // the row's μ_old − μ
     const float* s = log_std();
     const float* so = b.old_log_std;
+    for (std::int64_t k = 0; k < A; ++k) {
+      sigma[k] = std::exp(s[k]);
+      var[k] = std::exp(2.0f * s[k]);
+      old_var[k] = std::exp(2.0f * so[k]);
+    }
     std::fill(log_std_grad, log_std_grad + A, 0.0f);
     for (std::int64_t i = 0; i < rows; ++i) {
       float log_prob = 0.0f, entropy = 0.0f, kl = 0.0f;
       for (std::int64_t k = 0; k < A; ++k) {
-        const float sigma = std::exp(s[k]);
-        const float z = (b.continuous_actions[i * A + k] - out[i * A + k]) / sigma;
-        log_prob += -0.5f * z * z - s[k] - kHalfLog2Pi;
+        z[k] = (b.continuous_actions[i * A + k] - out[i * A + k]) / sigma[k];
+        diff[k] = b.old_policy[i * A + k] - out[i * A + k];
+        log_prob += -0.5f * z[k] * z[k] - s[k] - kHalfLog2Pi;
         entropy += 0.5f + kHalfLog2Pi + s[k];
-        const float var = std::exp(2.0f * s[k]), old_var = std::exp(2.0f * so[k]);
-        const float diff = b.old_policy[i * A + k] - out[i * A + k];
-        kl += s[k] - so[k] + (old_var + diff * diff) / (2.0f * var) - 0.5f;
+        kl += s[k] - so[k] + (old_var[k] + diff[k] * diff[k]) / (2.0f * var[k]) - 0.5f;
       }
       entropy_sum += entropy;
       kl_sum += kl;
       float d_log_prob = 0.0f;
       surrogate(i, log_prob, d_log_prob);
+      // ∂log π/∂μ = z/σ, ∂log π/∂log σ = z² − 1; ∂KL/∂μ = (μ − μ_old)/σ², ∂KL/∂log σ = 1 − (σ_old² + Δ²)/σ².
       for (std::int64_t k = 0; k < A; ++k) {
-        const float sigma = std::exp(s[k]);
-        const float z = (b.continuous_actions[i * A + k] - out[i * A + k]) / sigma;
-        const float var = std::exp(2.0f * s[k]), old_var = std::exp(2.0f * so[k]);
-        const float diff = b.old_policy[i * A + k] - out[i * A + k];
-        // ∂log π/∂μ = z/σ, ∂log π/∂log σ = z² − 1; ∂KL/∂μ = (μ − μ_old)/σ², ∂KL/∂log σ = 1 − (σ_old² + Δ²)/σ².
-        delta_[i * A + k] = d_log_prob * z / sigma + c_kl * (-diff) / var;
-        log_std_grad[k] += d_log_prob * (z * z - 1.0f) + c_kl * (1.0f - (old_var + diff * diff) / var);
+        delta_[i * A + k] = d_log_prob * z[k] / sigma[k] - c_kl * diff[k] / var[k];
+        log_std_grad[k] += d_log_prob * (z[k] * z[k] - 1.0f) + c_kl * (1.0f - (old_var[k] + diff[k] * diff[k]) / var[k]);
       }
     }
     // ∂H/∂log σ_k = 1 on every row.

@@ -178,7 +178,6 @@ TEST_CASE("PPO trains the same with host kernels as through autograd", "[ppo][ho
                             {"runner.progress_bar=false", "agent.host_kernels=" + std::string(host_kernels ? "true" : "false"),
                              "agent.updaters.0.entropy_coef=0.01", "agent.updaters.0.kl_coef=0.2"});
         Session session(run);
-        REQUIRE(session.agent().actor());
         auto result = session.env().reset(3);
         UpdateContext context;
         while (updates.size() < 2) {

@@ -60,7 +60,7 @@ TEST_CASE("PPO solves CartPole with a fixed seed (CI-sized)", "[ppo][learning]")
   auto outcome = session.run(nullptr, nullptr, false);
   INFO("eval " << outcome.summary["eval_return_mean"] << " after " << outcome.summary["env_steps"] << " steps");
   CHECK(outcome.summary["eval_return_mean"] >= 475);
-  CHECK(outcome.summary["env_steps"] <= 100000);
+  CHECK(outcome.summary["env_steps"] < 100000);  // stopped by reaching 475, not by the budget
 }
 
 TEST_CASE("a train run writes config, metrics, events, checkpoints and summary", "[ppo][runner]") {

@@ -2,7 +2,6 @@
 // rollout's end, against hand-computed values and GAE's limits λ = 1 and λ = 0.
 #include <catch2/catch.hpp>
 
-#include <deque>
 #include <random>
 
 #include "algorithms/ppo/returns.hpp"
@@ -11,33 +10,32 @@ using namespace athletes;
 
 namespace {
 
+// A rollout of at most 32 rows; bool arrays, as RolloutRewards reads them.
 struct Rollout {
   std::int64_t T, B;
   std::vector<double> reward, bootstrap, last, values;
-  std::deque<bool> terminated, truncated;  // deque<bool> holds real bools (vector<bool> packs bits)
-  bool term_[64] = {}, trunc_[64] = {};
+  bool terminated[32] = {}, truncated[32] = {};
 
-  RolloutRewards view() {
+  RolloutRewards view() const {
     RolloutRewards r;
     r.steps = T;
     r.envs = B;
     r.reward = reward.data();
-    for (std::int64_t i = 0; i < T * B; ++i) {
-      term_[i] = terminated[static_cast<std::size_t>(i)];
-      trunc_[i] = truncated[static_cast<std::size_t>(i)];
-    }
-    r.terminated = term_;
-    r.truncated = trunc_;
+    r.terminated = terminated;
+    r.truncated = truncated;
     r.bootstrap = bootstrap.data();
     r.last_value = last.data();
     return r;
   }
 };
 
-Rollout one_env(std::vector<bool> term, std::vector<bool> trunc) {
-  Rollout r{4, 1, {1, 1, 1, 1}, {7, 8, 9, 11}, {10}, {0.5, 1.5, 2.5, 3.5}, {}, {}};
-  r.terminated.assign(term.begin(), term.end());
-  r.truncated.assign(trunc.begin(), trunc.end());
+// One environment, four steps of reward 1; bootstraps 7, 8, 9, 11; v(o_T) = 10.
+Rollout one_env(std::vector<int> term, std::vector<int> trunc) {
+  Rollout r{4, 1, {1, 1, 1, 1}, {7, 8, 9, 11}, {10}, {0.5, 1.5, 2.5, 3.5}};
+  for (std::size_t i = 0; i < 4; ++i) {
+    r.terminated[i] = term[i] != 0;
+    r.truncated[i] = trunc[i] != 0;
+  }
   return r;
 }
 
@@ -77,13 +75,13 @@ TEST_CASE("GAE(λ): one-step TD targets at λ = 0, the Monte-Carlo returns at λ
   std::mt19937_64 rng(4);
   std::uniform_real_distribution<double> u(-2, 2);
   for (int trial = 0; trial < 20; ++trial) {
-    Rollout r{8, 3, {}, {}, {}, {}, {}, {}};
+    Rollout r{8, 3, {}, {}, {}, {}};
     for (int i = 0; i < 24; ++i) {
       r.reward.push_back(u(rng));
       r.bootstrap.push_back(u(rng));
       r.values.push_back(u(rng));
-      r.terminated.push_back(u(rng) > 1.4);
-      r.truncated.push_back(u(rng) > 1.4);
+      r.terminated[i] = u(rng) > 1.4;
+      r.truncated[i] = u(rng) > 1.4;
     }
     r.last = {u(rng), u(rng), u(rng)};
     const auto mc = monte_carlo_returns(r.view(), 0.9);

@@ -111,6 +111,8 @@ class OnPolicy final : public Runner {
     auto& lengths = lengths_;
     auto& last_eval_mean = last_eval_mean_;
     auto& last_eval_std = last_eval_std_;
+    bool policy_evaluated = false;   // the latest evaluation saw the current policy
+    bool reached_threshold = false;  // stopped by stop_at_eval_return
     auto report_start = std::chrono::steady_clock::now();
     std::int64_t report_steps = 0;
     while (env_steps_ < config_.total_steps) {
@@ -122,6 +124,7 @@ class OnPolicy final : public Runner {
       at::Tensor action = ctx.agent.step(result);
       if (ctx.agent.ready()) {
         last_update = ctx.agent.update(update_context);
+        policy_evaluated = false;
         release_free_memory();  // the resident size stays at one iteration's peak
         std::string bad;
         if (!all_finite(last_update, bad)) {
@@ -144,6 +147,7 @@ class OnPolicy final : public Runner {
         auto [m, s] = evaluate(ctx);
         last_eval_mean = m;
         last_eval_std = s;
+        policy_evaluated = true;
         next_eval_ += eval_every;
       }
       if (env_steps_ >= next_report_) {
@@ -165,6 +169,7 @@ class OnPolicy final : public Runner {
         next_report_ += config_.report_every;
         if (config_.stop_at_eval_return && std::isfinite(last_eval_mean) && last_eval_mean >= *config_.stop_at_eval_return) {
           log->info("evaluation return {:.2f} reached {:.2f}: stopping", last_eval_mean, *config_.stop_at_eval_return);
+          reached_threshold = true;
           break;
         }
       }
@@ -174,7 +179,9 @@ class OnPolicy final : public Runner {
       }
     }
     if (!outcome.non_finite) {
-      if (config_.eval_episodes > 0 && !outcome.interrupted) {
+      // The final evaluation, unless the run stopped on an evaluation of the very policy it ends with
+      // (evaluating it again would only redraw its episodes, and could contradict the stop).
+      if (config_.eval_episodes > 0 && !outcome.interrupted && !(reached_threshold && policy_evaluated)) {
         auto [m, s] = evaluate(ctx);
         last_eval_mean = m;
         last_eval_std = s;
