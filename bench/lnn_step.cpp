@@ -58,7 +58,7 @@ int main() {
   for (const auto& s : sizes) {
     torch::nn::Module owner;
     auto gen = at::make_generator<at::CPUGeneratorImpl>(0);
-    Mlp net(owner, "L", 2 * s.N, {s.width, s.width}, 1, WorldActivation::softplus, gen);
+    Mlp net(owner, "L", 2 * s.N, {s.width, s.width}, 1, Activation::softplus, gen);
     auto x = torch::randn({s.B, 2 * s.N});
     auto target = torch::randn({s.B, s.N});
     enum class Path { directional, closed, autograd };
@@ -89,7 +89,7 @@ int main() {
   TransitionBuffer buffer;
   buffer.append(random_transitions(*env, 64, 1));
   ctx.env = std::make_shared<EnvironmentSpec>(env->spec());
-  ctx.physics = env->physics();
+  ctx.physics = physics_of(*env);
   std::printf("\nLNNc world model, Pendulum, B = 256, one SGD step of dynamics + reward + continue heads\n");
   for (const char* yaml : {"{type: LNNc, mode: full, training: {num_sgd_iters: 20}}",
                            "{type: LNNc, mode: full, architecture: mlp, training: {num_sgd_iters: 20}}"}) {

@@ -83,7 +83,7 @@ int main(int argc, char** argv) {
     ctx.logger = logger();
     auto env_spec = Spec<Environment>::from_node(config::parse_yaml("{type: " + id + ", num_envs: 32}", "<bench>"), "env");
     auto env = env_spec.build(ctx);
-    const auto physics = env->physics();
+    const auto physics = physics_of(*env);
     const Transitions train = random_transitions(*env, 625, 1);     // 20,000 transitions
     const Transitions held_out = random_transitions(*env, 125, 2);  // 4,000
     TransitionBuffer buffer;

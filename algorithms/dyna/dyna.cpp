@@ -3,12 +3,12 @@
 //
 //   D_off = {}
 //   for each iteration:
-//     D_on  = collect(agent, real_env, T steps × B envs)       (step(), driven by the runner)
+//     D_on  = collect(agent, real_env, T steps × B envs)       (the runner's rollout)
 //     D_off = trim(D_off ∪ D_on, capacity)
 //     world.update(agent, D_off)
 //     if allow_update_from_real: agent.update(world, D_on)
 //     D_im  = collect(agent, surrogate(world), num_planning_steps × planning_batch_size)
-//     agent.update(world, D_im)                                (planning)
+//     agent.update(world, D_im)                                (planning: a rollout of its own)
 //
 // Planning starts from states drawn from D_off and borrows reward, termination and time limit
 // from the real environment by default; imagined episodes also end outside the state bounds.
@@ -18,9 +18,12 @@
 
 #include "athletes/agent.hpp"
 #include "athletes/build_context.hpp"
+#include "athletes/collector.hpp"
 #include "athletes/environment.hpp"
+#include "athletes/interrupt.hpp"
 #include "athletes/physics.hpp"
 #include "athletes/registry.hpp"
+#include "athletes/rollout.hpp"
 #include "athletes/transition_buffer.hpp"
 #include "athletes/world_model.hpp"
 #include "environments/surrogate/surrogate_environment.hpp"
@@ -39,9 +42,8 @@ class Dyna final : public Agent {
   struct Config {
     Spec<WorldModel> world_model = "LNNc";
     Spec<Agent> model_free_agent = "PPO";
-    config::Bounded<std::int64_t, 1, 1000000> rollout_steps = 50;  // T: real steps per env per iteration
     bool allow_update_from_real = true;
-    config::Bounded<std::int64_t, 0, 100000000> num_planning_steps = 800;
+    config::Bounded<std::int64_t, 0, 100000000> num_planning_steps = 800;  // the planning rollout's length
     config::Bounded<std::int64_t, 1, 1000000> planning_batch_size = 32;
     config::Bounded<std::int64_t, 0, 1000000000> capacity = 50000;  // of D_off (0: unbounded); Reading: total_steps
     config::Bounded<std::int64_t, 0, 1000000> warmup_iterations = 0;  // iterations before planning starts
@@ -49,6 +51,12 @@ class Dyna final : public Agent {
     bool end_outside_bounds = true;
     std::optional<std::int64_t> planning_episode_steps;  // when the time limit is not borrowed
     PlanningGate planning_gate = PlanningGate::always;
+
+    static std::optional<std::string> retired(std::string_view key) {
+      if (key == "rollout_steps")
+        return "the real rollout's length is the runner's (runner.rollout_steps); the planning rollout's is num_planning_steps";
+      return std::nullopt;
+    }
   };
 
   Dyna(const Config& c, BuildContext& ctx) : config_(c), ctx_(ctx), buffer_(c.capacity) {
@@ -65,84 +73,34 @@ class Dyna final : public Agent {
     SurrogateEnvironment::Options o{c.borrow, c.end_outside_bounds, c.planning_episode_steps, Precision::float64, ctx.device,
                                     derive_seed(ctx.seed, "planning")};
     surrogate_ = std::make_unique<SurrogateEnvironment>(world_, planning, ctx.physics, o);
+    if (c.num_planning_steps > 0) planner_ = std::make_unique<Collector>(*surrogate_, c.num_planning_steps, ctx.device);
   }
 
-  at::Tensor step(const StepResult& result) override {
-    if (!result.state.defined()) throw std::invalid_argument("Dyna needs the generalised states of the environment it acts in");
-    if (has_pending_) record(result);
-    at::Tensor action = model_free_->step(result);
-    pending_x_ = result.state.clone();
-    pending_u_ = physical_input(spec_, action).to(at::kDouble).reshape({action.size(0), -1});
-    has_pending_ = true;
-    return action;
-  }
-
-  at::Tensor act(const at::Tensor& observation, bool deterministic) override { return model_free_->act(observation, deterministic); }
-  bool ready() const override { return steps_ >= config_.rollout_steps; }
-
-  void begin_episodes() override {
-    has_pending_ = false;
-    model_free_->begin_episodes();
-  }
-  TensorMap episode_state() const override {
-    TensorMap s;
-    for (const auto& [k, v] : model_free_->episode_state()) s["model_free_agent." + k] = v;
-    if (has_pending_) {
-      s["pending.x"] = pending_x_;
-      s["pending.u"] = pending_u_;
-    }
-    return s;
-  }
-  void restore_episode(const TensorMap& s) override {
-    TensorMap inner;
-    for (const auto& [k, v] : s)
-      if (k.rfind("model_free_agent.", 0) == 0) inner[k.substr(17)] = v;
-    model_free_->restore_episode(inner);
-    has_pending_ = s.count("pending.x") != 0;
-    if (has_pending_) {
-      pending_x_ = s.at("pending.x");
-      pending_u_ = s.at("pending.u");
-    }
-  }
-  void discard_rollout() override {
-    on_policy_.clear();
-    steps_ = 0;
-    model_free_->discard_rollout();
-  }
+  Decision act(const ActInput& input) override { return model_free_->act(input); }
+  at::Tensor act_deterministic(const at::Tensor& observation) override { return model_free_->act_deterministic(observation); }
   const Actor* actor() const override { return model_free_->actor(); }
 
-  Metrics update(UpdateContext&) override {
+  Metrics update(const Rollout& real, UpdateContext&) override {
+    if (!real.states.defined()) throw std::invalid_argument("Dyna needs the generalised states of the environment it acts in");
     using clock = std::chrono::steady_clock;
     auto seconds = [](clock::time_point since) { return std::chrono::duration<double>(clock::now() - since).count(); };
     Metrics m;
     // D_off = trim(D_off ∪ D_on, capacity)
-    if (!on_policy_.empty()) {
-      std::vector<at::Tensor> x, u, xn, r, c;
-      for (const auto& t : on_policy_) {
-        x.push_back(t.x);
-        u.push_back(t.u);
-        xn.push_back(t.x_next);
-        r.push_back(t.reward);
-        c.push_back(t.continues);
-      }
-      const Transitions fresh{at::cat(x), at::cat(u), at::cat(xn), at::cat(r), at::cat(c)};
+    if (real.size() > 0) {
+      const Transitions fresh = transitions(real);
       if (buffer_.size() > 0) model_trusted_ = measure_model(fresh, m) || config_.planning_gate == PlanningGate::always;
       buffer_.append(fresh);
-      on_policy_.clear();
     }
-    steps_ = 0;
     auto start = clock::now();
     merge_metrics(m, world_->update(buffer_, model_free_->actor()), "world_model");
     m["time.world_update"] = seconds(start);
     start = clock::now();
-    if (config_.allow_update_from_real && model_free_->ready()) {
-      UpdateContext real{world_.get(), false};
-      merge_metrics(m, model_free_->update(real), "model_free_agent");
-    } else {
-      model_free_->discard_rollout();
+    if (config_.allow_update_from_real) {
+      UpdateContext context{world_.get()};
+      merge_metrics(m, model_free_->update(real, context), "model_free_agent");
     }
     m["time.real_update"] = seconds(start);
-    if (config_.num_planning_steps > 0 && iterations_ >= config_.warmup_iterations && buffer_.size() > 0) {
+    if (planner_ && iterations_ >= config_.warmup_iterations && buffer_.size() > 0) {
       if (model_trusted_) plan(m);
       m["planning.skipped"] = model_trusted_ ? 0.0 : 1.0;
     }
@@ -156,20 +114,8 @@ class Dyna final : public Agent {
     model_free_->save(out, prefix + "model_free_agent.");
     buffer_.save(out, prefix + "buffer.");
     surrogate_->save(out, prefix + "planning_env.");
-    out[prefix + "counters"] =
-        at::tensor({steps_, iterations_, static_cast<std::int64_t>(has_pending_), static_cast<std::int64_t>(model_trusted_)}, at::kLong);
-    if (has_pending_) {
-      out[prefix + "pending.x"] = pending_x_;
-      out[prefix + "pending.u"] = pending_u_;
-    }
-    for (std::size_t i = 0; i < on_policy_.size(); ++i) {
-      const auto p = prefix + "on_policy." + std::to_string(i) + ".";
-      out[p + "x"] = on_policy_[i].x;
-      out[p + "u"] = on_policy_[i].u;
-      out[p + "x_next"] = on_policy_[i].x_next;
-      out[p + "reward"] = on_policy_[i].reward;
-      out[p + "continues"] = on_policy_[i].continues;
-    }
+    out[prefix + "iterations"] = at::scalar_tensor(iterations_, at::kLong);
+    out[prefix + "model_trusted"] = at::scalar_tensor(static_cast<std::int64_t>(model_trusted_), at::kLong);
   }
 
   void load(const TensorMap& in, const std::string& prefix) override {
@@ -177,24 +123,23 @@ class Dyna final : public Agent {
     model_free_->load(in, prefix + "model_free_agent.");
     buffer_.load(in, prefix + "buffer.");
     surrogate_->load(in, prefix + "planning_env.");
-    auto c = require(in, prefix + "counters");
-    steps_ = c[0].item<std::int64_t>();
-    iterations_ = c[1].item<std::int64_t>();
-    has_pending_ = c[2].item<std::int64_t>() != 0;
-    model_trusted_ = c.size(0) < 4 || c[3].item<std::int64_t>() != 0;
-    if (has_pending_) {
-      pending_x_ = require(in, prefix + "pending.x");
-      pending_u_ = require(in, prefix + "pending.u");
-    }
-    on_policy_.clear();
-    for (std::int64_t i = 0; in.count(prefix + "on_policy." + std::to_string(i) + ".x"); ++i) {
-      const auto p = prefix + "on_policy." + std::to_string(i) + ".";
-      on_policy_.push_back({require(in, p + "x"), require(in, p + "u"), require(in, p + "x_next"), require(in, p + "reward"),
-                            require(in, p + "continues")});
-    }
+    iterations_ = require(in, prefix + "iterations").item<std::int64_t>();
+    model_trusted_ = require(in, prefix + "model_trusted").item<std::int64_t>() != 0;
   }
 
  private:
+  // The rollout's transitions x --u--> x' (the state each step reached, before any auto-reset),
+  // time-major.
+  Transitions transitions(const Rollout& r) const {
+    const std::int64_t T = r.size(), B = r.envs();
+    auto rows = [&](const at::Tensor& x) { return x.narrow(0, 0, T).reshape({T * B, -1}).to(at::kCPU); };
+    const at::Tensor applied = r.applied_actions.narrow(0, 0, T).to(at::kCPU);
+    const at::Tensor actions = spec_.action_space.is_discrete() ? applied.reshape({T * B}) : applied.reshape({T * B, -1});
+    const at::Tensor u = physical_input(spec_, actions).to(at::kDouble).reshape({T * B, -1});
+    return {rows(r.states).clone(), u, rows(r.next_states).clone(), r.rewards.narrow(0, 0, T).reshape({T * B}).to(at::kCPU, at::kDouble).clone(),
+            (1.0 - r.terminated.narrow(0, 0, T).reshape({T * B}).to(at::kCPU, at::kDouble))};
+  }
+
   // The world model's one-step error on real data it has not been fitted to yet, beside the
   // constant-velocity predictor's (x' = (q + δt q̇, q̇)): RMS over the state, angles wrapped.
   // True when the model's is the smaller.
@@ -211,42 +156,29 @@ class Dyna final : public Agent {
     return model < baseline;  // false for a non-finite error too
   }
 
-  // The transition pending_x --pending_u--> (the state the step reached, before any auto-reset).
-  void record(const StepResult& r) {
-    const at::Tensor done = r.terminated.logical_or(r.truncated).unsqueeze(1);
-    const at::Tensor reached = at::where(done, r.final_state, r.state);
-    on_policy_.push_back({pending_x_, pending_u_, reached.clone(), r.reward.to(at::kDouble).clone(),
-                          1.0 - r.terminated.to(at::kDouble)});
-    ++steps_;
-  }
-
-  // Rollouts of the model-free agent in the world model, then its update on them. The real
-  // episode in flight is set aside and continued afterwards.
+  // A rollout of the model-free agent in the world model, from states drawn from D_off, then its
+  // update on it. The real rollout is the runner's and is not touched.
   void plan(Metrics& m) {
     using clock = std::chrono::steady_clock;
     const auto start = clock::now();
-    const TensorMap real_episode = model_free_->episode_state();
-    model_free_->begin_episodes();
     surrogate_->set_start_states(buffer_.all().x);
-    StepResult r = surrogate_->reset(derive_seed(ctx_.seed, "planning") + static_cast<std::uint64_t>(iterations_));
+    planner_->start(surrogate_->reset(derive_seed(ctx_.seed, "planning") + static_cast<std::uint64_t>(iterations_)), *model_free_);
     double imagined_return = 0;
     std::int64_t imagined_episodes = 0;
-    for (std::int64_t s = 0; s < config_.num_planning_steps; ++s) {
-      r = surrogate_->step(model_free_->step(r));
+    while (!planner_->rollout().full()) {
+      throw_if_interrupted();
+      const StepResult& r = planner_->step(*model_free_);
       const auto done = r.terminated.logical_or(r.truncated);
       imagined_episodes += done.sum().item<std::int64_t>();
       imagined_return += at::where(done, r.episode_return, at::zeros_like(r.episode_return)).sum().item<double>();
     }
-    model_free_->step(r);  // the reply to the last imagined action completes the rollout
     m["time.planning_rollout"] = std::chrono::duration<double>(clock::now() - start).count();
     const auto update_start = clock::now();
-    UpdateContext imagined{world_.get(), true};
-    merge_metrics(m, model_free_->update(imagined), "model_free_agent.planning");
+    UpdateContext imagined{world_.get()};
+    merge_metrics(m, model_free_->update(planner_->rollout(), imagined), "model_free_agent.planning");
     m["time.planning_update"] = std::chrono::duration<double>(clock::now() - update_start).count();
     m["planning.episodes"] = static_cast<double>(imagined_episodes);
     if (imagined_episodes > 0) m["planning.return_mean"] = imagined_return / static_cast<double>(imagined_episodes);
-    model_free_->begin_episodes();
-    model_free_->restore_episode(real_episode);
   }
 
   Config config_;
@@ -255,12 +187,10 @@ class Dyna final : public Agent {
   std::shared_ptr<WorldModel> world_;
   std::unique_ptr<Agent> model_free_;
   std::unique_ptr<SurrogateEnvironment> surrogate_;
+  std::unique_ptr<Collector> planner_;  // null without planning
   TransitionBuffer buffer_;
-  std::vector<Transitions> on_policy_;
-  std::int64_t steps_ = 0, iterations_ = 0;
-  bool has_pending_ = false;
+  std::int64_t iterations_ = 0;
   bool model_trusted_ = true;  // by the planning gate, after the last measurement
-  at::Tensor pending_x_, pending_u_;
 };
 
 ATHLETES_REGISTER(Agent, Dyna, "Dyna");

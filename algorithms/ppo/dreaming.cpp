@@ -14,16 +14,17 @@
 #include <ATen/CPUGeneratorImpl.h>
 #include <torch/torch.h>
 
-#include "algorithms/ppo/ppo_networks.hpp"
-#include "athletes/agent.hpp"
+#include "algorithms/ppo/actor_critic.hpp"
+#include "algorithms/ppo/actor_critic_updater.hpp"
 #include "athletes/build_context.hpp"
+#include "athletes/interrupt.hpp"
 #include "athletes/physics.hpp"
 #include "athletes/registry.hpp"
 #include "athletes/world_model.hpp"
 
 namespace athletes {
 
-class Dreaming final : public Updater {
+class Dreaming final : public ActorCriticUpdater {
  public:
   struct Config {
     config::Bounded<std::int64_t, 1, 1000> horizon = 5;
@@ -34,6 +35,7 @@ class Dreaming final : public Updater {
     config::Bounded<double, 0.0, 1000.0> max_grad_norm = 0.5;
     bool model_termination = false;  // true: the world model's continue head; false: the real rule
     Spec<WorldModel> world_model;    // used when the update context carries none
+    std::string metrics_prefix = "Dreaming";  // its metrics as Dreaming.loss, ...
   };
 
   Dreaming(const Config& c, BuildContext& ctx)
@@ -44,11 +46,11 @@ class Dreaming final : public Updater {
     }
   }
 
-  Metrics update(UpdateTarget& target, UpdateContext& context) override {
-    auto& n = dynamic_cast<PpoNetworks&>(target);
+  const std::string& metrics_prefix() const override { return config_.metrics_prefix; }
+
+  Metrics update(ActorCritic& n, const RolloutBatch& b, UpdateContext& context) override {
     WorldModel* world = context.world_model ? context.world_model : own_world_.get();
     if (!world) throw std::invalid_argument("Dreaming needs a world model: run it inside Dyna or give it `world_model:`");
-    const auto& b = n.batch;
     if (!b.states.defined()) throw std::invalid_argument("Dreaming needs the generalised states of a physical environment");
     const std::int64_t N = b.states.size(0);
     const std::int64_t M = config_.batch_size.value == 0 ? N : std::min<std::int64_t>(config_.batch_size.value, N);
@@ -56,6 +58,7 @@ class Dreaming final : public Updater {
     const Actor* actor = &view;
     double first = NAN, last = NAN, loss_sum = 0;
     for (std::int64_t it = 0; it < config_.num_sgd_iters; ++it) {
+      throw_if_interrupted();
       const at::Tensor rows = M == N ? at::Tensor() : at::randperm(N, generator_, at::kLong).narrow(0, 0, M);
       n.actor_optimizer->zero_grad();
       double value_sum = 0;
@@ -90,12 +93,12 @@ class Dreaming final : public Updater {
 
  private:
   // Σ_h alive_h · v(o_h, a_h) / H for imagined rollouts from x.
-  at::Tensor imagine(const PpoNetworks& n, WorldModel& world, const Actor* actor, at::Tensor x) {
+  at::Tensor imagine(const ActorCritic& n, WorldModel& world, const Actor* actor, at::Tensor x) {
     const std::int64_t H = config_.horizon;
     at::Tensor total = torch::zeros({x.size(0)}, torch::TensorOptions().dtype(at::kFloat).device(x.device()));
     at::Tensor alive = torch::ones_like(total);
     for (std::int64_t h = 0; h < H; ++h) {
-      const ActionDistribution dist = n.policy(observe_states(n, x));
+      const ActionDistribution dist = n.policy(n.observe_states(x));
       at::Tensor action, u;
       if (n.discrete) {
         action = dist.rsample_straight_through(generator_);  // one-hot forward, relaxed gradient
@@ -103,10 +106,10 @@ class Dreaming final : public Updater {
       } else {
         auto noise = torch::randn(dist.mean.sizes(), generator_, torch::TensorOptions().dtype(at::kFloat)).to(dist.mean.device());
         action = dist.mean + config_.action_noise.value * noise;
-        u = clip_to_box(n, action);
+        u = n.clip_to_box(action);
       }
       const at::Tensor x_next = world.dynamics(x, u.to(x.scalar_type()), actor).to(x.scalar_type());
-      const at::Tensor v = n.value(observe_states(n, x_next), n.encode_action(action));
+      const at::Tensor v = n.value(n.observe_states(x_next), n.encode_action(action));
       total = total + alive * v;
       {
         torch::NoGradGuard no_grad;
@@ -128,6 +131,6 @@ class Dreaming final : public Updater {
   at::Generator generator_;
 };
 
-ATHLETES_REGISTER(Updater, Dreaming, "Dreaming");
+ATHLETES_REGISTER(ActorCriticUpdater, Dreaming, "Dreaming");
 
 }  // namespace athletes

@@ -7,7 +7,7 @@
 #include <cstring>
 #include <stdexcept>
 
-#include "algorithms/ppo/ppo_networks.hpp"
+#include "algorithms/ppo/actor_critic.hpp"
 
 namespace athletes {
 namespace {
@@ -73,11 +73,11 @@ void sample_gaussian(const float* mean, const float* log_std, const float* norma
   }
 }
 
-bool HostNetworks::supported(const PpoNetworks& n) {
+bool HostNetworks::supported(const ActorCritic& n) {
   return n.device.is_cpu() && n.actor_optimizer->on_host() && n.critic_optimizer->on_host();
 }
 
-HostNetworks::HostNetworks(PpoNetworks& n)
+HostNetworks::HostNetworks(ActorCritic& n)
     : n_(n),
       actor_(widths(n.spec.observation_space.flat_size(), n.config.actor_hidden, n.action_dim), n.config.actor_activation),
       critic_(widths(n.spec.observation_space.flat_size() + (n.config.critic_uses_previous_action ? n.action_dim : 0),

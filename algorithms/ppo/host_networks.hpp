@@ -12,13 +12,13 @@
 
 namespace athletes {
 
-struct PpoNetworks;
+struct ActorCritic;
 
 class HostNetworks {
  public:
-  explicit HostNetworks(PpoNetworks& n);
+  explicit HostNetworks(ActorCritic& n);
   /// Whether n's parameters are float32 host memory.
-  static bool supported(const PpoNetworks& n);
+  static bool supported(const ActorCritic& n);
 
   /// Logits (Categorical) or means (Gaussian), [rows, A]; valid until the next policy() call.
   const float* policy(const float* observation, std::int64_t rows);
@@ -58,7 +58,7 @@ class HostNetworks {
  private:
   const float* critic_input(const float* observation, const float* previous_action, std::int64_t rows);
 
-  PpoNetworks& n_;
+  ActorCritic& n_;
   HostMlp actor_, critic_;
   std::int64_t observation_width_, action_width_;
   std::vector<float> critic_in_, actor_grad_, critic_grad_, delta_, log_probs_;

@@ -3,11 +3,15 @@
 // critic's scale, returns standardised over the batch, a critic that regresses them and sees the
 // previous action (Eq. 3.3), advantages R̃ − v_old; GAE(λ) as an option. The update is a list of
 // Updater components (Proximal by default; Dreaming is added by config).
+#include <ATen/core/Generator.h>
+
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "algorithms/ppo/actor_critic_updater.hpp"
 #include "athletes/agent.hpp"
 #include "athletes/build_context.hpp"
 #include "athletes/config/types.hpp"
@@ -26,12 +30,11 @@ struct BatchSize {
   static std::string type_description() { return "`all` or a positive integer"; }
 };
 
-struct PpoNetworks;
+struct ActorCritic;
 
 class PPO final : public Agent {
  public:
   struct Config {
-    config::Bounded<std::int64_t, 1, 1000000> rollout_steps = 50;  // T: steps per env per update
     config::Bounded<double, 0.0, 1.0> gamma = 0.99;
     ReturnEstimator returns = ReturnEstimator::monte_carlo;
     config::Bounded<double, 0.0, 1.0> gae_lambda = 0.95;
@@ -59,41 +62,46 @@ class PPO final : public Agent {
     // faster at these sizes; false: through libtorch's autograd, the reference (other devices always).
     bool host_kernels = true;
     // (Not a braced list: GCC 12 crashes counting the fields of an aggregate with one here.)
-    std::vector<Spec<Updater>> updaters = std::vector<Spec<Updater>>(1, Spec<Updater>("Proximal"));
+    std::vector<Spec<ActorCriticUpdater>> updaters =
+        std::vector<Spec<ActorCriticUpdater>>(1, Spec<ActorCriticUpdater>("Proximal"));
+
+    // The rollout length belongs to whoever collects (runner.rollout_steps; Dyna's planning:
+    // num_planning_steps), so it cannot disagree with the agent's.
+    static std::optional<std::string> retired(std::string_view key) {
+      if (key == "rollout_steps") return "the rollout length is the collector's: set runner.rollout_steps (for Dyna's planning rollouts, num_planning_steps)";
+      return std::nullopt;
+    }
   };
 
   PPO(const Config& config, BuildContext& ctx);
   ~PPO() override;
 
-  at::Tensor step(const StepResult& result) override;
-  at::Tensor act(const at::Tensor& observation, bool deterministic) override;
-  void begin_episodes() override;
-  TensorMap episode_state() const override;
-  void restore_episode(const TensorMap& state) override;
-  void discard_rollout() override;
+  Decision act(const ActInput& input) override;
+  at::Tensor act_deterministic(const at::Tensor& observation) override;
   const Actor* actor() const override;
-  bool ready() const override;
-  Metrics update(UpdateContext& context) override;
+  Metrics update(const Rollout& rollout, UpdateContext& context) override;
   void save(TensorMap& out, const std::string& prefix) const override;
   void load(const TensorMap& in, const std::string& prefix) override;
 
   const Config& config() const { return config_; }
 
  private:
-  void compute_targets();
-  // step() and act() through HostNetworks (CPU, float32 observations).
-  bool can_use_host(const StepResult& result) const;
-  at::Tensor step_on_host(const StepResult& result);
-  at::Tensor act_on_host(const at::Tensor& observation, bool deterministic);
+  // act() through HostNetworks (CPU, float32 observations): the same draws as the autograd path.
+  bool on_host(const at::Tensor& observation) const;
+  Decision act_on_host(const ActInput& input);
+  at::Tensor act_deterministic_on_host(const at::Tensor& observation);
   void apply_learning_rate_schedule();
 
   Config config_;
   BuildContext ctx_;
-  void ensure_rows(std::int64_t rows, std::int64_t envs);
-
-  std::unique_ptr<PpoNetworks> nets_;
+  std::unique_ptr<ActorCritic> nets_;
   std::unique_ptr<Actor> actor_;
-  std::vector<std::unique_ptr<Updater>> updaters_;
+  std::vector<std::unique_ptr<ActorCriticUpdater>> updaters_;
+  at::Generator generator_;  // action sampling
+  // The critic's scale (μ, σ of the returns it was last fitted to), for bootstrapping.
+  double return_mean_ = 0, return_std_ = 1;
+  std::int64_t updates_ = 0;
+  RolloutBatch batch_;
 };
 
 }  // namespace athletes

@@ -5,14 +5,15 @@
 
 #include <optional>
 
-#include "algorithms/ppo/ppo_networks.hpp"
-#include "athletes/agent.hpp"
+#include "algorithms/ppo/actor_critic.hpp"
+#include "algorithms/ppo/actor_critic_updater.hpp"
 #include "athletes/build_context.hpp"
+#include "athletes/interrupt.hpp"
 #include "athletes/registry.hpp"
 
 namespace athletes {
 
-class Proximal final : public Updater {
+class Proximal final : public ActorCriticUpdater {
  public:
   struct Config {
     config::Bounded<std::int64_t, 1, 100000> num_sgd_iters = 30;
@@ -26,6 +27,7 @@ class Proximal final : public Updater {
     std::optional<double> target_kl;  // stop the iterations once the KL exceeds it
     config::Bounded<double, 0.0, 1000.0> max_grad_norm = 0.5;  // 0: no clipping
     bool update_critic = true;
+    std::string metrics_prefix = "";  // its metrics unprefixed: actor_loss, critic_loss, ...
 
     std::optional<config::Invalid> invalid() const {
       if (num_minibatches && batch_size.value != 0) return config::Invalid{"num_minibatches", "give batch_size or num_minibatches, not both"};
@@ -35,15 +37,15 @@ class Proximal final : public Updater {
 
   Proximal(const Config& config, BuildContext& ctx) : config_(config), generator_(at::make_generator<at::CPUGeneratorImpl>(ctx.seed)) {}
 
-  Metrics update(UpdateTarget& target, UpdateContext&) override {
-    auto& n = dynamic_cast<PpoNetworks&>(target);
+  Metrics update(ActorCritic& n, const RolloutBatch& batch, UpdateContext&) override {
     if (n.host) {
-      HostSteps steps(n, host_buffers_);
-      return iterate(n, steps);
+      HostSteps steps(n, batch, host_buffers_);
+      return iterate(batch, steps);
     }
-    AutogradSteps steps(n);
-    return iterate(n, steps);
+    AutogradSteps steps(n, batch);
+    return iterate(batch, steps);
   }
+  const std::string& metrics_prefix() const override { return config_.metrics_prefix; }
 
   void save(TensorMap& out, const std::string& prefix) const override { out[prefix + "generator"] = generator_.get_state(); }
   void load(const TensorMap& in, const std::string& prefix) override { generator_.set_state(require(in, prefix + "generator")); }
@@ -55,8 +57,8 @@ class Proximal final : public Updater {
   // batch in shuffled minibatches, the critic's step then the actor's, stopping early once the
   // KL exceeds target_kl.
   template <class Steps>
-  Metrics iterate(PpoNetworks& n, Steps& steps) {
-    const std::int64_t N = n.batch.observations.size(0);
+  Metrics iterate(const RolloutBatch& batch, Steps& steps) {
+    const std::int64_t N = batch.observations.size(0);
     const std::int64_t M = config_.num_minibatches ? std::max<std::int64_t>(N / config_.num_minibatches->value, 1)
                            : config_.batch_size.value == 0 ? N
                                                            : std::min<std::int64_t>(config_.batch_size.value, N);
@@ -64,6 +66,7 @@ class Proximal final : public Updater {
     std::int64_t count = 0, iterations = 0;
     bool stop = false;
     for (std::int64_t it = 0; it < config_.num_sgd_iters && !stop; ++it) {
+      throw_if_interrupted();
       ++iterations;
       const bool whole_batch = M == N;  // then nothing is shuffled or gathered
       at::Tensor order;
@@ -91,26 +94,21 @@ class Proximal final : public Updater {
 
   // A step through libtorch's autograd: any device, the reference for HostSteps.
   struct AutogradSteps {
-    PpoNetworks& n;
+    ActorCritic& n;
+    const RolloutBatch& b;
     ActionDistribution old;  // π_old on the whole batch
     at::Tensor rows;         // the minibatch's rows (undefined: all)
 
-    explicit AutogradSteps(PpoNetworks& networks) : n(networks) {
+    AutogradSteps(ActorCritic& networks, const RolloutBatch& batch) : n(networks), b(batch) {
       torch::NoGradGuard no_grad;
-      old = n.policy(n.batch.observations);
-      // Own copies: views of log_std would see the optimizer's in-place steps.
-      if (old.discrete) old.logits = old.logits.clone();
-      else {
-        old.mean = old.mean.clone();
-        old.log_std = old.log_std.clone();
-      }
+      old = n.policy(b.observations).detached_copy();
     }
-    void select(const at::Tensor& picked) { rows = picked.defined() ? picked.to(n.batch.observations.device()) : picked; }
+    void select(const at::Tensor& picked) { rows = picked.defined() ? picked.to(b.observations.device()) : picked; }
     at::Tensor pick(const at::Tensor& x) const { return rows.defined() ? x.index_select(0, rows) : x; }
 
     double critic(double max_grad_norm) {
-      auto v = n.value(pick(n.batch.observations), pick(n.batch.previous_actions));
-      auto loss = torch::mse_loss(v, pick(n.batch.returns));
+      auto v = n.value(pick(b.observations), pick(b.previous_actions));
+      auto loss = torch::mse_loss(v, pick(b.returns));
       n.critic_optimizer->zero_grad();
       loss.backward();
       n.critic_optimizer->step(max_grad_norm);
@@ -118,20 +116,12 @@ class Proximal final : public Updater {
     }
 
     Surrogate actor(double clip_eps, double entropy_coef, double kl_coef, double max_grad_norm) {
-      const auto& b = n.batch;
       auto dist = n.policy(pick(b.observations));
       auto logp = dist.log_prob(pick(b.actions));
       auto adv = pick(b.advantages);
       auto ratio = (logp - pick(b.log_probs)).exp();
       auto surrogate = torch::min(ratio * adv, ratio.clamp(1 - clip_eps, 1 + clip_eps) * adv);
-      ActionDistribution old_part = old;
-      if (rows.defined()) {
-        if (old.discrete) old_part.logits = pick(old.logits);
-        else {
-          old_part.mean = pick(old.mean);
-          old_part.log_std = pick(old.log_std);
-        }
-      }
+      const ActionDistribution old_part = rows.defined() ? old.rows(rows) : old;
       auto kl_terms = old_part.kl(dist);
       auto ent = dist.entropy().mean();
       auto loss = -surrogate.mean() - entropy_coef * ent + kl_coef * kl_terms.mean();
@@ -156,7 +146,7 @@ class Proximal final : public Updater {
 
   // A step through HostNetworks' hand-written kernels (CPU).
   struct HostSteps {
-    PpoNetworks& n;
+    ActorCritic& n;
     HostBuffers& buf;
     std::int64_t N, O, A, P;  // rows, observation width, action width, critic's action width
     const float *obs, *prev, *returns, *continuous, *logp, *adv;
@@ -165,8 +155,7 @@ class Proximal final : public Updater {
     const float* mb_prev = nullptr;
     const float* mb_returns = nullptr;
 
-    HostSteps(PpoNetworks& networks, HostBuffers& buffers) : n(networks), buf(buffers) {
-      const auto& b = n.batch;
+    HostSteps(ActorCritic& networks, const RolloutBatch& b, HostBuffers& buffers) : n(networks), buf(buffers) {
       N = b.observations.size(0);
       O = b.observations.size(1);
       A = n.action_dim;
@@ -235,6 +224,6 @@ class Proximal final : public Updater {
   HostBuffers host_buffers_;
 };
 
-ATHLETES_REGISTER(Updater, Proximal, "Proximal");
+ATHLETES_REGISTER(ActorCriticUpdater, Proximal, "Proximal");
 
 }  // namespace athletes

@@ -190,7 +190,7 @@ CheckReport check_environment(const std::string& env_name, const std::filesystem
         env->reset(static_cast<std::uint64_t>(number(row[seed_col], "seed")));
       }
       // The state before the step: checks the reset distribution and the continuity of the trajectory.
-      at::Tensor before = env->state();
+      at::Tensor before = physical(*env).state();
       for (std::int64_t k = 0; k < N; ++k)
         checker.compare("s_" + spec.state_names[k], false, before[0][k].item<double>(),
                         number(row[s_cols[k]], "state"), where);
@@ -199,13 +199,13 @@ CheckReport check_environment(const std::string& env_name, const std::filesystem
       at::Tensor s = state_of(row, s_cols, where);
       if (already_col >= 0 && row[already_col] == "1") {
         // Reach "already terminated" the way Gymnasium did: step once, then set the state again.
-        env->set_state(s);
+        physical(*env).set_state(s);
         env->step(action);
       }
-      env->set_state(s);
+      physical(*env).set_state(s);
     }
     StepResult res = env->step(action);
-    at::Tensor after = env->state();
+    at::Tensor after = physical(*env).state();
     for (std::int64_t k = 0; k < N; ++k)
       checker.compare("ns_" + spec.state_names[k], false, after[0][k].item<double>(), number(row[ns_cols[k]], "state"), where);
     const float* obs = res.observation.data_ptr<float>();

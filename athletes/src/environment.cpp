@@ -7,6 +7,20 @@
 
 namespace athletes {
 
+PhysicalEnvironment* as_physical(Environment& env) { return dynamic_cast<PhysicalEnvironment*>(&env); }
+const PhysicalEnvironment* as_physical(const Environment& env) { return dynamic_cast<const PhysicalEnvironment*>(&env); }
+
+PhysicalEnvironment& physical(Environment& env) {
+  if (auto* p = as_physical(env)) return *p;
+  throw std::invalid_argument(env.spec().id + " is not a physical environment (it has no generalised state)");
+}
+const PhysicalEnvironment& physical(const Environment& env) { return physical(const_cast<Environment&>(env)); }
+
+std::shared_ptr<const Physics> physics_of(const Environment& env) {
+  const auto* p = as_physical(env);
+  return p ? p->physics() : nullptr;
+}
+
 at::Tensor physical_input(const EnvironmentSpec& spec, const at::Tensor& action) {
   if (!spec.action_space.is_discrete()) {
     at::Tensor a = at::isFloatingType(action.scalar_type()) ? action : action.to(at::kDouble);

@@ -7,20 +7,10 @@
 #include "athletes/registry.hpp"
 
 namespace athletes {
-namespace {
-template <class Kind>
-void add_names(std::vector<std::string>& out) {
-  for (const auto& n : registry<Kind>().names()) out.push_back(std::string(KindName<Kind>::value) + "/" + n);
-}
-}  // namespace
-
 std::vector<std::string> all_component_names() {
   std::vector<std::string> out;
-  add_names<Agent>(out);
-  add_names<Environment>(out);
-  add_names<WorldModel>(out);
-  add_names<Updater>(out);
-  add_names<Runner>(out);
+  for (const auto& [kind, listing] : kind_catalog())
+    for (const auto& n : listing.names()) out.push_back(kind + "/" + n);
   return out;
 }
 

@@ -2,17 +2,15 @@
 
 namespace athletes {
 
-template <class Kind>
-Registry<Kind>& registry() {
-  static auto* instance = new Registry<Kind>();  // never freed: components may register from plugins
-  return *instance;
-}
+ATHLETES_DEFINE_KIND(Agent);
+ATHLETES_DEFINE_KIND(Environment);
+ATHLETES_DEFINE_KIND(WorldModel);
+ATHLETES_DEFINE_KIND(Runner);
 
-template Registry<Agent>& registry<Agent>();
-template Registry<Environment>& registry<Environment>();
-template Registry<WorldModel>& registry<WorldModel>();
-template Registry<Updater>& registry<Updater>();
-template Registry<Runner>& registry<Runner>();
+std::map<std::string, KindListing>& kind_catalog() {
+  static auto* catalog = new std::map<std::string, KindListing>();
+  return *catalog;
+}
 
 std::vector<std::string>& registration_errors() {
   static auto* errors = new std::vector<std::string>();

@@ -23,7 +23,7 @@ Session::Session(const LoadedRun& run) : run_(run) {
   BuildContext env_ctx = context_.child("env");
   env_ = run.config.env.build(env_ctx);
   context_.env = std::make_shared<EnvironmentSpec>(env_->spec());
-  context_.physics = env_->physics();
+  context_.physics = physics_of(*env_);
   BuildContext agent_ctx = context_.child("agent");
   agent_ = run.config.agent.build(agent_ctx);
   BuildContext runner_ctx = context_.child("runner");

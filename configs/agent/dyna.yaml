@@ -1,7 +1,6 @@
 # Dyna (thesis Alg. 3, 6, 7) with Table C.1's planning defaults; the world model and the
 # model-free agent come from the groups agent/world_model and agent/model_free_agent.
 type: Dyna
-rollout_steps: 50
 allow_update_from_real: true
 num_planning_steps: 800
 planning_batch_size: 32

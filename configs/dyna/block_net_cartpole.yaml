@@ -9,12 +9,10 @@ defaults:
   - _self_
 seed: 0
 agent:
-  rollout_steps: 32
   num_planning_steps: 256
   planning_batch_size: 32
   capacity: 100000
   model_free_agent:
-    rollout_steps: 32
     gamma: 0.98
     returns: gae
     gae_lambda: 0.8
@@ -28,6 +26,7 @@ agent:
         num_minibatches: 1    # the 256 real rows whole; an imagined batch gets as many SGD steps
         clip_eps: 0.2
 runner:
+  rollout_steps: 32
   total_steps: 100000
   report_every: 4096
   eval_episodes: 10

@@ -11,12 +11,10 @@ seed: 0
 env:
   num_envs: 8   # as configs/lbpo/pendulum.yaml
 agent:
-  rollout_steps: 128
   num_planning_steps: 800
   planning_batch_size: 32
   capacity: 50000
   model_free_agent:
-    rollout_steps: 128
     gamma: 0.9
     returns: gae
     gae_lambda: 0.95
@@ -31,6 +29,7 @@ agent:
         num_minibatches: 8    # minibatches of 128 real rows; an imagined batch gets as many SGD steps
         clip_eps: 0.2
 runner:
+  rollout_steps: 128
   total_steps: 50000
   report_every: 2048
   eval_episodes: 10

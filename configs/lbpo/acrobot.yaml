@@ -10,14 +10,12 @@ defaults:
   - _self_
 seed: 0
 agent:
-  rollout_steps: 50
   num_planning_steps: 400
   planning_batch_size: 32
   capacity: 200000
   world_model:
     hidden: [256, 256]
   model_free_agent:
-    rollout_steps: 50
     gamma: 0.99
     returns: gae
     gae_lambda: 0.95
@@ -36,6 +34,7 @@ agent:
         batch_size: 1024
         action_noise: 0.1
 runner:
+  rollout_steps: 50
   total_steps: 200000
   report_every: 8000
   eval_episodes: 10

@@ -2,8 +2,8 @@
 #   Dyna(world_model: LNNc full, model_free_agent: PPO(updaters: [Proximal, Dreaming])).
 # Table C.1's structure; the PPO settings are configs/ppo/pendulum.yaml's (Table C.1's
 # lr_actor 5e-5 with 30 full-batch iterations reached only -348 after 500k steps in a PyTorch
-# reference), except for 8 environments instead of 16 (twice the updates per real step), and
-# Dyna's real rollout length T equals PPO's.
+# reference), except for 8 environments instead of 16 (twice the updates per real step).
+# (The rollout length T is the runner's: one setting for Dyna and PPO.)
 defaults:
   - env: pendulum
   - agent: dyna
@@ -15,12 +15,10 @@ seed: 0
 env:
   num_envs: 8   # measured (LBPO, 3 seeds): -200 reached at 16k real steps with 8 envs (1024 per iteration), 20-27k with 16
 agent:
-  rollout_steps: 128
   num_planning_steps: 800
   planning_batch_size: 32
   capacity: 50000
   model_free_agent:
-    rollout_steps: 128
     gamma: 0.9
     returns: gae
     gae_lambda: 0.95
@@ -40,6 +38,7 @@ agent:
         batch_size: 1024
         action_noise: 0.1
 runner:
+  rollout_steps: 128
   total_steps: 50000
   report_every: 2048
   eval_episodes: 10

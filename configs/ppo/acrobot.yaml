@@ -6,7 +6,6 @@ defaults:
   - _self_
 seed: 0
 agent:
-  rollout_steps: 64
   gamma: 0.99
   returns: gae
   gae_lambda: 0.94
@@ -21,6 +20,7 @@ agent:
       clip_eps: 0.2
       entropy_coef: 0.0
 runner:
+  rollout_steps: 64
   total_steps: 200000
   report_every: 8192
   eval_episodes: 10

@@ -6,7 +6,6 @@ defaults:
   - _self_
 seed: 0
 agent:
-  rollout_steps: 32
   gamma: 0.98
   returns: gae
   gae_lambda: 0.8
@@ -24,6 +23,7 @@ agent:
       batch_size: 256
       clip_eps: 0.2
 runner:
+  rollout_steps: 32
   total_steps: 100000
   report_every: 4096
   eval_episodes: 10

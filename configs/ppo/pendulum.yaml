@@ -8,7 +8,6 @@ seed: 0
 env:
   num_envs: 16
 agent:
-  rollout_steps: 128
   gamma: 0.9          # measured: 0.95 left evaluations between -230 and -400 at 150k steps
   returns: gae
   gae_lambda: 0.95
@@ -24,6 +23,7 @@ agent:
       batch_size: 128
       clip_eps: 0.2
 runner:
+  rollout_steps: 128
   total_steps: 150000
   report_every: 8192
   eval_episodes: 10

@@ -7,7 +7,6 @@ defaults:
   - _self_
 seed: 0
 agent:
-  rollout_steps: 32
   gamma: 0.98
   returns: gae
   gae_lambda: 0.8
@@ -27,6 +26,7 @@ agent:
       batch_size: 1024
       action_noise: 0.1
 runner:
+  rollout_steps: 32
   total_steps: 100000
   report_every: 4096
   eval_episodes: 10

@@ -9,7 +9,6 @@ seed: 0
 env:
   num_envs: 16
 agent:
-  rollout_steps: 128
   gamma: 0.9          # measured: 0.95 left evaluations between -230 and -400 at 150k steps
   returns: gae
   gae_lambda: 0.95
@@ -30,6 +29,7 @@ agent:
       batch_size: 1024
       action_noise: 0.1
 runner:
+  rollout_steps: 128
   total_steps: 150000
   report_every: 8192
   eval_episodes: 10

@@ -30,8 +30,7 @@ class CartPolePhysics final : public Physics {
     return at::ones({x.size(0)}, x.options());
   }
   at::Tensor terminated(const at::Tensor& x) const override {
-    auto p = column(x, 0), th = column(x, 1);
-    return (p < -kXThreshold).logical_or(p > kXThreshold).logical_or(th < -kThetaThreshold).logical_or(th > kThetaThreshold);
+    return out_of_bounds(column(x, 0), column(x, 1));
   }
   at::Tensor observe(const at::Tensor& x) const override {
     return stack_columns({column(x, 0), column(x, 2), column(x, 1), column(x, 3)});

@@ -38,6 +38,12 @@ void step(T& x, T& x_dot, T& theta, T& theta_dot, const T& force) {
   theta_dot = theta_dot + kTau * thetaacc;
 }
 
+/// The termination rule: the cart beyond ±2.4 or the pole beyond ±12°.
+template <class T>
+auto out_of_bounds(const T& x, const T& theta) {
+  return either(either(x < -kXThreshold, x > kXThreshold), either(theta < -kThetaThreshold, theta > kThetaThreshold));
+}
+
 struct Model {
   static constexpr int kStateSize = 4;
   static constexpr int kQ = 2;
@@ -62,8 +68,7 @@ struct Model {
   static Outcome step(State& st, std::int64_t action) {
     double force = action == 1 ? kForceMag : -kForceMag;
     cartpole::step(st.s[0], st.s[1], st.s[2], st.s[3], force);
-    const double x = st.s[0], theta = st.s[2];
-    const bool terminated = x < -kXThreshold || x > kXThreshold || theta < -kThetaThreshold || theta > kThetaThreshold;
+    const bool terminated = out_of_bounds(st.s[0], st.s[2]);
     double reward = 1.0;
     if (terminated) {
       if (st.terminated_before) reward = 0.0;  // stepping on after termination pays nothing

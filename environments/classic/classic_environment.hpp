@@ -39,7 +39,7 @@ struct ClassicConfig {
 };
 
 /// The non-template part: output tensors, action conversion, RNGs and counters.
-class ClassicEnvironmentBase : public Environment {
+class ClassicEnvironmentBase : public Environment, public PhysicalEnvironment {
  public:
   const EnvironmentSpec& spec() const override { return spec_; }
   EpisodeProgress progress() const override;

@@ -7,9 +7,10 @@
 #include "environments/classic/tensor_columns.hpp"
 
 namespace athletes::classic::pendulum {
-namespace {
 
 at::Tensor angle_normalize(const at::Tensor& x) { return at::remainder(x + M_PI, 2 * M_PI) - M_PI; }
+
+namespace {
 
 // x = (θ, θ̇), u = torque [B, 1] (clipped to ±2 inside, as the environment does).
 class PendulumPhysics final : public Physics {
@@ -27,10 +28,7 @@ class PendulumPhysics final : public Physics {
     return pendulum::acceleration(column(x, 0), clip(u.select(1, 0), -kMaxTorque, kMaxTorque)).unsqueeze(1);
   }
   at::Tensor reward(const at::Tensor& x, const at::Tensor& u, const at::Tensor&) const override {
-    auto an = angle_normalize(column(x, 0));
-    auto thdot = column(x, 1);
-    auto uc = clip(u.select(1, 0), -kMaxTorque, kMaxTorque);
-    return -(an * an + 0.1 * (thdot * thdot) + 0.001 * (uc * uc));
+    return -cost(column(x, 0), column(x, 1), clip(u.select(1, 0), -kMaxTorque, kMaxTorque));
   }
   at::Tensor terminated(const at::Tensor& x) const override {
     return at::zeros({x.size(0)}, x.options().dtype(at::kBool));

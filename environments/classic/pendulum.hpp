@@ -12,8 +12,11 @@ inline constexpr double kG = 10.0;
 inline constexpr double kM = 1.0;
 inline constexpr double kL = 1.0;
 
+at::Tensor angle_normalize(const at::Tensor& x);
+
 /// ((x + π) mod 2π) − π with the floored modulo of Python/NumPy.
 inline double angle_normalize(double x) {
+  // (The tensor overload, at::remainder, is pendulum.cpp's.)
   const double two_pi = 2 * M_PI;
   double m = std::fmod(x + M_PI, two_pi);
   if (m != 0 && m < 0) m += two_pi;
@@ -24,6 +27,12 @@ inline double angle_normalize(double x) {
 template <class T>
 T acceleration(const T& th, const T& u) {
   return 3 * kG / (2 * kL) * sin(th) + 3.0 / (kM * kL * kL) * u;
+}
+
+/// Gymnasium's cost of a step from (θ, θ̇) with the clipped torque u (the reward is its negative).
+template <class T>
+T cost(const T& th, const T& thdot, const T& u) {
+  return py_square(angle_normalize(th)) + 0.1 * py_square(thdot) + 0.001 * py_square(u);
 }
 
 /// One step with the clipped torque u: velocity first (clipped), then position with it.
@@ -61,11 +70,9 @@ struct Model : GeneralizedStateLayout<State, 2> {
     // np.clip keeps float32; NumPy 1.x then computes in float64.
     const float u32 = std::min(std::max(action, static_cast<float>(-kMaxTorque)), static_cast<float>(kMaxTorque));
     const double u = u32;
-    const double th = st.s[0], thdot = st.s[1];
-    const double an = angle_normalize(th);
-    const double cost = py_square(an) + 0.1 * py_square(thdot) + 0.001 * py_square(u);
+    const double c = cost(st.s[0], st.s[1], u);
     pendulum::step(st.s[0], st.s[1], u);
-    return {-cost, false};
+    return {-c, false};
   }
 
   static void observe(const State& st, float* obs) {

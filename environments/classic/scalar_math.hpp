@@ -21,6 +21,10 @@ at::Tensor clip(const at::Tensor& x, double lo, double hi);
 // correctly rounded (pow(1.416289207033237, 2) is one ulp off x*x) and Python's `x**2` calls it.
 extern "C" double athletes_libm_pow(double, double) __asm__("pow");
 
+/// a || b, elementwise for tensors (Gymnasium's termination rules, written once).
+inline bool either(bool a, bool b) { return a || b; }
+at::Tensor either(const at::Tensor& a, const at::Tensor& b);
+
 /// Python's / NumPy's `x**2`: libm pow for doubles, a product for tensors.
 inline double py_square(double x) { return athletes_libm_pow(x, 2.0); }
 at::Tensor py_square(const at::Tensor& x);

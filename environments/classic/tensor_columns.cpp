@@ -9,6 +9,7 @@ namespace athletes::classic {
 at::Tensor clip(const at::Tensor& x, double lo, double hi) { return at::clamp(at::clamp_min(x, lo), c10::nullopt, hi); }
 
 at::Tensor py_square(const at::Tensor& x) { return x * x; }
+at::Tensor either(const at::Tensor& a, const at::Tensor& b) { return a.logical_or(b); }
 
 at::Tensor column(const at::Tensor& x, int64_t i) { return x.select(1, i); }
 

@@ -14,7 +14,7 @@ namespace {
 
 std::shared_ptr<WorldModel> build_model(const Spec<WorldModel>& spec, BuildContext ctx, const Environment& real) {
   ctx.env = std::make_shared<EnvironmentSpec>(real.spec());
-  ctx.physics = real.physics();
+  ctx.physics = physics_of(real);
   return spec.build(ctx);
 }
 
@@ -42,7 +42,7 @@ SurrogateEnvironment::SurrogateEnvironment(std::shared_ptr<WorldModel> model, st
       options_(options),
       generator_(at::make_generator<at::CPUGeneratorImpl>(options.seed)) {
   if (!real_) throw std::invalid_argument("a surrogate environment needs the real environment it imitates");
-  physics_ = real_->physics();
+  physics_ = physics_of(*real_);
   spec_ = real_->spec();
   initialise();
 }
@@ -92,7 +92,7 @@ void SurrogateEnvironment::start_episodes(const at::Tensor& mask) {
   at::Tensor fresh;
   if (options_.borrow.reset) {
     real_->reset_where(m);
-    fresh = real_->state().to(x_.options());
+    fresh = physical(*real_).state().to(x_.options());
   } else {
     if (!start_states_.defined() || start_states_.size(0) == 0)
       throw std::logic_error(spec_.id + ": no start states (call set_start_states, or borrow the reset)");
@@ -126,7 +126,7 @@ StepResult SurrogateEnvironment::reset(std::optional<std::uint64_t> seed) {
   at::Tensor all = at::ones({B}, at::kBool);
   if (options_.borrow.reset) {
     real_->reset(seed);
-    x_ = real_->state().to(x_.options());
+    x_ = physical(*real_).state().to(x_.options());
     elapsed_.zero_();
     returns_.zero_();
   } else {

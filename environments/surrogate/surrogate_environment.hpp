@@ -29,7 +29,7 @@ struct Borrowing {
 class WorldModel;
 class Physics;
 
-class SurrogateEnvironment final : public Environment {
+class SurrogateEnvironment final : public Environment, public PhysicalEnvironment {
  public:
   struct Config {
     Spec<Environment> real;  // the environment imitated: its spaces, and what is borrowed

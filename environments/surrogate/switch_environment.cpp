@@ -18,7 +18,7 @@ std::shared_ptr<SurrogateEnvironment> build_surrogate(const SwitchEnvironment::C
                                                       const std::shared_ptr<Environment>& real) {
   BuildContext mc = ctx.child("world_model");
   mc.env = std::make_shared<EnvironmentSpec>(real->spec());
-  mc.physics = real->physics();
+  mc.physics = physics_of(*real);
   std::shared_ptr<WorldModel> model = c.world_model.build(mc);
   SurrogateEnvironment::Options o;
   o.borrow = c.borrow;
@@ -45,10 +45,10 @@ StepResult SwitchEnvironment::reset(std::optional<std::uint64_t> seed) {
 
 StepResult SwitchEnvironment::switch_environment() {
   Environment* next = in_surrogate() ? real_.get() : static_cast<Environment*>(surrogate_.get());
-  const at::Tensor x = active_->state();
-  const EpisodeProgress p = active_->progress();
-  StepResult r = next->set_state(x);
-  next->set_progress(p);
+  const at::Tensor x = physical(*active_).state();
+  const EpisodeProgress p = physical(*active_).progress();
+  StepResult r = physical(*next).set_state(x);
+  physical(*next).set_progress(p);
   active_ = next;
   return r;
 }

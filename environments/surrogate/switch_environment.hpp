@@ -10,7 +10,7 @@
 
 namespace athletes {
 
-class SwitchEnvironment final : public Environment {
+class SwitchEnvironment final : public Environment, public PhysicalEnvironment {
  public:
   struct Config {
     Spec<Environment> real;
@@ -33,11 +33,11 @@ class SwitchEnvironment final : public Environment {
   StepResult reset(std::optional<std::uint64_t> seed) override;
   StepResult reset_where(const at::Tensor& mask) override { return active_->reset_where(mask); }
   StepResult step(const at::Tensor& action) override { return active_->step(action); }
-  at::Tensor state() const override { return active_->state(); }
-  StepResult set_state(const at::Tensor& state) override { return active_->set_state(state); }
-  EpisodeProgress progress() const override { return active_->progress(); }
-  void set_progress(const EpisodeProgress& p) override { active_->set_progress(p); }
-  std::shared_ptr<const Physics> physics() const override { return real_->physics(); }
+  at::Tensor state() const override { return physical(*active_).state(); }
+  StepResult set_state(const at::Tensor& state) override { return physical(*active_).set_state(state); }
+  EpisodeProgress progress() const override { return physical(*active_).progress(); }
+  void set_progress(const EpisodeProgress& p) override { physical(*active_).set_progress(p); }
+  std::shared_ptr<const Physics> physics() const override { return physics_of(*real_); }
   void save(TensorMap& out, const std::string& prefix) const override;
   void load(const TensorMap& in, const std::string& prefix) override;
 

@@ -2,5 +2,5 @@
 plugins: [build/libsimple_ppo.so]   # relative to this file (or give an absolute path)
 seed: 0
 env: {type: CartPole-v1, num_envs: 8}
-agent: {type: SimplePPO, lr: 0.01, rollout_steps: 32, num_iters: 20}
-runner: {type: OnPolicy, total_steps: 20000, report_every: 2048, eval_episodes: 5}
+agent: {type: SimplePPO, lr: 0.01, num_iters: 20}
+runner: {type: OnPolicy, rollout_steps: 32, total_steps: 20000, report_every: 2048, eval_episodes: 5}

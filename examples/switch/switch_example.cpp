@@ -43,7 +43,7 @@ int main(int argc, char** argv) {
   data.append(random_transitions(*data_env, quick ? 400 : 1250, 1));
   BuildContext mctx = ctx.child("world_model");
   mctx.env = std::make_shared<EnvironmentSpec>(data_env->spec());
-  mctx.physics = data_env->physics();
+  mctx.physics = physics_of(*data_env);
   const std::string model_yaml = std::string("{type: LNNc, architecture: mlp, training: {num_sgd_iters: ") +
                                  (quick ? "1000" : "3000") + ", lr: 1.0e-3, weight_decay: 0.0}}";
   std::shared_ptr<WorldModel> model = Spec<WorldModel>::from_node(config::parse_yaml(model_yaml, "<example>"), "world_model").build(mctx);
@@ -60,7 +60,7 @@ int main(int argc, char** argv) {
   actx.env = mctx.env;
   actx.physics = mctx.physics;
   auto agent = Spec<Agent>::from_node(config::parse_yaml("{type: PPO, initial_log_std: 0.5}", "<example>"), "agent").build(actx);
-  const auto physics = real->physics();
+  const auto physics = physics_of(*real);
   const auto& coords = real->spec().coordinates;
   const std::int64_t N = static_cast<std::int64_t>(coords.size());
   const double dt = real->spec().dt;
@@ -73,7 +73,7 @@ int main(int argc, char** argv) {
     at::Tensor truth = start.clone(), constant = start.clone();
     bool episode_ended = false;
     for (int t = 0; t < segment; ++t) {
-      const at::Tensor action = agent->act(r.observation, false);
+      const at::Tensor action = agent->act({r.observation}).action;
       const at::Tensor u = physical_input(real->spec(), action).to(at::kDouble);
       r = env.step(action);
       episode_ended = episode_ended || r.truncated.any().item<bool>() || r.terminated.any().item<bool>();

@@ -4,7 +4,7 @@
 #include <ATen/CPUGeneratorImpl.h>
 #include <torch/torch.h>
 
-#include "algorithms/ppo/ppo_networks.hpp"
+#include "algorithms/ppo/action_distribution.hpp"
 
 using namespace athletes;
 

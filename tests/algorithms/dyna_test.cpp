@@ -7,6 +7,7 @@
 #include "athletes/run_config.hpp"
 #include "athletes/training.hpp"
 #include "support/helpers.hpp"
+#include "support/training.hpp"
 
 using namespace athletes;
 using namespace athletes::testing;
@@ -14,20 +15,6 @@ using namespace athletes::testing;
 namespace {
 
 std::string config_path(const std::string& name) { return std::string(ATHLETES_SOURCE_DIR) + "/configs/" + name; }
-
-// Steps the session's agent in its environment until it has updated `updates` times; returns
-// the metrics of every update.
-std::vector<Metrics> train_updates(Session& s, int updates) {
-  std::vector<Metrics> all;
-  UpdateContext ctx;
-  StepResult r = s.env().reset(0);
-  while (static_cast<int>(all.size()) < updates) {
-    at::Tensor a = s.agent().step(r);
-    if (s.agent().ready()) all.push_back(s.agent().update(ctx));
-    r = s.env().step(a);
-  }
-  return all;
-}
 
 void check_finite(const Metrics& m) {
   for (const auto& [k, v] : m) {
@@ -43,7 +30,7 @@ TEST_CASE("LBPO on Pendulum: a short run completes with finite metrics and no no
                       {"seed=3", "agent.num_planning_steps=64", "agent.world_model.training.num_sgd_iters=50",
                        "runner.total_steps=4096", "runner.report_every=2048", "runner.eval_episodes=2"});
   Session session(run);
-  auto metrics = train_updates(session, 2);
+  auto metrics = train_updates(session, run, 2);
   for (const auto& m : metrics) {
     check_finite(m);
     CHECK(m.at("world_model.non_finite_rows") == 0);
@@ -57,7 +44,7 @@ TEST_CASE("a Dyna run's world model beats constant velocity on fresh real transi
                       {"seed=1", "agent.num_planning_steps=0", "agent.world_model.training.num_sgd_iters=400",
                        "agent.model_free_agent.updaters=[Proximal]"});
   Session session(run);
-  auto metrics = train_updates(session, 3);
+  auto metrics = train_updates(session, run, 3);
   const auto& last = metrics.back();
   INFO("model " << last.at("world_model.fresh_rmse") << " constant velocity " << last.at("world_model.fresh_rmse_constant_velocity"));
   CHECK(last.at("world_model.fresh_rmse") < 0.5 * last.at("world_model.fresh_rmse_constant_velocity"));
@@ -70,22 +57,20 @@ seed: 0
 env: {type: Pendulum-v1, num_envs: 4}
 agent:
   type: Dyna
-  rollout_steps: 16
   num_planning_steps: 16
   planning_batch_size: 4
   world_model: {type: MLP, training: {num_sgd_iters: 5}}
   model_free_agent:
     type: Dyna
-    rollout_steps: 16
     num_planning_steps: 8
     planning_batch_size: 4
     world_model: {type: GroundTruth}
-    model_free_agent: {type: PPO, rollout_steps: 16}
-runner: {type: OnPolicy, total_steps: 256, report_every: 64, eval_episodes: 1}
+    model_free_agent: {type: PPO}
+runner: {type: OnPolicy, rollout_steps: 16, total_steps: 256, report_every: 64, eval_episodes: 1}
 )");
   auto run = load_run((dir / "nested.yaml").string(), {});
   Session session(run);
-  auto metrics = train_updates(session, 2);
+  auto metrics = train_updates(session, run, 2);
   for (const auto& m : metrics) check_finite(m);
   CHECK(metrics.back().count("model_free_agent.model_free_agent.actor_loss"));
   CHECK(metrics.back().count("model_free_agent.buffer_size"));
@@ -103,16 +88,15 @@ seed: 0
 env: {type: Pendulum-v1, num_envs: 16}
 agent:
   type: PPO
-  rollout_steps: 32
   lr_actor: 1.0e-3
   updaters:
     - {type: Proximal, num_sgd_iters: 5}
     - {type: Dreaming, world_model: GroundTruth, horizon: 5, num_sgd_iters: 40}
-runner: {type: OnPolicy, total_steps: 1024, report_every: 512}
+runner: {type: OnPolicy, rollout_steps: 32, total_steps: 1024, report_every: 512}
 )");
   auto run = load_run((dir / "dream.yaml").string(), {});
   Session session(run);
-  auto metrics = train_updates(session, 2);
+  auto metrics = train_updates(session, run, 2);
   for (const auto& m : metrics) {
     check_finite(m);
     INFO("first " << m.at("Dreaming.value_first") << " last " << m.at("Dreaming.value_last"));
@@ -126,10 +110,10 @@ TEST_CASE("Dyna's planning gate skips planning while the model is worse than con
   for (const char* gate : {"model_beats_constant_velocity", "always"}) {
     auto run = load_run(config_path("dyna/mlp_pendulum.yaml"),
                         {"agent.world_model.training.num_sgd_iters=1", "agent.world_model.training.lr=1.0e-9",
-                         "agent.rollout_steps=16", "agent.model_free_agent.rollout_steps=16", "agent.num_planning_steps=8",
+                         "runner.rollout_steps=16", "agent.num_planning_steps=8",
                          std::string("agent.planning_gate=") + gate});
     Session session(run);
-    const auto updates = train_updates(session, 3);
+    const auto updates = train_updates(session, run, 3);
     const bool gated = std::string(gate) != "always";
     for (std::size_t i = 1; i < updates.size(); ++i) {
       INFO(gate << ", update " << i);

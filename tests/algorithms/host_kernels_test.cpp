@@ -7,10 +7,11 @@
 #include <torch/torch.h>
 
 #include "algorithms/ppo/host_networks.hpp"
-#include "algorithms/ppo/ppo_networks.hpp"
+#include "algorithms/ppo/actor_critic.hpp"
 #include "athletes/run_config.hpp"
 #include "athletes/training.hpp"
 #include "support/environments.hpp"
+#include "support/training.hpp"
 
 using namespace athletes;
 using namespace athletes::testing;
@@ -56,7 +57,7 @@ TEST_CASE("HostNetworks' policy, values and loss gradients match autograd's", "[
         config.critic_activation = c.critic;
         config.critic_uses_previous_action = c.previous_action;
         config.initial_log_std = -0.3;
-        PpoNetworks n(config, env->spec(), torch::kCPU, 11, nullptr);
+        ActorCritic n(config, env->spec(), torch::kCPU, nullptr);
         REQUIRE(n.host);
         HostNetworks& host = *n.host;
         torch::manual_seed(5);
@@ -178,14 +179,7 @@ TEST_CASE("PPO trains the same with host kernels as through autograd", "[ppo][ho
                             {"runner.progress_bar=false", "agent.host_kernels=" + std::string(host_kernels ? "true" : "false"),
                              "agent.updaters.0.entropy_coef=0.01", "agent.updaters.0.kl_coef=0.2"});
         Session session(run);
-        auto result = session.env().reset(3);
-        UpdateContext context;
-        while (updates.size() < 2) {
-          auto action = session.agent().step(result);
-          actions.push_back(action.clone());
-          if (session.agent().ready()) updates.push_back(session.agent().update(context));
-          result = session.env().step(action);
-        }
+        updates = train_updates(session, run, 2, 3, &actions);
         session.agent().save(state, "");
       };
       std::vector<at::Tensor> host_actions, reference_actions;
@@ -209,7 +203,7 @@ TEST_CASE("PPO trains the same with host kernels as through autograd", "[ppo][ho
           const double tolerance = u == 0 ? 1e-3 : 0.1;
           CHECK(host_updates[u].at(key) == Approx(reference_updates[u].at(key)).epsilon(tolerance).margin(tolerance / 10));
         }
-      for (const auto& key : {"actor.0.weight", "actor.2.weight", "critic.0.weight", "critic.4.bias"}) {
+      for (const auto& key : {"actor.net.0.weight", "actor.net.2.weight", "critic.net.0.weight", "critic.net.4.bias"}) {
         INFO(key);
         REQUIRE(host_state.count(key));
         CHECK(relative_error(host_state.at(key), reference_state.at(key)) < 2e-2);

@@ -14,6 +14,8 @@
 #include "athletes/tensor_map.hpp"
 #include "athletes/training.hpp"
 #include "support/helpers.hpp"
+#include "support/run_files.hpp"
+#include "support/training.hpp"
 
 using namespace athletes;
 using namespace athletes::testing;
@@ -23,34 +25,6 @@ namespace {
 
 std::string config_path(const std::string& name) { return std::string(ATHLETES_SOURCE_DIR) + "/configs/" + name; }
 
-std::string read(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// metrics.csv without the timing columns (sps, time.*), for exact comparison.
-std::vector<std::string> metrics_without_timing(const std::filesystem::path& dir) {
-  std::ifstream in(dir / "metrics.csv");
-  std::string line;
-  std::vector<std::string> rows;
-  std::getline(in, line);
-  std::vector<std::string> cols;
-  {
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) cols.push_back(c);
-  }
-  while (std::getline(in, line)) {
-    std::stringstream ss(line);
-    std::string c, kept;
-    for (std::size_t i = 0; std::getline(ss, c, ','); ++i)
-      if (i < cols.size() && cols[i] != "sps" && cols[i].find("time.") == std::string::npos) kept += c + ",";
-    rows.push_back(kept);
-  }
-  return rows;
-}
 
 }  // namespace
 
@@ -173,14 +147,7 @@ TEST_CASE("the critic regresses standardised returns (Alg. 9) or, if asked, raw 
                         {"runner.total_steps=512", "runner.eval_episodes=0", "runner.progress_bar=false",
                          std::string("agent.standardize_returns=") + (standardize ? "true" : "false")});
     Session session(run);
-    auto result = session.env().reset(0);
-    UpdateContext context;
-    Metrics metrics;
-    while (metrics.empty()) {
-      auto action = session.agent().step(result);
-      if (session.agent().ready()) metrics = session.agent().update(context);
-      result = session.env().step(action);
-    }
+    const Metrics metrics = train_updates(session, run, 1).front();
     // The batch's standard deviation (≈ 1.1 here) against the fixed unit scale.
     if (standardize) CHECK(metrics.at("return_scale") != Approx(1.0).margin(0.02));
     else CHECK(metrics.at("return_scale") == 1.0);

@@ -178,7 +178,12 @@ TEST_CASE("a missing required key fails", "[config][errors]") {
 
 TEST_CASE("describe lists fields with types and defaults", "[config]") {
   auto fields = describe<Sample>();
-  REQUIRE(fields.size() == 13);
+  // A nested struct's fields are listed under dotted names, not as one opaque mapping.
+  REQUIRE(fields.size() == 14);
+  CHECK(fields[11].name == "inner.width");
+  CHECK(fields[11].default_value == "64");
+  CHECK(fields[12].name == "inner.hidden");
+  CHECK(fields[12].type == "list of int32");
   CHECK(fields[3].name == "rate");
   CHECK(fields[3].type == "float64");
   CHECK(fields[3].default_value == "0.25");

@@ -34,8 +34,8 @@ TEST_CASE("an out-of-tree plugin builds with find_package(Athletes), loads and t
 
   // `plugins:` in a config, relative to the config file.
   write_text(dir / "run.yaml", "plugins: [build/libsimple_ppo.so]\nseed: 1\nenv: {type: CartPole-v1, num_envs: 4}\n"
-                               "agent: {type: SimplePPO, rollout_steps: 16}\n"
-                               "runner: {type: OnPolicy, total_steps: 2048, report_every: 512, eval_episodes: 2}\n");
+                               "agent: {type: SimplePPO}\n"
+                               "runner: {type: OnPolicy, rollout_steps: 16, total_steps: 2048, report_every: 512, eval_episodes: 2}\n");
   auto train = run_command(cli() + " train " + (dir / "run.yaml").string() + " --run-dir " + (dir / "run").string());
   INFO(train.output);
   CHECK(train.exit_code == 0);

@@ -77,7 +77,7 @@ TEST_CASE("time limits truncate, finished sub-environments auto-reset in the sam
     CHECK(r.episode_return[0].item<double>() == Approx(total).epsilon(1e-12));
     // The final observation is the last one of the old episode; the observation is a new start.
     CHECK_FALSE(at::equal(r.final_observation, r.observation));
-    CHECK(env->progress().elapsed_steps.sum().item<std::int64_t>() == 0);
+    CHECK(physical(*env).progress().elapsed_steps.sum().item<std::int64_t>() == 0);
   }
 }
 
@@ -103,11 +103,11 @@ TEST_CASE("the generalized layout returns (q, q̇) as the simulator keeps them",
   auto env = make_env("{type: CartPole-v1, num_envs: 2, observation: generalized}");
   auto r = env->reset(1);
   CHECK(env->spec().observation_names == std::vector<std::string>{"x", "theta", "x_dot", "theta_dot"});
-  CHECK(at::equal(r.observation, env->state().to(at::kFloat)));
+  CHECK(at::equal(r.observation, physical(*env).state().to(at::kFloat)));
   auto pend = make_env("{type: Pendulum-v1, num_envs: 1, observation: generalized}");
   pend->reset(0);
   // Spin the pendulum: θ is never wrapped.
-  pend->set_state(matrix({{3.0, 8.0}}));
+  physical(*pend).set_state(matrix({{3.0, 8.0}}));
   StepResult s;
   for (int t = 0; t < 40; ++t) s = pend->step(at::full({1, 1}, 2.0f));
   CHECK(s.observation[0][0].item<float>() > 6.3f);

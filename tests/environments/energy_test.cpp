@@ -52,7 +52,7 @@ TEST_CASE("energy drift net of actuator work vanishes as the time step shrinks",
                              {"Acrobot-v1", matrix({{0.5, -0.8, 1.0, 2.0}}), 1.0}};
   for (const auto& c : cases) {
     CAPTURE(c.id);
-    auto p = make_env(c.id)->physics();
+    auto p = physics_of(*make_env(c.id));
     REQUIRE(p->has_energy());
     std::vector<double> u = inputs;
     for (auto& v : u) v *= c.scale;
@@ -67,7 +67,7 @@ TEST_CASE("energy drift net of actuator work vanishes as the time step shrinks",
 }
 
 TEST_CASE("without input the true pendulum conserves energy", "[env][energy]") {
-  auto p = make_env("Pendulum-v1")->physics();
+  auto p = physics_of(*make_env("Pendulum-v1"));
   auto x = matrix({{2.5, 0.0}});
   const double e0 = (p->kinetic_energy(x) + p->potential_energy(x)).item<double>();
   auto u = at::zeros({1, 1}, at::kDouble);

@@ -46,7 +46,7 @@ TEST_CASE("reset(seed) reproduces NumPy's PCG64 initial states bit for bit", "[e
       while (std::getline(ss, c, ',')) cells.push_back(c);
       const auto seed = std::stoull(cells[1]);
       StepResult r = env->reset(seed);
-      at::Tensor x = env->state();
+      at::Tensor x = physical(*env).state();
       const auto& names = env->spec().state_names;
       // Columns: episode, seed, dtype, s0_<gymnasium state order>, obs0_<observation>.
       const std::size_t n = names.size();

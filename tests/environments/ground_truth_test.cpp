@@ -16,7 +16,7 @@ TEST_CASE("GroundTruth reproduces every golden one-step case", "[env][ground_tru
   for (const auto& e : classic_envs()) {
     CAPTURE(e.id);
     auto env = make_env(e.id);
-    auto physics = env->physics();
+    auto physics = physics_of(*env);
     REQUIRE(physics);
     GroundTruth model(physics);
     const auto csv = read_csv(golden("setstate_" + e.tag + ".csv"));
@@ -54,7 +54,7 @@ TEST_CASE("GroundTruth reproduces every golden one-step case", "[env][ground_tru
 }
 
 TEST_CASE("GroundTruth is differentiable in state and input", "[env][ground_truth]") {
-  auto physics = make_env("CartPole-v1")->physics();
+  auto physics = physics_of(*make_env("CartPole-v1"));
   GroundTruth model(physics);
   auto x = matrix({{0.3, 0.7, -0.4, 1.3}}).requires_grad_(true);
   auto u = matrix({{3.0}}).requires_grad_(true);

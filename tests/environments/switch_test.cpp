@@ -38,7 +38,7 @@ TEST_CASE("a run that switches real <-> GroundTruth surrogate matches the real r
       auto a = actions(real->spec(), g);
       auto rr = real->step(a);
       auto rs = switched->step(a);
-      const auto xr = real->state(), xs = switched->state();
+      const auto xr = physical(*real).state(), xs = physical(*switched).state();
       worst = std::max(worst, ((xr - xs).abs() / xr.abs().clamp_min(1.0)).max().item<double>());
       worst_reward = std::max(worst_reward, (rr.reward - rs.reward).abs().max().item<double>());
       REQUIRE(at::equal(rr.terminated, rs.terminated));
@@ -61,7 +61,7 @@ TEST_CASE("a surrogate can start from recorded states and keep its own time limi
   REQUIRE(s);
   s->set_start_states(matrix({{0.5, 0.0}, {-0.5, 0.1}}));
   env->reset(1);
-  auto x0 = env->state();
+  auto x0 = physical(*env).state();
   for (int r = 0; r < 3; ++r) CHECK(std::abs(x0[r][0].item<double>()) == Approx(0.5));
   StepResult res;
   for (int t = 0; t < 7; ++t) res = env->step(at::zeros({3, 1}, at::kFloat));

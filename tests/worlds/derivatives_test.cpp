@@ -25,7 +25,7 @@ struct Nets {
   Mlp mlp;
   BlockStack blocks;
   Nets() {
-    mlp = Mlp(owner, "mlp", 5, {16, 12}, 1, WorldActivation::tanh, gen);
+    mlp = Mlp(owner, "mlp", 5, {16, 12}, 1, Activation::tanh, gen);
     blocks = BlockStack(owner, "blocks", 5, {8, 8}, 1, 2, 0.0, gen);
     owner.to(at::kDouble);
     torch::NoGradGuard no_grad;

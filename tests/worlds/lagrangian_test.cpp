@@ -80,7 +80,7 @@ TEST_CASE("q̈ of the analytic Lagrangians matches the equations of motion", "[l
   for (const auto& c : cases()) {
     SECTION(c.env) {
       auto env = make_env("{type: " + c.env + ", num_envs: 1}");
-      auto physics = env->physics();
+      auto physics = physics_of(*env);
       const std::int64_t N = static_cast<std::int64_t>(physics->coordinates().size());
       auto x = at::randn({32, 2 * N}, at::kDouble);
       auto u = at::rand({32, 1}, at::kDouble) * 2 - 1;  // inside every input bound (Pendulum clips at ±2)
@@ -137,7 +137,7 @@ TEST_CASE("full mode: q̈ of L(q, q̇, π(q, q̇)) by jets through the actor equ
 
 TEST_CASE("integrators on the true pendulum: energy drift explicit Euler >> semi-implicit >> RK4", "[lagrangian][integrator]") {
   auto env = make_env("{type: Pendulum-v1, num_envs: 1}");
-  auto physics = env->physics();
+  auto physics = physics_of(*env);
   auto x0 = at::tensor({2.0, 0.0}, at::kDouble).reshape({1, 2});
   auto u = at::zeros({1, 1}, at::kDouble);
   auto energy = [&](const at::Tensor& x) { return (physics->kinetic_energy(x) + physics->potential_energy(x)).item<double>(); };

@@ -24,7 +24,7 @@ std::unique_ptr<WorldModel> make_model(const std::string& yaml, const Environmen
   ctx.logger = logger();
   ctx.seed = seed;
   ctx.env = std::make_shared<EnvironmentSpec>(env.spec());
-  ctx.physics = env.physics();
+  ctx.physics = physics_of(env);
   return Spec<WorldModel>::from_node(config::parse_yaml(yaml, "<test>"), "world_model").build(ctx);
 }
 

@@ -1,5 +1,7 @@
 #include "worlds/common/learned_world.hpp"
 
+#include "athletes/interrupt.hpp"
+
 #include <ATen/CPUGeneratorImpl.h>
 #include <torch/torch.h>
 
@@ -46,8 +48,8 @@ LearnedWorld::LearnedWorld(const WorldTraining& training, BuildContext& ctx, boo
   net_ = std::make_shared<torch::nn::Module>("dynamics");
   heads_ = std::make_shared<torch::nn::Module>("heads");
   const std::int64_t F = encoding_.size();
-  reward_head_ = Mlp(*heads_, "reward", 2 * F + u_dim_, training.reward_hidden, 1, WorldActivation::relu, generator_);
-  continue_head_ = Mlp(*heads_, "continue", F, training.reward_hidden, 1, WorldActivation::relu, generator_);
+  reward_head_ = Mlp(*heads_, "reward", 2 * F + u_dim_, training.reward_hidden, 1, Activation::relu, generator_);
+  continue_head_ = Mlp(*heads_, "continue", F, training.reward_hidden, 1, Activation::relu, generator_);
   u_scale_ = at::ones({u_dim_}, options_);
   delta_scale_ = at::ones({2 * n_}, options_);
 }
@@ -104,10 +106,13 @@ Metrics LearnedWorld::update(const TransitionBuffer& data, const Actor* actor) {
   double dynamics_loss = 0, reward_loss = 0, continue_loss = 0, grad_norm = 0;
   std::int64_t non_finite_rows = 0, skipped = 0, steps = 0;
   Metrics extra_sum;
+  // Kept across a skipped step: what its forward passes reported joins the next step's.
+  TrainingDiagnostics diagnostics;
   for (std::int64_t it = 0; it < training_.num_sgd_iters; ++it) {
+    throw_if_interrupted();
     Transitions batch = data.sample(training_.batch_size, generator_).to(options_);
     batch.u = batch.u.reshape({batch.size(), u_dim_});
-    const ForwardMode mode{true, &generator_};
+    const ForwardMode mode{true, &generator_, &diagnostics};
     at::Tensor pred = predict(batch.x, batch.u, actor, mode);
     at::Tensor error = state_difference(pred, batch.x_next) / delta_scale_;
     // Non-finite predictions (a singular mass matrix, an overflow) are counted and left out: the
@@ -127,7 +132,8 @@ Metrics LearnedWorld::update(const TransitionBuffer& data, const Actor* actor) {
     at::Tensor loss = training_.huber_delta ? at::huber_loss(error, at::zeros_like(error), at::Reduction::Mean, *training_.huber_delta)
                                             : error.pow(2).mean();
     Metrics extra;
-    at::Tensor more = extra_loss(batch, extra);
+    at::Tensor more = extra_loss(batch, diagnostics, extra);
+    diagnostics = {};
     if (more.defined()) loss = loss + more;
     for (const auto& [k, v] : extra) extra_sum[k] += v;
     optimizer_->zero_grad();

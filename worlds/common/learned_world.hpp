@@ -74,8 +74,11 @@ class LearnedWorld : public WorldModel {
 
   /// x' from x [B, 2N] and u [B, U] in the model's dtype (angles unwrapped).
   virtual at::Tensor predict(const at::Tensor& x, const at::Tensor& u, const Actor* actor, const ForwardMode& mode) const = 0;
-  /// Extra terms of the loss (e.g. regularisers) and their metrics; called once per SGD step.
-  virtual at::Tensor extra_loss(const Transitions& batch, Metrics& metrics) const { return {}; }
+  /// Extra terms of the loss (e.g. regularisers) from what the step's forward passes reported,
+  /// and their metrics; called once per SGD step, which then clears `diagnostics`.
+  virtual at::Tensor extra_loss(const Transitions& batch, const TrainingDiagnostics& diagnostics, Metrics& metrics) const {
+    return {};
+  }
   /// Fits the input standardisation and output scales to the first data seen.
   virtual void fit_normalization(const Transitions& all);
 

@@ -6,33 +6,42 @@
 #include <torch/nn/module.h>
 
 #include <cmath>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "athletes/config/types.hpp"
 #include "athletes/jet.hpp"
+#include "athletes/nn/activation.hpp"
 
 namespace athletes {
 
-ATHLETES_ENUM(WorldActivation, relu, softplus, tanh, leaky_relu, elu)
 
 template <class V>
-V activate(const V& x, WorldActivation a) {
+V activate(const V& x, Activation a) {
   switch (a) {
-    case WorldActivation::relu: return ops::relu(x);
-    case WorldActivation::softplus: return ops::softplus(x);
-    case WorldActivation::tanh: return ops::tanh(x);
-    case WorldActivation::leaky_relu: return ops::leaky_relu(x);
-    case WorldActivation::elu: return ops::elu(x);
+    case Activation::relu: return ops::relu(x);
+    case Activation::softplus: return ops::softplus(x);
+    case Activation::tanh: return ops::tanh(x);
+    case Activation::leaky_relu: return ops::leaky_relu(x);
+    case Activation::elu: return ops::elu(x);
   }
   return x;
 }
 
 /// What a forward pass may do besides computing: dropout (training only) with its generator.
+/// What training forward passes report besides their outputs, until the loss takes it: sums of
+/// statistics (LNNc: how many mass matrices were not positive definite) and a penalty term.
+struct TrainingDiagnostics {
+  std::map<std::string, double> sums;
+  at::Tensor penalty;  // added to the loss when defined
+};
+
 struct ForwardMode {
   bool training = false;
   at::Generator* generator = nullptr;
+  TrainingDiagnostics* diagnostics = nullptr;  // training passes only
 };
 
 /// torch::nn::Module refuses dots in parameter names: `member0.block1.fc.weight` -> `member0_block1_fc_weight`.
@@ -63,11 +72,11 @@ struct Dense {
 /// Hidden layers with an activation, then a linear output.
 struct Mlp {
   std::vector<Dense> layers;
-  WorldActivation activation = WorldActivation::relu;
+  Activation activation = Activation::relu;
 
   Mlp() = default;
   Mlp(torch::nn::Module& owner, const std::string& name, std::int64_t in, const std::vector<std::int64_t>& hidden,
-      std::int64_t out, WorldActivation act, at::Generator& gen, double output_gain = 1.0)
+      std::int64_t out, Activation act, at::Generator& gen, double output_gain = 1.0)
       : activation(act) {
     std::int64_t width = in;
     for (std::size_t i = 0; i < hidden.size(); ++i) {

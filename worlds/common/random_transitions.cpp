@@ -11,7 +11,7 @@
 namespace athletes {
 
 Transitions random_transitions(Environment& env, std::int64_t steps, std::uint64_t seed) {
-  const auto physics = env.physics();
+  const auto physics = physics_of(env);
   if (!physics) throw std::invalid_argument(env.spec().id + " has no physics to record states with");
   const auto& spec = env.spec();
   const std::int64_t B = spec.num_envs;
@@ -26,7 +26,7 @@ Transitions random_transitions(Environment& env, std::int64_t steps, std::uint64
       auto lo = at::tensor(spec.action_space.low, at::kDouble), hi = at::tensor(spec.action_space.high, at::kDouble);
       action = (lo + (hi - lo) * at::rand({B, spec.action_space.flat_size()}, gen, at::kDouble)).to(at::kFloat);
     }
-    const at::Tensor x = env.state();
+    const at::Tensor x = physical(env).state();
     const at::Tensor u = physical_input(spec, action).to(at::kDouble);
     const StepResult r = env.step(action);
     // The simulator's own equations give the state reached before an auto-reset (bit-exact

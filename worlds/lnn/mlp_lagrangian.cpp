@@ -6,21 +6,21 @@ namespace athletes {
 namespace {
 
 // g(a), g'(a), g''(a) (g'' undefined: zero).
-std::tuple<at::Tensor, at::Tensor, at::Tensor> activation_derivatives(const at::Tensor& a, WorldActivation act) {
+std::tuple<at::Tensor, at::Tensor, at::Tensor> activation_derivatives(const at::Tensor& a, Activation act) {
   switch (act) {
-    case WorldActivation::softplus: {
+    case Activation::softplus: {
       auto s = at::sigmoid(a);
       return {at::softplus(a), s, s * (1 - s)};
     }
-    case WorldActivation::tanh: {
+    case Activation::tanh: {
       auto t = at::tanh(a);
       auto d = 1 - t * t;
       return {t, d, -2 * t * d};
     }
-    case WorldActivation::relu: return {at::relu(a), (a > 0).to(a.scalar_type()), at::Tensor()};
-    case WorldActivation::leaky_relu:
+    case Activation::relu: return {at::relu(a), (a > 0).to(a.scalar_type()), at::Tensor()};
+    case Activation::leaky_relu:
       return {at::leaky_relu(a, 0.01), at::where(a > 0, at::ones_like(a), at::full_like(a, 0.01)), at::Tensor()};
-    case WorldActivation::elu: {
+    case Activation::elu: {
       auto e = at::exp(at::clamp_max(a, 0));
       auto pos = a > 0;
       return {at::elu(a), at::where(pos, at::ones_like(e), e), at::where(pos, at::zeros_like(e), e)};

@@ -16,7 +16,7 @@ class MLPWorld final : public LearnedWorld {
  public:
   struct Config {
     std::vector<std::int64_t> hidden{64, 64};
-    WorldActivation activation = WorldActivation::relu;
+    Activation activation = Activation::relu;
     MlpTarget predicts = MlpTarget::next_state;
     bool rk4 = false;  // `derivative`: integrate ẋ with RK4 instead of explicit Euler
     WorldTraining training;

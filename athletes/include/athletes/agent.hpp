@@ -1,6 +1,12 @@
 #pragma once
 // Everything that acts is an agent: PPO, Dyna (which wraps another agent), a user's plugin.
-// A runner alternates Environment::step(action) -> StepResult and Agent::step(StepResult) -> action.
+// An agent acts and learns; whoever steps an environment (the runner for real data, Dyna's
+// planner for imagined data) owns the Rollout it records:
+//
+//   collector --ActInput--> Agent::act --> Decision {action, sample, log_prob, value}
+//        | steps its Environment with decision.action, writes a Rollout row
+//        v
+//   Agent::update(const Rollout&, UpdateContext&)
 #include <ATen/core/Tensor.h>
 
 #include <string>
@@ -11,39 +17,43 @@
 namespace athletes {
 
 class Actor;
+class Rollout;
 class WorldModel;
-struct StepResult;
 
-/// What an update may use besides the agent's own data: a world model (for dreaming), passed
-/// down from a Dyna agent to its model-free agent and on to that agent's updaters.
+/// What an update may use besides the rollout: a world model (for dreaming), passed down from a
+/// Dyna agent to its model-free agent and on to that agent's updaters.
 struct UpdateContext {
   WorldModel* world_model = nullptr;
-  bool imagined = false;  // the data came from planning in a world model
+};
+
+/// What an agent sees when it acts for a batch of sub-environments.
+struct ActInput {
+  at::Tensor observation;      // [B, obs] float32
+  at::Tensor previous_action;  // [B, A'] the previous action, encoded (one-hot for Discrete), zeros at an episode's start
+};
+
+/// An agent's choice for each sub-environment, with what learning from it needs.
+struct Decision {
+  at::Tensor action;    // for the environment: Discrete int64 [B], Box float32 [B, *shape] inside the Box
+  at::Tensor sample;    // as the policy drew it (log_prob is of this); undefined: the same as `action`
+  at::Tensor log_prob;  // [B] float32, or undefined
+  at::Tensor value;     // [B] float32, or undefined
+  const at::Tensor& drawn() const { return sample.defined() ? sample : action; }
 };
 
 class Agent {
  public:
   virtual ~Agent() = default;
 
-  /// Records `result` (the environment's reply to the previous action, or a reset) and returns
-  /// the next action: Discrete int64 [B], Box float32 [B, *shape].
-  virtual at::Tensor step(const StepResult& result) = 0;
-  /// An action for `observation` without recording anything (deterministic: the mode).
-  virtual at::Tensor act(const at::Tensor& observation, bool deterministic) = 0;
-  /// Forget the episode in progress (e.g. before evaluation episodes on another environment).
-  virtual void begin_episodes() {}
-  /// The episode in progress (the step in flight, the previous action), to continue it after
-  /// acting in another environment: Dyna plans in a surrogate between two real steps.
-  virtual TensorMap episode_state() const { return {}; }
-  virtual void restore_episode(const TensorMap& state) {}
-  /// Drop the recorded rollout without learning from it.
-  virtual void discard_rollout() {}
+  /// A stochastic decision for collection (draws from the agent's random stream).
+  virtual Decision act(const ActInput& input) = 0;
+  /// The policy's deterministic action (the mode) for evaluation; draws nothing, records nothing.
+  virtual at::Tensor act_deterministic(const at::Tensor& observation) = 0;
   /// The policy as a world model sees it (u(x) with gradient), or null.
   virtual const Actor* actor() const { return nullptr; }
 
-  /// True when enough data is recorded for update().
-  virtual bool ready() const = 0;
-  virtual Metrics update(UpdateContext& context) = 0;
+  /// Learns from a complete rollout (its rows and the step in flight after them).
+  virtual Metrics update(const Rollout& rollout, UpdateContext& context) = 0;
 
   virtual void save(TensorMap& out, const std::string& prefix) const = 0;
   virtual void load(const TensorMap& in, const std::string& prefix) = 0;

@@ -64,6 +64,7 @@ struct EpisodeProgress {
   at::Tensor episode_return;  // [B] float64
 };
 
+/// What every environment has: its spec, resets, steps and its saved state.
 class Environment {
  public:
   virtual ~Environment() = default;
@@ -80,21 +81,36 @@ class Environment {
   /// streams; the others keep their state. Returns the observation of all of them.
   virtual StepResult reset_where(const at::Tensor& mask) = 0;
 
-  /// The generalised state (q, q̇), [B, 2N] float64. Throws for a non-physical environment.
+  /// Everything needed to continue exactly: states, RNGs, counters.
+  virtual void save(TensorMap& out, const std::string& prefix) const = 0;
+  virtual void load(const TensorMap& in, const std::string& prefix) = 0;
+};
+
+/// The facet a physical environment adds: its generalised state, which can be read and set, its
+/// episodes' progress (so another environment can continue them), and the differentiable
+/// definition of its dynamics.
+class PhysicalEnvironment {
+ public:
+  virtual ~PhysicalEnvironment() = default;
+  /// The generalised state (q, q̇), [B, 2N] float64.
   virtual at::Tensor state() const = 0;
   /// Continues every sub-environment from `state` ([B, 2N]); the observation it implies is
   /// returned (as after a reset, without finishing any episode).
   virtual StepResult set_state(const at::Tensor& state) = 0;
   virtual EpisodeProgress progress() const = 0;
   virtual void set_progress(const EpisodeProgress& progress) = 0;
-
   /// The differentiable definition of the dynamics, shared with the real step (null if none).
-  virtual std::shared_ptr<const Physics> physics() const { return nullptr; }
-
-  /// Everything needed to continue exactly: states, RNGs, counters.
-  virtual void save(TensorMap& out, const std::string& prefix) const = 0;
-  virtual void load(const TensorMap& in, const std::string& prefix) = 0;
+  virtual std::shared_ptr<const Physics> physics() const = 0;
 };
+
+/// The physical facet of `env`, or null.
+PhysicalEnvironment* as_physical(Environment& env);
+const PhysicalEnvironment* as_physical(const Environment& env);
+/// The physical facet of `env`; throws, naming the environment, when it has none.
+PhysicalEnvironment& physical(Environment& env);
+const PhysicalEnvironment& physical(const Environment& env);
+/// The dynamics of a physical environment, or null.
+std::shared_ptr<const Physics> physics_of(const Environment& env);
 
 /// The physical input (force, torque) [B, U] of actions: Discrete int64 [B] -> action_forces[a];
 /// one-hot or relaxed [B, n] -> a · action_forces (differentiable); Box [B, U] -> itself.

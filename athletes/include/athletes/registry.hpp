@@ -17,17 +17,20 @@ namespace athletes {
 class Agent;
 class Environment;
 class WorldModel;
-class Updater;
 class Runner;
 struct BuildContext;
 
+/// The name of a component kind (`athletes list KIND`). A kind is declared beside its interface
+/// with ATHLETES_DECLARE_KIND(Interface) and defined in one .cpp with ATHLETES_DEFINE_KIND(Interface).
 template <class Kind>
 struct KindName;
-template <> struct KindName<Agent> { static constexpr const char* value = "Agent"; };
-template <> struct KindName<Environment> { static constexpr const char* value = "Environment"; };
-template <> struct KindName<WorldModel> { static constexpr const char* value = "WorldModel"; };
-template <> struct KindName<Updater> { static constexpr const char* value = "Updater"; };
-template <> struct KindName<Runner> { static constexpr const char* value = "Runner"; };
+
+/// Every kind whose registry exists, by name: for listings and plugin reports.
+struct KindListing {
+  std::function<std::vector<std::string>()> names;
+  std::function<std::vector<config::FieldInfo>(const std::string& name)> describe;
+};
+std::map<std::string, KindListing>& kind_catalog();
 
 /// Raised for an unknown component name, with the known names and a suggestion.
 class UnknownComponent : public std::runtime_error {
@@ -53,6 +56,10 @@ class Registry {
   };
 
   static constexpr const char* kind() { return KindName<Kind>::value; }
+
+  Registry() {
+    kind_catalog()[kind()] = {[this] { return names(); }, [this](const std::string& n) { return get(n).describe(); }};
+  }
 
   /// Throws DuplicateComponent when the name is taken.
   void add(Entry entry) {
@@ -89,14 +96,26 @@ class Registry {
   std::map<std::string, Entry> entries_;
 };
 
-/// The process-wide registry of a kind (defined once, in the core library).
+/// The process-wide registry of a kind: instantiated once, in the library that defines the kind
+/// (ATHLETES_DEFINE_KIND), so plugins and the library share it.
 template <class Kind>
-Registry<Kind>& registry();
-extern template Registry<Agent>& registry<Agent>();
-extern template Registry<Environment>& registry<Environment>();
-extern template Registry<WorldModel>& registry<WorldModel>();
-extern template Registry<Updater>& registry<Updater>();
-extern template Registry<Runner>& registry<Runner>();
+Registry<Kind>& registry() {
+  static auto* instance = new Registry<Kind>();  // never freed: components may register from plugins
+  return *instance;
+}
+
+#define ATHLETES_DECLARE_KIND(Interface)                                                 \
+  template <>                                                                            \
+  struct KindName<Interface> {                                                           \
+    static constexpr const char* value = #Interface;                                     \
+  };                                                                                     \
+  extern template ::athletes::Registry<Interface>& registry<Interface>()
+#define ATHLETES_DEFINE_KIND(Interface) template ::athletes::Registry<Interface>& registry<Interface>()
+
+ATHLETES_DECLARE_KIND(Agent);
+ATHLETES_DECLARE_KIND(Environment);
+ATHLETES_DECLARE_KIND(WorldModel);
+ATHLETES_DECLARE_KIND(Runner);
 
 /// Problems found while components registered themselves during static initialisation
 /// (a duplicate name): reported by the command before anything runs.

@@ -167,6 +167,10 @@ void fail_unknown_key(const Node::Entry& e, const std::string& path, std::string
   throw ConfigError(e.key_mark.source ? e.key_mark : e.value.mark(), join_path(path, e.key), msg);
 }
 
+void fail_retired_key(const Node::Entry& e, const std::string& path, const std::string& why) {
+  throw ConfigError(e.key_mark.source ? e.key_mark : e.value.mark(), join_path(path, e.key), "'" + e.key + "' is not taken here: " + why);
+}
+
 void fail_missing_key(const Node& n, const std::string& path, std::string_view key) {
   throw ConfigError(n.mark(), join_path(path, key), "missing required key '" + std::string(key) + "'");
 }

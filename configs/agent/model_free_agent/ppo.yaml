@@ -1,6 +1,5 @@
 # PPO as LBPO uses it (thesis Table C.1 where it applies).
 type: PPO
-rollout_steps: 50
 gamma: 0.99
 returns: monte_carlo
 actor_hidden: [64, 64]

@@ -1,7 +1,6 @@
 # PPO whose update is the proximal update, then the dreaming update (Alg. 5) through the world
 # model Dyna passes down.
 type: PPO
-rollout_steps: 50
 gamma: 0.99
 returns: monte_carlo
 actor_hidden: [64, 64]

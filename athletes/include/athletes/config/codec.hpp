@@ -52,6 +52,7 @@ std::size_t decode_enum(const Node& n, const std::string& path, const std::vecto
 void expect_map(const Node& n, const std::string& path, std::string_view what);
 [[noreturn]] void fail_unknown_key(const Node::Entry& e, const std::string& path, std::string_view owner,
                                    const std::vector<std::string>& known);
+[[noreturn]] void fail_retired_key(const Node::Entry& e, const std::string& path, const std::string& why);
 [[noreturn]] void fail_missing_key(const Node& n, const std::string& path, std::string_view key);
 std::string format_double(double v);
 
@@ -89,7 +90,13 @@ void decode_struct(const Node& n, T& out, const std::string& path, std::string_v
         }
         ++index;
       });
-      if (!matched) fail_unknown_key(e, path, owner, std::vector<std::string>(names.begin(), names.end()));
+      if (!matched) {
+        // A key the component no longer takes, with where it went (`static retired(key)`).
+        if constexpr (requires(std::string_view k) { { T::retired(k) } -> std::same_as<std::optional<std::string>>; }) {
+          if (auto why = T::retired(e.key)) fail_retired_key(e, path, *why);
+        }
+        fail_unknown_key(e, path, owner, std::vector<std::string>(names.begin(), names.end()));
+      }
     }
   }
   std::size_t index = 0;
@@ -226,14 +233,20 @@ struct FieldInfo {
 
 std::string one_line_yaml(const Node& n);
 
+/// Every field of T with its type and default; a nested struct's fields under dotted names
+/// (`borrow.reward`), so that a help page shows what can be set.
 template <Reflected T>
-std::vector<FieldInfo> describe() {
+std::vector<FieldInfo> describe(const T& defaults = T{}, const std::string& prefix = "") {
   std::vector<FieldInfo> out;
-  const T defaults{};
   reflect::for_each_field(defaults, [&](std::string_view name, const auto& field) {
     using F = std::remove_cvref_t<decltype(field)>;
-    std::string def = is_required<F>::value ? std::string("(required)") : one_line_yaml(encode(field));
-    out.push_back({std::string(name), type_name<F>(), def});
+    const std::string full = prefix + std::string(name);
+    if constexpr (Reflected<F>) {
+      for (auto& f : describe<F>(field, full + ".")) out.push_back(std::move(f));
+    } else {
+      std::string def = is_required<F>::value ? std::string("(required)") : one_line_yaml(encode(field));
+      out.push_back({full, type_name<F>(), def});
+    }
   });
   return out;
 }

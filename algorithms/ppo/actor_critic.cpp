@@ -1,0 +1,141 @@
+#include "algorithms/ppo/actor_critic.hpp"
+
+#include <torch/torch.h>
+
+#include <cmath>
+
+#include "athletes/physics.hpp"
+#include "athletes/rollout.hpp"
+
+namespace athletes {
+
+torch::nn::Sequential make_mlp(std::int64_t in, const std::vector<std::int64_t>& hidden, std::int64_t out,
+                               Activation activation) {
+  torch::nn::Sequential net;
+  std::int64_t width = in;
+  for (auto h : hidden) {
+    net->push_back(torch::nn::Linear(width, h));
+    switch (activation) {
+      case Activation::tanh: net->push_back(torch::nn::Tanh()); break;
+      case Activation::relu: net->push_back(torch::nn::ReLU()); break;
+      case Activation::leaky_relu: net->push_back(torch::nn::LeakyReLU()); break;
+      case Activation::softplus: net->push_back(torch::nn::Softplus()); break;
+      case Activation::elu: net->push_back(torch::nn::ELU()); break;
+    }
+    width = h;
+  }
+  net->push_back(torch::nn::Linear(width, out));
+  return net;
+}
+
+namespace {
+
+// Orthogonal weights (gain √2 in hidden layers, `output_gain` for the last) and zero biases, as
+// Stable-Baselines3 and CleanRL start.
+void orthogonal_init(torch::nn::Sequential& net, double output_gain) {
+  torch::NoGradGuard no_grad;
+  std::vector<torch::nn::Linear> layers;
+  for (auto& m : net->children())
+    if (auto linear = std::dynamic_pointer_cast<torch::nn::LinearImpl>(m)) layers.emplace_back(linear);
+  for (std::size_t i = 0; i < layers.size(); ++i) {
+    torch::nn::init::orthogonal_(layers[i]->weight, i + 1 == layers.size() ? output_gain : std::sqrt(2.0));
+    layers[i]->bias.zero_();
+  }
+}
+
+}  // namespace
+
+PolicyImpl::PolicyImpl(std::int64_t observations, const std::vector<std::int64_t>& hidden, const Space& action_space,
+                       Activation activation, double initial_log_std) {
+  const bool discrete = action_space.is_discrete();
+  const std::int64_t outputs = discrete ? action_space.n : action_space.flat_size();
+  net = register_module("net", make_mlp(observations, hidden, outputs, activation));
+  if (!discrete) log_std = register_parameter("log_std", torch::full({outputs}, initial_log_std));
+}
+
+ActionDistribution PolicyImpl::forward(const at::Tensor& observation) {
+  ActionDistribution d;
+  d.discrete = !log_std.defined();
+  auto out = net->forward(observation);
+  if (d.discrete) {
+    d.logits = out;
+  } else {
+    d.mean = out;
+    d.log_std = log_std.expand_as(out);
+  }
+  return d;
+}
+
+std::vector<at::Tensor> PolicyImpl::flat_parameters() const {
+  std::vector<at::Tensor> p = net->parameters();
+  if (log_std.defined()) p.push_back(log_std);
+  return p;
+}
+
+CriticImpl::CriticImpl(std::int64_t observations, std::int64_t action_width, const std::vector<std::int64_t>& hidden,
+                       Activation activation, bool uses_previous)
+    : uses_previous_action(uses_previous) {
+  net = register_module("net", make_mlp(observations + (uses_previous ? action_width : 0), hidden, 1, activation));
+}
+
+at::Tensor CriticImpl::forward(const at::Tensor& observation, const at::Tensor& previous_action) {
+  auto in = uses_previous_action ? torch::cat({observation, previous_action}, 1) : observation;
+  return net->forward(in).squeeze(1);
+}
+
+ActorCritic::ActorCritic(const PPO::Config& c, const EnvironmentSpec& s, c10::Device d, std::shared_ptr<const Physics> p)
+    : config(c), spec(s), physics(std::move(p)), device(d), discrete(s.action_space.is_discrete()) {
+  if (s.observation_space.is_discrete()) throw std::invalid_argument("PPO needs a Box observation space");
+  const std::int64_t obs_dim = s.observation_space.flat_size();
+  action_dim = discrete ? s.action_space.n : s.action_space.flat_size();
+  actor = Policy(obs_dim, c.actor_hidden, s.action_space, c.actor_activation, c.initial_log_std);
+  critic = Critic(obs_dim, action_dim, c.critic_hidden, c.critic_activation, c.critic_uses_previous_action);
+  if (c.orthogonal_init) {
+    orthogonal_init(actor->net, 0.01);
+    orthogonal_init(critic->net, 1.0);
+  }
+  actor->to(device);
+  critic->to(device);
+  actor_optimizer = std::make_unique<FlatAdamW>(actor->flat_parameters(), c.lr_actor, c.weight_decay);
+  critic_optimizer = std::make_unique<FlatAdamW>(critic->parameters(), c.lr_critic, c.weight_decay);
+  if (c.host_kernels && HostNetworks::supported(*this)) host = std::make_unique<HostNetworks>(*this);
+}
+
+at::Tensor ActorCritic::encode_action(const at::Tensor& action) const { return athletes::encode_action(spec.action_space, action); }
+
+at::Tensor ActorCritic::to_environment(const at::Tensor& action) const {
+  if (discrete) return action.to(at::kCPU, at::kLong);
+  if (action.is_cpu() && action.scalar_type() == at::kFloat) {  // in one pass, as the tensor ops below
+    auto clipped = action.contiguous().clone();
+    float* a = clipped.data_ptr<float>();
+    const std::int64_t A = action_dim, rows = clipped.numel() / A;
+    for (std::int64_t i = 0; i < rows; ++i)
+      for (std::int64_t k = 0; k < A; ++k)
+        a[i * A + k] = std::max(std::min(a[i * A + k], static_cast<float>(spec.action_space.high[k])),
+                                static_cast<float>(spec.action_space.low[k]));
+    return clipped;
+  }
+  auto lo = torch::tensor(spec.action_space.low, torch::TensorOptions().dtype(at::kFloat).device(action.device()));
+  auto hi = torch::tensor(spec.action_space.high, torch::TensorOptions().dtype(at::kFloat).device(action.device()));
+  return torch::max(torch::min(action, hi), lo).to(at::kCPU);
+}
+
+at::Tensor ActorCritic::clip_to_box(const at::Tensor& a) const {
+  auto lo = torch::tensor(spec.action_space.low, a.options()).to(a.device());
+  auto hi = torch::tensor(spec.action_space.high, a.options()).to(a.device());
+  return torch::max(torch::min(a, hi), lo);
+}
+
+at::Tensor ActorCritic::observe_states(const at::Tensor& x) const {
+  if (spec.layout == ObservationLayout::generalized) return x.to(at::kFloat);
+  if (!physics) throw std::logic_error(spec.id + ": no physics to observe imagined states with");
+  return physics->observe(x).to(at::kFloat);
+}
+
+at::Tensor PolicyActor::physical_input(const at::Tensor& x) const {
+  auto dist = n_.policy(n_.observe_states(x));
+  at::Tensor u = n_.discrete ? athletes::physical_input(n_.spec, torch::softmax(dist.logits, 1)) : n_.clip_to_box(dist.mean);
+  return u.to(x.scalar_type());
+}
+
+}  // namespace athletes

@@ -1,0 +1,89 @@
+#pragma once
+// PPO's networks and their optimizers: what its updaters (Proximal, Dreaming) update.
+// Included only by .cpp files of algorithms (which use the torch precompiled header).
+#include <torch/nn/module.h>
+#include <torch/nn/modules/container/sequential.h>
+#include <torch/nn/pimpl.h>
+
+#include "algorithms/ppo/action_distribution.hpp"
+#include "algorithms/ppo/host_networks.hpp"
+#include "algorithms/ppo/ppo.hpp"
+#include "athletes/environment.hpp"
+#include "athletes/optim/flat_adamw.hpp"
+#include "athletes/world_model.hpp"
+
+namespace athletes {
+
+torch::nn::Sequential make_mlp(std::int64_t in, const std::vector<std::int64_t>& hidden, std::int64_t out,
+                               Activation activation);
+
+/// π(a | o): an MLP giving logits (Categorical) or means (Gaussian, with a learned log σ per
+/// action dimension, independent of the observation).
+struct PolicyImpl : torch::nn::Module {
+  PolicyImpl(std::int64_t observations, const std::vector<std::int64_t>& hidden, const Space& action_space,
+             Activation activation, double initial_log_std);
+  ActionDistribution forward(const at::Tensor& observation);
+  /// The parameters in the order the flat optimizer (and HostNetworks) lays them out: the
+  /// layers, then log σ.
+  std::vector<at::Tensor> flat_parameters() const;
+
+  torch::nn::Sequential net{nullptr};
+  at::Tensor log_std;  // Gaussian [A]; undefined for Categorical
+};
+TORCH_MODULE(Policy);
+
+/// v(o, a_prev) on the critic's scale (standardised returns by default); the previous action
+/// (encoded) is an input when configured so (Eq. 3.3).
+struct CriticImpl : torch::nn::Module {
+  CriticImpl(std::int64_t observations, std::int64_t action_width, const std::vector<std::int64_t>& hidden,
+             Activation activation, bool uses_previous_action);
+  at::Tensor forward(const at::Tensor& observation, const at::Tensor& previous_action);
+
+  torch::nn::Sequential net{nullptr};
+  bool uses_previous_action;
+};
+TORCH_MODULE(Critic);
+
+struct ActorCritic {
+  ActorCritic(const PPO::Config& config, const EnvironmentSpec& spec, c10::Device device, std::shared_ptr<const Physics> physics);
+
+  ActionDistribution policy(const at::Tensor& observation) const { return actor->forward(observation); }
+  at::Tensor value(const at::Tensor& observation, const at::Tensor& previous_action) const {
+    return critic->forward(observation, previous_action);
+  }
+  /// The critic's encoding of an action: one-hot for discrete, the value itself for continuous.
+  at::Tensor encode_action(const at::Tensor& action) const;
+  /// Clips Gaussian actions into the action space before they reach the environment.
+  at::Tensor to_environment(const at::Tensor& action) const;
+  /// Gaussian actions clipped into the Box, differentiably (as the environment clips them).
+  at::Tensor clip_to_box(const at::Tensor& action) const;
+  /// The observation networks see of generalised states x (the environment's layout), float32.
+  at::Tensor observe_states(const at::Tensor& x) const;
+
+  PPO::Config config;
+  EnvironmentSpec spec;
+  std::shared_ptr<const Physics> physics;  // observations of imagined states (dreaming)
+  c10::Device device;
+  bool discrete;
+  std::int64_t action_dim;  // A (Box) or n (Discrete)
+  // mutable: forward() is not const in libtorch.
+  mutable Policy actor{nullptr};
+  mutable Critic critic{nullptr};
+  std::unique_ptr<FlatAdamW> actor_optimizer;
+  std::unique_ptr<FlatAdamW> critic_optimizer;
+  std::unique_ptr<HostNetworks> host;  // set on CPU unless config.host_kernels is false
+};
+
+/// The policy as world models see it: u(x) = the physical input of the policy's action for the
+/// observation of x. Gaussian: the mean, clipped to the Box; Categorical: the expected input
+/// under the action probabilities (a differentiable stand-in for the sampled one).
+class PolicyActor final : public Actor {
+ public:
+  explicit PolicyActor(const ActorCritic& n) : n_(n) {}
+  at::Tensor physical_input(const at::Tensor& x) const override;
+
+ private:
+  const ActorCritic& n_;
+};
+
+}  // namespace athletes
