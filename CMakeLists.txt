@@ -4,6 +4,8 @@ project(Athletes VERSION 0.1.0 DESCRIPTION "Physics-informed model-based reinfor
 option(ATHLETES_BUILD_TESTS "Build the test suite" ON)
 option(ATHLETES_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(ATHLETES_USE_JEMALLOC "Link jemalloc into the executables" ON)
+option(ATHLETES_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer (jemalloc off)" OFF)
+option(ATHLETES_FUZZ "Build the libFuzzer targets in fuzz/ (needs clang)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -28,49 +30,107 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(JEMALLOC IMPORTED_TARGET jemalloc)
 
 # Physics must be bit-exact with Gymnasium: no FMA contraction, no fast-math.
-add_compile_options(-ffp-contract=off -Wall -Wextra -Wno-unused-parameter
-  -Wno-restrict -Wno-stringop-overflow)  # GCC 12 false positives inside std::string at -O3
+add_compile_options(-ffp-contract=off -Wall -Wextra -Wno-unused-parameter)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  add_compile_options(-Wno-restrict -Wno-stringop-overflow)  # GCC 12 false positives inside std::string at -O3
+endif()
+if(ATHLETES_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+  set(ATHLETES_USE_JEMALLOC OFF)
+endif()
+if(ATHLETES_SANITIZE)
+  # The whole tree, tests included; libtorch itself is not instrumented. jemalloc would replace
+  # the sanitizer's allocator, so it is left out.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+  set(ATHLETES_USE_JEMALLOC OFF)
+endif()
 
-# ---- the core library: framework, algorithms, world models, environments -------------------------
-# One shared library holds every in-tree component. Self-registering objects survive linking that
-# way (a static library would drop them), and plugins link against the same registries.
-file(GLOB_RECURSE ATHLETES_SOURCES CONFIGURE_DEPENDS
-  athletes/src/*.cpp algorithms/*.cpp worlds/*.cpp environments/*.cpp)
-list(FILTER ATHLETES_SOURCES EXCLUDE REGEX "athletes/src/cli/")
-add_library(athletes SHARED ${ATHLETES_SOURCES})
+# ---- the layers -------------------------------------------------------------------------------------
+#   config (no torch) → core (base: no torch headers beyond c10's small ones; core: torch)
+#                     → environments, worlds (siblings) → algorithms
+# Each layer is an OBJECT library that sees only its own headers and those of the layers under it:
+# the build tree holds an include view per layer (links to the folders it may include), so an
+# upward include does not compile. The objects of every layer make the one shared library the
+# command, tests and plugins link (a static library would drop the self-registering objects).
+set(ATHLETES_VIEWS ${PROJECT_BINARY_DIR}/include-views)
+function(athletes_include_view name)  # folders of the source tree, seen at their paths below athletes/include or the root
+  foreach(dir ${ARGN})
+    string(REGEX REPLACE "^athletes/include/" "" seen_as ${dir})
+    get_filename_component(parent ${ATHLETES_VIEWS}/${name}/${seen_as} DIRECTORY)
+    file(MAKE_DIRECTORY ${parent})
+    if(NOT EXISTS ${ATHLETES_VIEWS}/${name}/${seen_as})
+      file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${dir} ${ATHLETES_VIEWS}/${name}/${seen_as} SYMBOLIC)
+    endif()
+  endforeach()
+endfunction()
+athletes_include_view(config athletes/include/athletes/config)  # as athletes/config/...
+athletes_include_view(environments environments)
+athletes_include_view(worlds worlds)
+athletes_include_view(algorithms algorithms environments worlds)
+
+function(athletes_layer name)  # athletes_layer(NAME SOURCES... [VIEW view] [PCH own|shared|none])
+  cmake_parse_arguments(L "" "VIEW;PCH" "SOURCES;DEPENDS" ${ARGN})
+  add_library(${name} OBJECT ${L_SOURCES})
+  target_link_libraries(${name} PUBLIC ${L_DEPENDS})
+  if(L_VIEW)
+    target_include_directories(${name} PRIVATE ${ATHLETES_VIEWS}/${L_VIEW})
+  endif()
+  if(L_PCH STREQUAL "own")
+    target_precompile_headers(${name} PRIVATE ${PROJECT_SOURCE_DIR}/athletes/src/pch.hpp)
+  elseif(L_PCH STREQUAL "shared")
+    target_precompile_headers(${name} REUSE_FROM athletes_core)
+  endif()
+endfunction()
+
+file(GLOB_RECURSE ATHLETES_CONFIG_SOURCES CONFIGURE_DEPENDS athletes/src/config/*.cpp)
+file(GLOB_RECURSE ATHLETES_BASE_SOURCES CONFIGURE_DEPENDS athletes/src/base/*.cpp)
+file(GLOB_RECURSE ATHLETES_CORE_SOURCES CONFIGURE_DEPENDS athletes/src/*.cpp)
+list(FILTER ATHLETES_CORE_SOURCES EXCLUDE REGEX "athletes/src/(config|base|cli)/")
+file(GLOB_RECURSE ATHLETES_ENVIRONMENT_SOURCES CONFIGURE_DEPENDS environments/*.cpp)
+file(GLOB_RECURSE ATHLETES_WORLD_SOURCES CONFIGURE_DEPENDS worlds/*.cpp)
+file(GLOB_RECURSE ATHLETES_ALGORITHM_SOURCES CONFIGURE_DEPENDS algorithms/*.cpp)
+
+# The config layer: YAML, strict decoding, composition. It sees only athletes/config/ (no core
+# header, so no torch either); the layers above see all of athletes/include.
+athletes_layer(athletes_config SOURCES ${ATHLETES_CONFIG_SOURCES} DEPENDS yaml-cpp Boost::headers VIEW config PCH none)
+add_library(athletes_config_headers INTERFACE)
+target_include_directories(athletes_config_headers INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/athletes/include>)
+target_link_libraries(athletes_config_headers INTERFACE yaml-cpp Boost::headers)
+set_source_files_properties(athletes/src/config/compose.cpp PROPERTIES COMPILE_DEFINITIONS
+  "ATHLETES_SOURCE_CONFIG_DIR=\"${PROJECT_SOURCE_DIR}/configs\";ATHLETES_INSTALL_CONFIG_DIR=\"${CMAKE_INSTALL_FULL_DATADIR}/athletes/configs\"")
+# The core: interfaces, the registry, rollouts, runners, run files. torch PUBLIC: its
+# -D_GLIBCXX_USE_CXX11_ABI flag must reach every target.
+add_library(athletes_core_headers INTERFACE)
+target_link_libraries(athletes_core_headers INTERFACE athletes_config_headers torch spdlog::spdlog)
+athletes_layer(athletes_base SOURCES ${ATHLETES_BASE_SOURCES} DEPENDS athletes_core_headers PCH none)
+# Layer-wide loops (vector_kernels.hpp): allowed to vectorise and contract; NaNs still propagate.
+set_source_files_properties(athletes/src/base/vector_kernels.cpp PROPERTIES COMPILE_OPTIONS
+  "-O3;-fno-math-errno;-fno-trapping-math;-ffp-contract=fast")
+# The one precompiled header holds <torch/torch.h>: a TU that needs torch costs ~30 s without it
+# and ~10 s with it; targets without torch work have none (loading it costs ~8 s).
+athletes_layer(athletes_core SOURCES ${ATHLETES_CORE_SOURCES} DEPENDS athletes_core_headers PCH own)
+athletes_layer(athletes_environments SOURCES ${ATHLETES_ENVIRONMENT_SOURCES} DEPENDS athletes_core_headers VIEW environments PCH shared)
+athletes_layer(athletes_worlds SOURCES ${ATHLETES_WORLD_SOURCES} DEPENDS athletes_core_headers VIEW worlds PCH shared)
+athletes_layer(athletes_algorithms SOURCES ${ATHLETES_ALGORITHM_SOURCES} DEPENDS athletes_core_headers VIEW algorithms PCH shared)
+
+add_library(athletes SHARED $<TARGET_OBJECTS:athletes_config> $<TARGET_OBJECTS:athletes_base> $<TARGET_OBJECTS:athletes_core>
+  $<TARGET_OBJECTS:athletes_environments> $<TARGET_OBJECTS:athletes_worlds> $<TARGET_OBJECTS:athletes_algorithms>)
 add_library(Athletes::athletes ALIAS athletes)
 target_include_directories(athletes PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/athletes/include>
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/athletes/components>)
-# torch PUBLIC: its -D_GLIBCXX_USE_CXX11_ABI flag must reach every target.
 target_link_libraries(athletes PUBLIC torch yaml-cpp spdlog::spdlog Boost::headers PRIVATE BLAS::BLAS ${CMAKE_DL_LIBS})
-set_source_files_properties(athletes/src/config/compose.cpp PROPERTIES COMPILE_DEFINITIONS
-  "ATHLETES_SOURCE_CONFIG_DIR=\"${PROJECT_SOURCE_DIR}/configs\";ATHLETES_INSTALL_CONFIG_DIR=\"${CMAKE_INSTALL_FULL_DATADIR}/athletes/configs\"")
-# The one shared precompiled header holds <torch/torch.h>: a TU that needs torch costs ~30 s
-# without it and ~10 s with it. Loading it costs ~8 s, so TUs that need no torch (the config
-# core, the command line, their tests) skip it: athletes_light_sources() marks them.
-target_precompile_headers(athletes PRIVATE athletes/src/pch.hpp)
-set_target_properties(athletes PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
-  DEFINE_SYMBOL "")  # no athletes_EXPORTS macro: every target compiles with the same macros and shares the PCH
-function(athletes_light_sources)
-  set_source_files_properties(${ARGN} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
-endfunction()
+set_target_properties(athletes PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+# Executables that share the core's precompiled header.
 function(athletes_share_pch target)
   # Executables would get -fPIE where the library's PCH was built with -fPIC; GCC then rejects it.
   target_compile_options(${target} PRIVATE -fPIC)
-  target_precompile_headers(${target} REUSE_FROM athletes)
+  target_precompile_headers(${target} REUSE_FROM athletes_core)
 endfunction()
-file(GLOB ATHLETES_LIGHT_SOURCES athletes/src/config/*.cpp athletes/src/cli/*_command.cpp athletes/src/cli/common.cpp athletes/src/cli/main.cpp)
-list(FILTER ATHLETES_LIGHT_SOURCES EXCLUDE REGEX "eval_plot")
-athletes_light_sources(${ATHLETES_LIGHT_SOURCES}
-  athletes/src/registry.cpp athletes/src/build_context.cpp athletes/src/log.cpp athletes/src/plugin.cpp
-  athletes/src/space.cpp athletes/src/run_directory.cpp athletes/src/csv.cpp athletes/src/plot.cpp athletes/src/blas.cpp
-  athletes/src/allocator.cpp athletes/src/nn/vector_kernels.cpp athletes/src/nn/host_mlp.cpp)
-# Layer-wide loops (vector_kernels.hpp): allowed to vectorise and contract; NaNs still propagate.
-set_source_files_properties(athletes/src/nn/vector_kernels.cpp PROPERTIES COMPILE_OPTIONS
-  "-O3;-fno-math-errno;-fno-trapping-math;-ffp-contract=fast")
 
 function(athletes_link_allocator target)
   if(ATHLETES_USE_JEMALLOC AND JEMALLOC_FOUND)
@@ -78,7 +138,7 @@ function(athletes_link_allocator target)
     target_link_options(${target} PRIVATE "LINKER:--no-as-needed")
     target_link_libraries(${target} PRIVATE PkgConfig::JEMALLOC)
     target_sources(${target} PRIVATE ${PROJECT_SOURCE_DIR}/cmake/jemalloc_config.cpp)
-    athletes_light_sources(${PROJECT_SOURCE_DIR}/cmake/jemalloc_config.cpp)
+    set_source_files_properties(${PROJECT_SOURCE_DIR}/cmake/jemalloc_config.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
   endif()
 endfunction()
 
@@ -87,8 +147,7 @@ file(GLOB ATHLETES_CLI_SOURCES CONFIGURE_DEPENDS athletes/src/cli/*.cpp)
 add_executable(athletes-cli ${ATHLETES_CLI_SOURCES})
 set_target_properties(athletes-cli PROPERTIES OUTPUT_NAME athletes INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 target_link_libraries(athletes-cli PRIVATE athletes CLI11::CLI11)
-athletes_share_pch(athletes-cli)
-athletes_link_allocator(athletes-cli)
+athletes_link_allocator(athletes-cli)  # no precompiled header: one of its files needs torch
 
 # ---- tests, benchmarks -----------------------------------------------------------------------------
 if(ATHLETES_BUILD_TESTS)
@@ -97,6 +156,9 @@ if(ATHLETES_BUILD_TESTS)
 endif()
 if(ATHLETES_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(ATHLETES_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 # Examples built in the tree (examples/custom_agent is built against the installed package instead).
 add_executable(switch_example examples/switch/switch_example.cpp)

@@ -155,35 +155,38 @@ void Rollout::complete(const StepResult& reply) {
   has_pending_ = false;
 }
 
+std::vector<std::pair<const char*, at::Tensor*>> Rollout::named_tensors() {
+  return {{"observations", &observations},
+          {"states", &states},
+          {"previous_actions", &previous_actions},
+          {"actions", &actions},
+          {"applied_actions", &applied_actions},
+          {"log_probs", &log_probs},
+          {"values", &values},
+          {"rewards", &rewards},
+          {"terminated", &terminated},
+          {"truncated", &truncated},
+          {"next_observations", &next_observations},
+          {"next_states", &next_states},
+          {"pending.observation", &pending_observation},
+          {"pending.state", &pending_state},
+          {"pending.previous_action", &pending_previous_action},
+          {"pending.action", &pending_action},
+          {"pending.applied_action", &pending_applied_action},
+          {"pending.log_prob", &pending_log_prob},
+          {"pending.value", &pending_value},
+          {"previous_action", &previous_action_}};
+}
+
 void Rollout::save(TensorMap& out, const std::string& prefix) const {
-  const std::pair<const char*, const at::Tensor*> all[] = {
-      {"observations", &observations},   {"states", &states},
-      {"previous_actions", &previous_actions}, {"actions", &actions}, {"applied_actions", &applied_actions},
-      {"log_probs", &log_probs},         {"values", &values},
-      {"rewards", &rewards},             {"terminated", &terminated},
-      {"truncated", &truncated},         {"next_observations", &next_observations},
-      {"next_states", &next_states},     {"pending.observation", &pending_observation},
-      {"pending.state", &pending_state}, {"pending.previous_action", &pending_previous_action},
-      {"pending.action", &pending_action}, {"pending.applied_action", &pending_applied_action}, {"pending.log_prob", &pending_log_prob},
-      {"pending.value", &pending_value}, {"previous_action", &previous_action_}};
-  for (const auto& [name, t] : all)
+  for (const auto& [name, t] : const_cast<Rollout*>(this)->named_tensors())
     if (t->defined()) out[prefix + name] = t->cpu().clone();
   out[prefix + "size"] = at::scalar_tensor(size_, at::kLong);
   out[prefix + "has_pending"] = at::scalar_tensor(static_cast<std::int64_t>(has_pending_), at::kLong);
 }
 
 void Rollout::load(const TensorMap& in, const std::string& prefix) {
-  std::pair<const char*, at::Tensor*> all[] = {
-      {"observations", &observations},   {"states", &states},
-      {"previous_actions", &previous_actions}, {"actions", &actions}, {"applied_actions", &applied_actions},
-      {"log_probs", &log_probs},         {"values", &values},
-      {"rewards", &rewards},             {"terminated", &terminated},
-      {"truncated", &truncated},         {"next_observations", &next_observations},
-      {"next_states", &next_states},     {"pending.observation", &pending_observation},
-      {"pending.state", &pending_state}, {"pending.previous_action", &pending_previous_action},
-      {"pending.action", &pending_action}, {"pending.applied_action", &pending_applied_action}, {"pending.log_prob", &pending_log_prob},
-      {"pending.value", &pending_value}, {"previous_action", &previous_action_}};
-  for (auto& [name, t] : all) {
+  for (auto& [name, t] : named_tensors()) {
     if (!t->defined()) continue;
     const at::Tensor& saved = require(in, prefix + name);
     if (saved.sizes() != t->sizes())

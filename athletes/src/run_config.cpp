@@ -95,7 +95,9 @@ LoadedRun load_run(const std::string& config_name, const std::vector<std::string
   auto complete = [&](config::Node& tree) {
     load_config_plugins(tree, run);
     RunConfig defaults_filled;
+    config::ErrorCollector errors;  // every mistake of the files at once
     config::decode(tree, defaults_filled, "", "the run config");
+    errors.throw_if_any();
     config::Node full = config::encode(defaults_filled);
     overlay_written(full, tree);
     tree = std::move(full);
@@ -106,7 +108,11 @@ LoadedRun load_run(const std::string& config_name, const std::vector<std::string
   load_config_plugins(tree, run);
   if (!tree.is_map()) throw config::ConfigError(tree.mark(), "", "expected a mapping at the top of the config");
 
-  config::decode(tree, run.config, "", "the run config");
+  {
+    config::ErrorCollector errors;  // every mistake, the overrides' included, at once
+    config::decode(tree, run.config, "", "the run config");
+    errors.throw_if_any();
+  }
   const config::Node* device_node = tree.find("device");
   const config::Mark device_mark = device_node ? device_node->mark() : tree.mark();
   try {

@@ -103,3 +103,31 @@ TEST_CASE("athletes plot draws one labelled curve per group; a --seeds directory
   CHECK(bad.exit_code == 2);
   CHECK_THAT(bad.output, Contains("neither metrics.csv nor seed-*/metrics.csv"));
 }
+
+TEST_CASE("a config with several mistakes reports every one of them, each at its place", "[cli][errors]") {
+  auto dir = scratch_dir("cli-many");
+  write_text(dir / "many.yaml",
+             "seed: 0\n"
+             "env: {type: CartPole-v1, num_envs: many}\n"  // line 2: not an integer
+             "agent:\n"
+             "  type: PPO\n"
+             "  lr_actr: 1.0e-3\n"  // line 5: unknown key
+             "  updaters: [{type: Proximal, clip_eps: -1}]\n"  // line 6: out of range
+             "runner: {type: OnPolicy, total_steps: 1000, rollout_steps: 0}\n");  // line 7: out of range
+  auto r = run_command(cli() + " train " + (dir / "many.yaml").string() + " --run-dir " + (dir / "run").string());
+  INFO(r.output);
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.output, Contains("many.yaml:2") && Contains("env.num_envs"));
+  CHECK_THAT(r.output, Contains("many.yaml:5") && Contains("agent.lr_actr") && Contains("did you mean 'lr_actor'"));
+  CHECK_THAT(r.output, Contains("many.yaml:6") && Contains("agent.updaters.0.clip_eps"));
+  CHECK_THAT(r.output, Contains("many.yaml:7") && Contains("runner.rollout_steps"));
+  CHECK_THAT(r.output, Contains("4 mistakes"));
+  // Overrides are checked together with the files they change.
+  auto o = run_command(cli() + " config ppo/cartpole agent.gamma=2 runner.total_steps=0 agent.updaters.0.clip_eps=-1");
+  CHECK(o.exit_code == 2);
+  CHECK_THAT(o.output, Contains("agent.gamma") && Contains("runner.total_steps") && Contains("clip_eps") && Contains("3 mistakes"));
+  CHECK_FALSE(std::filesystem::exists(dir / "run"));
+  // `athletes list` shows a nested config struct's fields, not `{...}`.
+  auto listed = run_command(cli() + " list Agent Dyna");
+  CHECK_THAT(listed.output, Contains("borrow.reward") && Contains("borrow.termination"));
+}

@@ -12,6 +12,8 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "athletes/space.hpp"
 #include "athletes/tensor_map.hpp"
@@ -71,6 +73,9 @@ class Rollout {
   void load(const TensorMap& in, const std::string& prefix);
 
  private:
+  // Every tensor by its checkpoint name (undefined ones are skipped).
+  std::vector<std::pair<const char*, at::Tensor*>> named_tensors();
+
   Space action_space_;
   std::int64_t steps_, envs_, action_width_;
   bool discrete_;

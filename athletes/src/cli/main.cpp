@@ -43,6 +43,10 @@ int main(int argc, char** argv) {
     cli::load_global_plugins(global);
     for (auto& c : commands)
       if (c.app->parsed()) return c.run();
+  } catch (const config::ConfigErrors& all) {
+    for (const auto& e : all.errors()) std::cerr << "athletes: bad config: " << e.what() << "\n";
+    std::cerr << "athletes: " << all.errors().size() << " mistakes in the config; nothing was run\n";
+    return cli::kBadInput;
   } catch (const config::ConfigError& e) {
     std::cerr << "athletes: bad config: " << e.what() << "\n";
     return cli::kBadInput;

@@ -34,6 +34,40 @@ ConfigError::ConfigError(const Mark& mark, std::string path, std::string problem
       path_(std::move(path)),
       problem_(std::move(problem)) {}
 
+namespace {
+thread_local ErrorCollector* innermost = nullptr;
+
+std::string list_messages(const std::vector<ConfigError>& errors) {
+  std::string out;
+  for (const auto& e : errors) out += (out.empty() ? "" : "\n") + std::string(e.what());
+  return out;
+}
+}  // namespace
+
+ConfigErrors::ConfigErrors(std::vector<ConfigError> errors)
+    : ConfigError(errors.front()), errors_(std::move(errors)) {
+  static_cast<std::runtime_error&>(*this) = std::runtime_error(list_messages(errors_));
+}
+
+ErrorCollector::ErrorCollector() : outer_(innermost) { innermost = this; }
+ErrorCollector::~ErrorCollector() { innermost = outer_; }
+ErrorCollector* ErrorCollector::active() { return innermost; }
+
+void ErrorCollector::add(const ConfigError& error) {
+  if (const auto* many = dynamic_cast<const ConfigErrors*>(&error)) {
+    for (const auto& e : many->errors()) add(e);
+    return;
+  }
+  for (const auto& e : errors_)
+    if (std::string(e.what()) == error.what()) return;  // the same mistake seen twice
+  errors_.push_back(error);
+}
+
+void ErrorCollector::throw_if_any() const {
+  if (errors_.size() == 1) throw errors_.front();
+  if (errors_.size() > 1) throw ConfigErrors(errors_);
+}
+
 std::string did_you_mean(std::string_view word, const std::vector<std::string>& candidates) {
   std::size_t best = std::string::npos;
   const std::string* best_word = nullptr;

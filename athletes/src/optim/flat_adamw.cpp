@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "athletes/src/nn/vector_kernels.hpp"
+#include "athletes/nn/vector_kernels.hpp"
 
 namespace athletes {
 

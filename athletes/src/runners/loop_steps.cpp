@@ -1,4 +1,4 @@
-#include "athletes/src/runners/loop_steps.hpp"
+#include "loop_steps.hpp"
 
 #include <ATen/ATen.h>
 

@@ -22,7 +22,7 @@
 #include "athletes/run_config.hpp"
 #include "athletes/run_directory.hpp"
 #include "athletes/runner.hpp"
-#include "athletes/src/runners/loop_steps.hpp"
+#include "loop_steps.hpp"
 
 namespace athletes {
 namespace {

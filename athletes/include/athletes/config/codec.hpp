@@ -84,18 +84,20 @@ void decode_struct(const Node& n, T& out, const std::string& path, std::string_v
       std::size_t index = 0;
       reflect::for_each_field(out, [&](std::string_view name, auto& field) {
         if (!matched && name == e.key) {
-          decode(e.value, field, join_path(path, name));
+          collecting([&] { decode(e.value, field, join_path(path, name)); });
           matched = true;
           seen[index] = true;
         }
         ++index;
       });
       if (!matched) {
-        // A key the component no longer takes, with where it went (`static retired(key)`).
-        if constexpr (requires(std::string_view k) { { T::retired(k) } -> std::same_as<std::optional<std::string>>; }) {
-          if (auto why = T::retired(e.key)) fail_retired_key(e, path, *why);
-        }
-        fail_unknown_key(e, path, owner, std::vector<std::string>(names.begin(), names.end()));
+        collecting([&] {
+          // A key the component no longer takes, with where it went (`static retired(key)`).
+          if constexpr (requires(std::string_view k) { { T::retired(k) } -> std::same_as<std::optional<std::string>>; }) {
+            if (auto why = T::retired(e.key)) fail_retired_key(e, path, *why);
+          }
+          fail_unknown_key(e, path, owner, std::vector<std::string>(names.begin(), names.end()));
+        });
       }
     }
   }
@@ -103,7 +105,7 @@ void decode_struct(const Node& n, T& out, const std::string& path, std::string_v
   reflect::for_each_field(out, [&](std::string_view name, auto& field) {
     using F = std::remove_cvref_t<decltype(field)>;
     if constexpr (is_required<F>::value) {
-      if (!seen[index]) fail_missing_key(n, path, name);
+      if (!seen[index]) collecting([&] { fail_missing_key(n, path, name); });
     }
     ++index;
   });

@@ -1,4 +1,4 @@
-#include "athletes/src/nn/vector_kernels.hpp"
+#include "athletes/nn/vector_kernels.hpp"
 
 #include <algorithm>
 #include <bit>

@@ -5,7 +5,7 @@
 #include <cstring>
 #include <stdexcept>
 
-#include "athletes/src/nn/vector_kernels.hpp"
+#include "athletes/nn/vector_kernels.hpp"
 
 // Fortran BLAS: present in every BLAS (OpenBLAS, reference), unlike CBLAS's header.
 extern "C" void sgemm_(const char* transa, const char* transb, const int* m, const int* n, const int* k,
