@@ -75,7 +75,8 @@ Decision PPO::act_on_host(const ActInput& input) {
   auto& n = *nets_;
   auto& host = *n.host;
   const auto obs = input.observation.contiguous();
-  const auto previous = input.previous_action.to(at::kCPU, at::kFloat).contiguous();
+  const at::Tensor& given = input.previous_action;
+  const auto previous = given.is_cpu() && given.scalar_type() == at::kFloat ? given.contiguous() : given.to(at::kCPU, at::kFloat).contiguous();
   const std::int64_t B = obs.size(0), A = n.action_dim;
   const auto f32 = torch::TensorOptions().dtype(at::kFloat);
   const float* out = host.policy(obs.data_ptr<float>(), B);

@@ -28,26 +28,34 @@ void assign(at::Tensor& dst, const at::Tensor& src) {
   }
 }
 
+// rows[t] = src. On the host a memcpy at the row's offset: even the view rows[t] is an
+// operator call and an allocation, and a step writes a dozen rows.
 void assign_row(at::Tensor& rows, std::int64_t t, const at::Tensor& src) {
+  const std::int64_t width = rows.numel() / rows.size(0);
+  if (plain_host(rows, src) && src.numel() == width) {
+    const auto bytes = static_cast<std::size_t>(width * rows.element_size());
+    std::memcpy(static_cast<char*>(rows.data_ptr()) + t * bytes, src.data_ptr(), bytes);
+    return;
+  }
   at::Tensor row = rows.select(0, t);
   assign(row, src);
 }
 
 // rows[t] = where(done, final, current), row by row (the value reached before an auto-reset).
 void assign_reached(at::Tensor& rows, std::int64_t t, const at::Tensor& done, const at::Tensor& final, const at::Tensor& current) {
-  at::Tensor row = rows.select(0, t);
-  if (plain_host(row, final) && plain_host(row, current) && done.is_cpu() && done.is_contiguous()) {
-    const std::int64_t B = row.size(0), width = row.numel() / B, bytes = width * row.element_size();
+  if (plain_host(rows, final) && plain_host(rows, current) && done.is_cpu() && done.is_contiguous()) {
+    const std::int64_t B = rows.size(1), width = rows.numel() / (rows.size(0) * B), bytes = width * rows.element_size();
     const bool* d = done.data_ptr<bool>();
-    auto* out = static_cast<char*>(row.data_ptr());
+    auto* out = static_cast<char*>(rows.data_ptr()) + t * B * bytes;
     const auto* f = static_cast<const char*>(final.data_ptr());
     const auto* c = static_cast<const char*>(current.data_ptr());
     for (std::int64_t e = 0; e < B; ++e) std::memcpy(out + e * bytes, (d[e] ? f : c) + e * bytes, static_cast<std::size_t>(bytes));
-  } else {
-    row.copy_(at::where(done.to(row.device()).reshape({-1, 1}), final.to(row.device()).reshape({row.size(0), -1}),
-                        current.to(row.device()).reshape({row.size(0), -1}))
-                  .reshape(row.sizes()));
+    return;
   }
+  at::Tensor row = rows.select(0, t);
+  row.copy_(at::where(done.to(row.device()).reshape({-1, 1}), final.to(row.device()).reshape({row.size(0), -1}),
+                      current.to(row.device()).reshape({row.size(0), -1}))
+                .reshape(row.sizes()));
 }
 
 }  // namespace
@@ -120,6 +128,24 @@ void Rollout::begin(const at::Tensor& observation, const at::Tensor& state, cons
   has_pending_ = true;
 }
 
+// terminated ∨ truncated [B], in a buffer of the rollout's on the host (a tensor op per step
+// would cost more than the loop).
+const at::Tensor& Rollout::episode_ended(const StepResult& reply) {
+  const at::Tensor& term = reply.terminated;
+  const at::Tensor& trunc = reply.truncated;
+  if (!(term.is_cpu() && trunc.is_cpu() && term.scalar_type() == at::kBool && trunc.scalar_type() == at::kBool &&
+        term.is_contiguous() && trunc.is_contiguous())) {
+    done_ = term.to(at::kBool).logical_or(trunc.to(at::kBool)).to(at::kCPU).contiguous();
+    return done_;
+  }
+  if (!done_.defined() || done_.numel() != term.numel()) done_ = at::empty({term.numel()}, at::kBool);
+  const bool* a = term.data_ptr<bool>();
+  const bool* b = trunc.data_ptr<bool>();
+  bool* d = done_.data_ptr<bool>();
+  for (std::int64_t e = 0; e < done_.numel(); ++e) d[e] = a[e] || b[e];
+  return done_;
+}
+
 void Rollout::complete(const StepResult& reply) {
   if (!has_pending_) throw std::logic_error("Rollout::complete without a pending step");
   if (full()) throw std::logic_error("Rollout::complete on a full rollout (clear() it after the update)");
@@ -130,10 +156,10 @@ void Rollout::complete(const StepResult& reply) {
   assign_row(applied_actions, t, pending_applied_action);
   assign_row(log_probs, t, pending_log_prob);
   assign_row(values, t, pending_value);
-  assign_row(rewards, t, reply.reward.to(at::kDouble));
-  assign_row(terminated, t, reply.terminated.to(at::kBool));
-  assign_row(truncated, t, reply.truncated.to(at::kBool));
-  const at::Tensor done = reply.terminated.logical_or(reply.truncated).contiguous();
+  assign_row(rewards, t, reply.reward);  // (copy_ converts another dtype)
+  assign_row(terminated, t, reply.terminated);
+  assign_row(truncated, t, reply.truncated);
+  const at::Tensor done = episode_ended(reply);
   assign_reached(next_observations, t, done, reply.final_observation.contiguous(), reply.observation.contiguous());
   if (states.defined()) {
     assign_row(states, t, pending_state);

@@ -75,6 +75,7 @@ class Rollout {
  private:
   // Every tensor by its checkpoint name (undefined ones are skipped).
   std::vector<std::pair<const char*, at::Tensor*>> named_tensors();
+  const at::Tensor& episode_ended(const StepResult& reply);
 
   Space action_space_;
   std::int64_t steps_, envs_, action_width_;
@@ -82,6 +83,7 @@ class Rollout {
   std::int64_t size_ = 0;
   bool has_pending_ = false;
   at::Tensor previous_action_;
+  at::Tensor done_;  // episode_ended()'s buffer
 };
 
 }  // namespace athletes
