@@ -132,8 +132,11 @@ function(athletes_share_pch target)
   target_precompile_headers(${target} REUSE_FROM athletes_core)
 endfunction()
 
-function(athletes_link_allocator target)
-  if(ATHLETES_USE_JEMALLOC AND JEMALLOC_FOUND)
+function(athletes_link_allocator target)  # the allocator, or the sanitizers' run-time options
+  if(ATHLETES_SANITIZE OR ATHLETES_FUZZ)
+    target_sources(${target} PRIVATE ${PROJECT_SOURCE_DIR}/cmake/sanitizers/default_options.cpp)
+    set_source_files_properties(${PROJECT_SOURCE_DIR}/cmake/sanitizers/default_options.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+  elseif(ATHLETES_USE_JEMALLOC AND JEMALLOC_FOUND)
     # --no-as-needed: nothing calls jemalloc by name, it replaces malloc by being linked first.
     target_link_options(${target} PRIVATE "LINKER:--no-as-needed")
     target_link_libraries(${target} PRIVATE PkgConfig::JEMALLOC)

@@ -20,3 +20,4 @@ foreach(f ${ATHLETES_SEED_CONFIGS})
   string(REPLACE "/" "_" name ${name})
   configure_file(${f} ${CMAKE_CURRENT_BINARY_DIR}/corpus/${name} COPYONLY)
 endforeach()
+athletes_link_allocator(config_fuzzer)  # the sanitizers' run-time defaults

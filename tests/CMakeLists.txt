@@ -27,6 +27,7 @@ foreach(t athletes_tests athletes_config_tests)
 endforeach()
 add_dependencies(athletes_tests athletes-cli)
 athletes_link_allocator(athletes_tests)
+athletes_link_allocator(athletes_config_tests)
 # Each TEST_CASE becomes a CTest test, run from a scratch folder so runs/ never lands in the tree.
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/work)
 # One BLAS thread: OpenBLAS ignores torch::set_num_threads and would spin on the other core.
