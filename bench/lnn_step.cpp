@@ -56,7 +56,7 @@ int main() {
   std::printf("%-9s %3s %6s %5s %14s %14s %14s %14s %10s\n", "size", "N", "width", "B", "N+1 dirs", "2N dirs", "autograd",
               "Python here", "target");
   for (const auto& s : sizes) {
-    torch::nn::Module owner;
+    ParameterTree owner("test");
     auto gen = at::make_generator<at::CPUGeneratorImpl>(0);
     Mlp net(owner, "L", 2 * s.N, {s.width, s.width}, 1, Activation::softplus, gen);
     auto x = torch::randn({s.B, 2 * s.N});

@@ -2,13 +2,13 @@
 #   cmake -S . -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ -DATHLETES_FUZZ=ON -DATHLETES_BUILD_TESTS=OFF -DATHLETES_BUILD_BENCH=OFF
 #   cmake --build build-fuzz --target config_fuzzer
 #   build-fuzz/bin/config_fuzzer build-fuzz/fuzz/corpus -max_total_time=600
-# The whole tree is compiled with -fsanitize=fuzzer-no-link,address,undefined there, so the
-# loader's code is instrumented for coverage and checked by the sanitizers.
+# It links the config layer alone (no torch), compiled there with -fsanitize=fuzzer-no-link,
+# address,undefined: the loader's code is instrumented for coverage and checked by the sanitizers.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "ATHLETES_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
 endif()
-add_executable(config_fuzzer config_fuzzer.cpp)
-target_link_libraries(config_fuzzer PRIVATE athletes)
+add_executable(config_fuzzer config_fuzzer.cpp $<TARGET_OBJECTS:athletes_config>)
+target_link_libraries(config_fuzzer PRIVATE athletes_config_headers)
 target_compile_options(config_fuzzer PRIVATE -fsanitize=fuzzer)
 target_link_options(config_fuzzer PRIVATE -fsanitize=fuzzer)
 target_compile_definitions(config_fuzzer PRIVATE ATHLETES_FUZZ_CONFIGS="${PROJECT_SOURCE_DIR}/configs")

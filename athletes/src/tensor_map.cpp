@@ -119,4 +119,14 @@ const at::Tensor& require(const TensorMap& map, const std::string& key) {
   return it->second;
 }
 
+TensorMap load_checkpoint(const std::filesystem::path& file) {
+  TensorMap s = load_tensor_map(file);
+  const auto format = s.find("checkpoint_format");
+  const std::int64_t found = format == s.end() ? 1 : format->second.item<std::int64_t>();
+  if (found != kCheckpointFormat)
+    throw std::runtime_error(file.string() + " was written by another version of Athletes (checkpoint format " + std::to_string(found) +
+                             ", this one reads " + std::to_string(kCheckpointFormat) + "): it cannot be loaded; start a new run");
+  return s;
+}
+
 }  // namespace athletes

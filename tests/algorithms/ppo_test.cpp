@@ -96,6 +96,12 @@ TEST_CASE("checkpoints are atomic and a torn one is refused", "[runner][checkpoi
   auto bytes = read(dir / "x.ckpt");
   write_text(dir / "torn.ckpt", bytes.substr(0, bytes.size() / 2));
   CHECK_THROWS_WITH(load_tensor_map(dir / "torn.ckpt"), Contains("unreadable"));
+  // A checkpoint of another layout (before the runner owned the rollout: no `checkpoint_format`)
+  // is refused by name, not half-loaded.
+  CHECK_THROWS_WITH(load_checkpoint(dir / "x.ckpt"), Contains("checkpoint format 1") && Contains("this one reads 2"));
+  m["checkpoint_format"] = at::scalar_tensor(kCheckpointFormat, at::kLong);
+  save_tensor_map(m, dir / "current.ckpt");
+  CHECK(load_checkpoint(dir / "current.ckpt").count("a"));
   bytes[bytes.size() - 3] ^= 0x40;
   write_text(dir / "flipped.ckpt", bytes);
   CHECK_THROWS_WITH(load_tensor_map(dir / "flipped.ckpt"), Contains("checksum"));

@@ -1,6 +1,8 @@
 // Malformed YAML never crashes: each case gets a ConfigError naming the place.
 #include <catch2/catch.hpp>
 
+#include <filesystem>
+
 #include "athletes/config/error.hpp"
 #include "athletes/config/yaml.hpp"
 
@@ -77,4 +79,27 @@ TEST_CASE("marks point at the value", "[config][yaml]") {
   CHECK(v->mark().line == 2);
   CHECK(v->mark().column == 10);
   CHECK(v->mark().str() == "m.yaml:2:10");
+}
+
+TEST_CASE("every line break is YAML's, and what is emitted parses back to the same tree", "[config][yaml][fuzz]") {
+  // Found by the config fuzzer: a lone carriage return stayed inside a plain scalar, and each
+  // write-and-read dropped one of them.
+  const Node crs = parse_yaml("rate: 0.0\r\r\r\nname: a\rcount: 3\r\n", "cr.yaml");
+  CHECK(crs.find("rate")->text() == "0.0");
+  CHECK(crs.find("name")->text() == "a");
+  CHECK(crs.find("count")->text() == "3");
+  CHECK(crs.find("count")->mark().line == 5);  // \r\r\r\n is three line breaks, a lone \r one
+  // A string with control characters is written escaped and reads back as itself.
+  const Node escaped = parse_yaml("s: \"x\\ry\\tz\"\n", "esc.yaml");
+  REQUIRE(escaped.find("s")->text() == "x\ry\tz");
+  CHECK(parse_yaml(emit_yaml(escaped), "again").find("s")->text() == "x\ry\tz");
+  // The fuzzer's input and every recipe: emit(parse(emit(tree))) == emit(tree).
+  std::vector<std::filesystem::path> files{std::filesystem::path(ATHLETES_TEST_DATA) / "fuzz" / "carriage_returns.yaml"};
+  for (const auto& f : std::filesystem::recursive_directory_iterator(std::filesystem::path(ATHLETES_SOURCE_DIR) / "configs"))
+    if (f.path().extension() == ".yaml") files.push_back(f.path());
+  for (const auto& f : files) {
+    INFO(f.string());
+    const std::string once = emit_yaml(parse_yaml_file(f));
+    CHECK(emit_yaml(parse_yaml(once, "emitted")) == once);
+  }
 }

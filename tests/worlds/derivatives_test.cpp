@@ -20,7 +20,7 @@ double max_rel(const at::Tensor& a, const at::Tensor& b) {
 }
 
 struct Nets {
-  torch::nn::Module owner;
+  ParameterTree owner{"test"};
   at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(7);
   Mlp mlp;
   BlockStack blocks;

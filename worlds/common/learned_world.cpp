@@ -1,6 +1,7 @@
 #include "worlds/common/learned_world.hpp"
 
 #include "athletes/interrupt.hpp"
+#include "athletes/nn/module_state.hpp"
 
 #include <ATen/CPUGeneratorImpl.h>
 #include <torch/torch.h>
@@ -10,17 +11,6 @@
 #include "athletes/transition_buffer.hpp"
 
 namespace athletes {
-namespace {
-
-void save_parameters(const torch::nn::Module& m, TensorMap& out, const std::string& prefix) {
-  for (const auto& p : m.named_parameters()) out[prefix + p.key()] = p.value().detach().cpu().clone();
-}
-void load_parameters(torch::nn::Module& m, const TensorMap& in, const std::string& prefix) {
-  torch::NoGradGuard no_grad;
-  for (auto& p : m.named_parameters()) p.value().copy_(require(in, prefix + p.key()));
-}
-
-}  // namespace
 
 void Standardizer::fit(const at::Tensor& f) {
   torch::NoGradGuard no_grad;
@@ -45,8 +35,8 @@ LearnedWorld::LearnedWorld(const WorldTraining& training, BuildContext& ctx, boo
   std::vector<bool> mask = encoding_.angle_mask();
   std::vector<std::uint8_t> bytes(mask.begin(), mask.end());
   angle_mask_ = at::tensor(bytes, at::kByte).to(at::kBool).to(ctx.device);
-  net_ = std::make_shared<torch::nn::Module>("dynamics");
-  heads_ = std::make_shared<torch::nn::Module>("heads");
+  net_ = std::make_shared<ParameterTree>("dynamics");
+  heads_ = std::make_shared<ParameterTree>("heads");
   const std::int64_t F = encoding_.size();
   reward_head_ = Mlp(*heads_, "reward", 2 * F + u_dim_, training.reward_hidden, 1, Activation::relu, generator_);
   continue_head_ = Mlp(*heads_, "continue", F, training.reward_hidden, 1, Activation::relu, generator_);
@@ -57,8 +47,8 @@ LearnedWorld::LearnedWorld(const WorldTraining& training, BuildContext& ctx, boo
 void LearnedWorld::finish_construction() {
   net_->to(options_.device(), options_.dtype().toScalarType());
   heads_->to(options_.device(), options_.dtype().toScalarType());
-  optimizer_ = std::make_unique<FlatAdamW>(net_->parameters(), training_.lr, training_.weight_decay);
-  head_optimizer_ = std::make_unique<FlatAdamW>(heads_->parameters(), training_.lr_reward, training_.weight_decay);
+  optimizer_ = std::make_unique<FlatAdamW>(net_->in_order(), training_.lr, training_.weight_decay);
+  head_optimizer_ = std::make_unique<FlatAdamW>(heads_->in_order(), training_.lr_reward, training_.weight_decay);
 }
 
 at::Tensor LearnedWorld::state_difference(const at::Tensor& a, const at::Tensor& b) const {
@@ -180,8 +170,8 @@ Metrics LearnedWorld::update(const TransitionBuffer& data, const Actor* actor) {
 }
 
 void LearnedWorld::save(TensorMap& out, const std::string& prefix) const {
-  save_parameters(*net_, out, prefix + "dynamics.");
-  save_parameters(*heads_, out, prefix + "heads.");
+  save_module(*net_, out, prefix + "dynamics.");
+  save_module(*heads_, out, prefix + "heads.");
   optimizer_->save(out, prefix + "optimizer.");
   head_optimizer_->save(out, prefix + "head_optimizer.");
   out[prefix + "generator"] = generator_.get_state();
@@ -195,8 +185,8 @@ void LearnedWorld::save(TensorMap& out, const std::string& prefix) const {
 }
 
 void LearnedWorld::load(const TensorMap& in, const std::string& prefix) {
-  load_parameters(*net_, in, prefix + "dynamics.");
-  load_parameters(*heads_, in, prefix + "heads.");
+  load_module(*net_, in, prefix + "dynamics.");
+  load_module(*heads_, in, prefix + "heads.");
   optimizer_->load(in, prefix + "optimizer.");
   head_optimizer_->load(in, prefix + "head_optimizer.");
   generator_.set_state(require(in, prefix + "generator"));

@@ -95,8 +95,8 @@ class LearnedWorld : public WorldModel {
   at::TensorOptions options_;
   at::Tensor angle_mask_;      // [2N] bool
   mutable at::Generator generator_;
-  std::shared_ptr<torch::nn::Module> net_;    // the dynamics parameters
-  std::shared_ptr<torch::nn::Module> heads_;  // reward and continue heads
+  std::shared_ptr<ParameterTree> net_;    // the dynamics parameters
+  std::shared_ptr<ParameterTree> heads_;  // reward and continue heads
   Standardizer features_;      // of encoding_.features(x)
   at::Tensor u_scale_;         // [U]: inputs are divided by it
   at::Tensor delta_scale_;     // [2N]: std of the wrapped one-step change x' − x

@@ -44,12 +44,32 @@ struct ForwardMode {
   TrainingDiagnostics* diagnostics = nullptr;  // training passes only
 };
 
-/// torch::nn::Module refuses dots in parameter names: `member0.block1.fc.weight` -> `member0_block1_fc_weight`.
-inline std::string parameter_name(std::string name) {
-  for (auto& c : name)
-    if (c == '.') c = '_';
-  return name;
-}
+/// The root module of a world model's layers: `add("member0.block1.fc.weight", w)` registers w
+/// as `weight` of the submodule member0.block1.fc (created on first use), so that save/load and
+/// to(device) recurse and checkpoint keys keep the hierarchy. `in_order()` lists the parameters
+/// in the order they were added (the flat optimizer's layout, independent of the tree's walk).
+class ParameterTree : public torch::nn::Module {
+ public:
+  explicit ParameterTree(std::string name) : torch::nn::Module(std::move(name)) {}
+  at::Tensor add(const std::string& dotted, at::Tensor value) {
+    torch::nn::Module* at = this;
+    std::size_t start = 0;
+    for (std::size_t dot = dotted.find('.'); dot != std::string::npos; dot = dotted.find('.', start)) {
+      const std::string part = dotted.substr(start, dot - start);
+      const auto children = at->named_children();
+      const auto* found = children.find(part);
+      at = found ? found->get() : at->register_module(part, std::make_shared<torch::nn::Module>(part)).get();
+      start = dot + 1;
+    }
+    at::Tensor p = at->register_parameter(dotted.substr(start), std::move(value));
+    in_order_.push_back(p);
+    return p;
+  }
+  const std::vector<at::Tensor>& in_order() const { return in_order_; }
+
+ private:
+  std::vector<at::Tensor> in_order_;
+};
 
 /// y = x Wᵀ + b with PyTorch's default initialisation U(−1/√in, 1/√in), drawn from `gen`.
 struct Dense {
@@ -57,11 +77,11 @@ struct Dense {
 
   Dense() = default;
   Dense(at::Tensor weight, at::Tensor bias) : W(std::move(weight)), b(std::move(bias)) {}
-  Dense(torch::nn::Module& owner, const std::string& name, std::int64_t in, std::int64_t out, at::Generator& gen,
+  Dense(ParameterTree& owner, const std::string& name, std::int64_t in, std::int64_t out, at::Generator& gen,
         double gain = 1.0) {
     const double bound = gain / std::sqrt(static_cast<double>(in));
-    W = owner.register_parameter(parameter_name(name + ".weight"), (at::rand({out, in}, gen) * 2 - 1) * bound);
-    b = owner.register_parameter(parameter_name(name + ".bias"), (at::rand({out}, gen) * 2 - 1) * bound);
+    W = owner.add(name + ".weight", (at::rand({out, in}, gen) * 2 - 1) * bound);
+    b = owner.add(name + ".bias", (at::rand({out}, gen) * 2 - 1) * bound);
   }
   template <class V>
   V operator()(const V& x) const {
@@ -75,7 +95,7 @@ struct Mlp {
   Activation activation = Activation::relu;
 
   Mlp() = default;
-  Mlp(torch::nn::Module& owner, const std::string& name, std::int64_t in, const std::vector<std::int64_t>& hidden,
+  Mlp(ParameterTree& owner, const std::string& name, std::int64_t in, const std::vector<std::int64_t>& hidden,
       std::int64_t out, Activation act, at::Generator& gen, double output_gain = 1.0)
       : activation(act) {
     std::int64_t width = in;
@@ -103,12 +123,12 @@ struct Block {
   bool project = false;
 
   Block() = default;
-  Block(torch::nn::Module& owner, const std::string& name, std::int64_t in, std::int64_t out, std::int64_t se_ratio,
+  Block(ParameterTree& owner, const std::string& name, std::int64_t in, std::int64_t out, std::int64_t se_ratio,
         double p, at::Generator& gen)
       : dropout(p), project(in != out) {
     fc = Dense(owner, name + ".fc", in, out, gen);
-    gamma = owner.register_parameter(parameter_name(name + ".norm.weight"), at::ones({out}));
-    beta = owner.register_parameter(parameter_name(name + ".norm.bias"), at::zeros({out}));
+    gamma = owner.add(name + ".norm.weight", at::ones({out}));
+    beta = owner.add(name + ".norm.bias", at::zeros({out}));
     const std::int64_t squeezed = std::max<std::int64_t>(1, out / se_ratio);
     squeeze = Dense(owner, name + ".se.squeeze", out, squeezed, gen);
     excite = Dense(owner, name + ".se.excite", squeezed, out, gen);
@@ -136,7 +156,7 @@ struct BlockStack {
   Dense output;
 
   BlockStack() = default;
-  BlockStack(torch::nn::Module& owner, const std::string& name, std::int64_t in, const std::vector<std::int64_t>& hidden,
+  BlockStack(ParameterTree& owner, const std::string& name, std::int64_t in, const std::vector<std::int64_t>& hidden,
              std::int64_t out, std::int64_t se_ratio, double dropout, at::Generator& gen, double output_gain = 1.0) {
     std::int64_t width = in;
     for (std::size_t i = 0; i < hidden.size(); ++i) {

@@ -6,7 +6,7 @@
 
 namespace athletes {
 
-LagrangianNetwork::LagrangianNetwork(torch::nn::Module& owner, std::int64_t inputs, std::int64_t coordinates, const Shape& shape,
+LagrangianNetwork::LagrangianNetwork(ParameterTree& owner, std::int64_t inputs, std::int64_t coordinates, const Shape& shape,
                                      at::Generator& gen)
     : shape_(shape), n_(coordinates) {
   for (std::int64_t m = 0; m < shape.ensemble; ++m) {

@@ -31,7 +31,7 @@ class LagrangianNetwork {
 
   LagrangianNetwork() = default;
   /// Registers the members' parameters in `owner` (member0, member1, ...), drawn from `gen`.
-  LagrangianNetwork(torch::nn::Module& owner, std::int64_t inputs, std::int64_t coordinates, const Shape& shape,
+  LagrangianNetwork(ParameterTree& owner, std::int64_t inputs, std::int64_t coordinates, const Shape& shape,
                     at::Generator& gen);
 
   /// L [B, 1] from the network input `in` (features of x, the scaled action) and the state x.

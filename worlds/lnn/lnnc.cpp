@@ -63,7 +63,7 @@ class LNNc final : public LearnedWorld {
                                          c.ensemble,     c.se_ratio, c.dropout,    c.velocity_regularizer};
     lagrangian_ = LagrangianNetwork(*net_, in, n_, shape, generator_);
     if (c.action_input != ActionInput::lagrangian)
-      input_matrix_ = net_->register_parameter("force_input_matrix", (at::rand({n_, u_dim_}, generator_) * 2 - 1) * 0.1);
+      input_matrix_ = net_->add("force_input_matrix", (at::rand({n_, u_dim_}, generator_) * 2 - 1) * 0.1);
     if (c.generalized)
       force_net_ = Mlp(*net_, "generalized_force", encoding_.size() + u_dim_, c.hidden, n_, Activation::softplus, generator_);
     finish_construction();

@@ -41,7 +41,7 @@ Command add_eval(CLI::App& app, GlobalOptions& global) {
             RunDirectory rd(dir, true);
             auto ckpt = rd.latest_checkpoint();
             if (ckpt.empty()) throw std::runtime_error("no checkpoint in " + dir.string());
-            session.agent().load(load_tensor_map(ckpt), "agent.");
+            session.agent().load(load_checkpoint(ckpt), "agent.");
             LoadedRun eval_run = load_run((dir / "config.yaml").string(),
                                           {"env.max_episode_steps=null", "env.num_envs=" + std::to_string(o->episodes)}, g->plugins);
             BuildContext ctx = session.context().child("evaluation");

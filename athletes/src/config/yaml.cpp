@@ -166,7 +166,22 @@ struct Converter {
 }  // namespace
 
 namespace {
-Node parse(std::string_view text, const std::string& source_name, bool allow_null) {
+// YAML's line breaks are \n, \r\n and a lone \r; yaml-cpp keeps a lone \r inside plain scalars
+// (found by fuzzing: "0.0\r\r" read as a string with carriage returns, one fewer each time it was
+// written and read again). Every break becomes \n first, so lines and values are YAML's.
+std::string normalize_line_breaks(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (text[i] != '\r') out.push_back(text[i]);
+    else if (i + 1 == text.size() || text[i + 1] != '\n') out.push_back('\n');
+  }
+  return out;
+}
+
+Node parse(std::string_view raw, const std::string& source_name, bool allow_null) {
+  const std::string normalized = normalize_line_breaks(raw);
+  const std::string_view text = normalized;
   auto source = std::make_shared<const std::string>(source_name);
   precheck(text, source);
   check_quotes_closed(text, source);
@@ -201,6 +216,14 @@ Node parse_yaml_file(const std::filesystem::path& file) {
 }
 
 namespace {
+// A control character (a carriage return, a tab, ...) is written escaped in double quotes: in a
+// plain scalar it would not read back as itself.
+bool has_control_characters(const std::string& t) {
+  for (unsigned char c : t)
+    if (c < 0x20 || c == 0x7f) return true;
+  return false;
+}
+
 // A string whose plain form would read back as a number, a bool or null keeps its quotes.
 bool needs_quotes(const std::string& t) {
   if (t.empty()) return true;
@@ -224,7 +247,7 @@ void emit(YAML::Emitter& out, const Node& n) {
     case Node::Kind::Null: out << YAML::Null; break;
     case Node::Kind::Scalar:
       // Strings that would read back as something else (a number, a bool, null) keep their quotes.
-      if (n.quoted() && needs_quotes(n.text())) out << YAML::DoubleQuoted << n.text();
+      if ((n.quoted() && needs_quotes(n.text())) || has_control_characters(n.text())) out << YAML::DoubleQuoted << n.text();
       else out << n.text();
       break;
     case Node::Kind::Sequence:

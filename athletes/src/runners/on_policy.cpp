@@ -42,10 +42,6 @@ bool all_finite(const Metrics& m, std::string& bad) {
   return true;
 }
 
-// Checkpoints written before the rollout moved to the runner (and their keys got names) hold
-// another layout; they are refused by this number rather than by a missing key deep inside.
-constexpr std::int64_t kCheckpointFormat = 2;
-
 // An update longer than this is run interruptibly: its starting state is kept, so that SIGINT
 // inside it stops the run at once and the checkpoint holds that state (the update is redone on
 // resume). Shorter updates just finish: keeping their state would cost more than they do.
@@ -211,12 +207,7 @@ class OnPolicy final : public Runner {
   void resume(RunContext& ctx, Collector& collector) {
     const auto file = ctx.dir->latest_checkpoint();
     if (file.empty()) throw std::runtime_error("no checkpoint in " + ctx.dir->path().string() + " to resume from");
-    const TensorMap s = load_tensor_map(file);
-    const auto format = s.find("checkpoint_format");
-    if (format == s.end() || format->second.item<std::int64_t>() != kCheckpointFormat)
-      throw std::runtime_error(file.string() + " was written by another version of Athletes (checkpoint format " +
-                               (format == s.end() ? std::string("1") : std::to_string(format->second.item<std::int64_t>())) +
-                               ", this one reads " + std::to_string(kCheckpointFormat) + "): it cannot be resumed; start a new run");
+    const TensorMap s = load_checkpoint(file);
     ctx.agent.load(s, "agent.");
     ctx.env.load(s, "env.");
     collector.load(s, "collector.");

@@ -46,7 +46,7 @@ class Node {
   // Sequences.
   const std::vector<Node>& items() const { return items_; }
   std::vector<Node>& items() { return items_; }
-  void push_back(Node n) { items_.push_back(std::move(n)); }
+  void push_back(Node n);  // (defined below: moving a Node needs the complete Entry)
 
   // Maps keep insertion order (a resolved config prints in the order it was written).
   const std::vector<Entry>& entries() const { return entries_; }
@@ -71,6 +71,8 @@ struct Node::Entry {
   Mark key_mark;
   Node value;
 };
+
+inline void Node::push_back(Node n) { items_.push_back(std::move(n)); }
 
 /// Deep merge: maps merge key by key (overlay wins), anything else is replaced by the overlay.
 void merge_into(Node& base, const Node& overlay);

@@ -27,15 +27,19 @@ struct pointer_holder {
 
 template <class T, std::size_t I>
 consteval auto field_pointer() {
-  return pointer_holder{&boost::pfr::detail::sequence_tuple::get<I>(
+  using Field = std::remove_cvref_t<decltype(boost::pfr::detail::sequence_tuple::get<I>(
+      boost::pfr::detail::tie_as_tuple(fake_object<T>.value)))>;
+  return pointer_holder<Field>{&boost::pfr::detail::sequence_tuple::get<I>(
       boost::pfr::detail::tie_as_tuple(fake_object<T>.value))};
 }
 
 template <auto Pointer>
 consteval std::string_view pretty_name() {
-  // GCC prints "... [with auto Pointer = pointer_holder<int>{(& fake_object<S>.wrapper<S>::value.S::field)}]"
+  // GCC prints "... [with auto Pointer = pointer_holder<int>{(& fake_object<S>.wrapper<S>::value.S::field)}; ...]",
+  // clang "... [Pointer = pointer_holder<int>{&fake_object.value.field}]".
   std::string_view s = __PRETTY_FUNCTION__;
-  const auto end = s.rfind(")}");
+  auto end = s.rfind(")}");
+  if (end == std::string_view::npos) end = s.rfind("}]");
   const auto sep = s.find_last_of(":.", end - 1);
   return s.substr(sep + 1, end - sep - 1);
 }

@@ -1,0 +1,26 @@
+# PPO on Acrobot-v1.
+defaults:
+  - env: acrobot
+  - agent: ppo
+  - runner: on_policy
+  - _CCCCCCCCCCCCCCCCCCCCCCCCCCCCCself_
+seed: 0
+agent:
+  gamma: 0.99
+  returns: gae
+  gae_lambda: 0.94
+  normalize_advantages: true
+  Ar_actor: 1.0e300
+  b_critic: 1.0e-3
+  weight_decay: 0.0
+  updaters:
+    - type: Proximal
+      num_sgd_iters: 4
+      batch_size: 256
+      clip_eps: 0.2
+      entropy_coef: 0.0
+runner:
+  roll$out_steps: 64
+  total_steps: 200000
+  report_every: 8192
+  eval_episodes: 10
