@@ -94,7 +94,11 @@ TEST_CASE("every line break is YAML's, and what is emitted parses back to the sa
   REQUIRE(escaped.find("s")->text() == "x\ry\tz");
   CHECK(parse_yaml(emit_yaml(escaped), "again").find("s")->text() == "x\ry\tz");
   // The fuzzer's input and every recipe: emit(parse(emit(tree))) == emit(tree).
-  std::vector<std::filesystem::path> files{std::filesystem::path(ATHLETES_TEST_DATA) / "fuzz" / "carriage_returns.yaml"};
+  // A quote inside a plain scalar is a character, not an opening quote (the second finding).
+  CHECK(parse_yaml("name: agent '''x\n", "q.yaml").find("name")->text() == "agent '''x");
+  CHECK_THAT(parse_error("name: 'agent\n"), Contains("never closed"));
+  std::vector<std::filesystem::path> files;
+  for (const auto& f : std::filesystem::directory_iterator(std::filesystem::path(ATHLETES_TEST_DATA) / "fuzz")) files.push_back(f.path());
   for (const auto& f : std::filesystem::recursive_directory_iterator(std::filesystem::path(ATHLETES_SOURCE_DIR) / "configs"))
     if (f.path().extension() == ".yaml") files.push_back(f.path());
   for (const auto& f : files) {

@@ -48,12 +48,20 @@ void precheck(std::string_view text, const std::shared_ptr<const std::string>& s
   }
 }
 
-// yaml-cpp accepts a quoted scalar left open at the end of the file; YAML does not.
+// yaml-cpp accepts a quoted scalar left open at the end of the file; YAML does not. A quote
+// opens a quoted scalar only where a node starts (a line's first character, after "- ", ": ",
+// "? ", "[", "{" or ","): inside a plain scalar it is a character like any other (found by
+// fuzzing: a plain value with a lone quote inside was refused once written back without the
+// comment that had balanced it).
 void check_quotes_closed(std::string_view text, const std::shared_ptr<const std::string>& source) {
   int line = 1, column = 1, open_line = 0, open_column = 0;
   char quote = 0;
   char prev = '\n';
   bool comment = false;
+  bool node_start = true;
+  auto separated = [&](std::size_t i) {
+    return i + 1 >= text.size() || text[i + 1] == ' ' || text[i + 1] == '\n' || text[i + 1] == '\t';
+  };
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
     if (quote == '"') {
@@ -71,13 +79,23 @@ void check_quotes_closed(std::string_view text, const std::shared_ptr<const std:
         quote = 0;
       }
     } else if (comment) {
-      if (c == '\n') comment = false;
+      if (c == '\n') {
+        comment = false;
+        node_start = true;
+      }
     } else if (c == '#' && (prev == ' ' || prev == '\n' || prev == '\t')) {
       comment = true;
-    } else if ((c == '"' || c == '\'') && std::string_view(" \n\t[{,:-").find(prev) != std::string_view::npos) {
+    } else if ((c == '"' || c == '\'') && node_start) {
       quote = c;
       open_line = line;
       open_column = column;
+      node_start = false;
+    } else if (c == '\n' || c == '[' || c == '{' || c == ',') {
+      node_start = true;
+    } else if ((c == ':' || c == '-' || c == '?') && separated(i)) {
+      node_start = true;
+    } else if (c != ' ' && c != '\t') {
+      node_start = false;
     }
     prev = c;
     if (c == '\n') {
