@@ -49,21 +49,31 @@ void precheck(std::string_view text, const std::shared_ptr<const std::string>& s
 }
 
 // yaml-cpp accepts a quoted scalar left open at the end of the file; YAML does not. A quote
-// opens a quoted scalar only where a node starts (a line's first character, after "- ", ": ",
-// "? ", "[", "{" or ","): inside a plain scalar it is a character like any other (found by
-// fuzzing: a plain value with a lone quote inside was refused once written back without the
-// comment that had balanced it).
+// opens a quoted scalar only where a node starts — a line's first character (unless the line
+// continues the plain scalar of the line before: more indented, after a line that ended in a
+// value), after "- ", ": ", "? ", and in flow collections after "[", "{" or "," — elsewhere it
+// is a character of a plain scalar like any other. (Found by fuzzing: plain values with quotes
+// inside were refused once written back on one line.)
 void check_quotes_closed(std::string_view text, const std::shared_ptr<const std::string>& source) {
   int line = 1, column = 1, open_line = 0, open_column = 0;
   char quote = 0;
   char prev = '\n';
   bool comment = false;
   bool node_start = true;
+  int flow_depth = 0;
+  // The line being read: its indentation, whether its first character was reached, and whether
+  // it ended where a node follows (":" or "-" last); and the last content line's.
+  int indent = 0, last_indent = -1;
+  bool at_line_start = true, ends_open = true, last_ends_open = true;
   auto separated = [&](std::size_t i) {
     return i + 1 >= text.size() || text[i + 1] == ' ' || text[i + 1] == '\n' || text[i + 1] == '\t';
   };
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
+    if (at_line_start && quote == 0 && !comment && c != ' ' && c != '\n') {
+      at_line_start = false;
+      if (c != '#') node_start = flow_depth > 0 || last_ends_open || indent <= last_indent;
+    }
     if (quote == '"') {
       if (c == '\\') {
         ++i;
@@ -79,10 +89,6 @@ void check_quotes_closed(std::string_view text, const std::shared_ptr<const std:
         quote = 0;
       }
     } else if (comment) {
-      if (c == '\n') {
-        comment = false;
-        node_start = true;
-      }
     } else if (c == '#' && (prev == ' ' || prev == '\n' || prev == '\t')) {
       comment = true;
     } else if ((c == '"' || c == '\'') && node_start) {
@@ -90,18 +96,35 @@ void check_quotes_closed(std::string_view text, const std::shared_ptr<const std:
       open_line = line;
       open_column = column;
       node_start = false;
-    } else if (c == '\n' || c == '[' || c == '{' || c == ',') {
+      ends_open = false;
+    } else if ((c == '[' || c == '{') && node_start) {
+      ++flow_depth;
+    } else if ((c == ']' || c == '}') && flow_depth > 0) {
+      --flow_depth;
+      node_start = false;
+    } else if (c == ',' && flow_depth > 0) {
       node_start = true;
     } else if ((c == ':' || c == '-' || c == '?') && separated(i)) {
       node_start = true;
-    } else if (c != ' ' && c != '\t') {
+      ends_open = true;
+    } else if (c != ' ' && c != '\t' && c != '\n') {
       node_start = false;
+      ends_open = false;
     }
     prev = c;
     if (c == '\n') {
+      comment = false;
+      if (!at_line_start && quote == 0) {  // a content line ended
+        last_indent = indent;
+        last_ends_open = ends_open;
+      }
+      indent = 0;
+      at_line_start = quote == 0;
+      ends_open = true;
       ++line;
       column = 1;
     } else {
+      if (at_line_start && c == ' ') ++indent;
       ++column;
     }
   }

@@ -1,0 +1,2 @@
+Cum
+'ortss eno, 'c
