@@ -14,6 +14,7 @@ packages=(
   libopenblas-dev         # optimised BLAS: reference BLAS was ~4x slower here
   libjemalloc-dev         # allocator: the default one made large tensor work 15-20x slower
   gnuplot-nox             # learning-curve plots
+  clang libclang-rt-14-dev  # the config fuzzer (libFuzzer; ATHLETES_FUZZ, fuzz/CMakeLists.txt)
 )
 
 missing=()
