@@ -69,7 +69,7 @@ void save_tensor_map(const TensorMap& map, const fs::path& file) {
     for (auto s : t.sizes()) put_u64(payload, static_cast<std::uint64_t>(s));
     const std::size_t bytes = t.numel() * t.element_size();
     put_u64(payload, bytes);
-    payload.append(static_cast<const char*>(t.data_ptr()), bytes);
+    if (bytes > 0) payload.append(static_cast<const char*>(t.data_ptr()), bytes);
   }
   std::string out(kMagic, 8);
   put_u64(out, payload.size());
@@ -103,7 +103,7 @@ TensorMap load_tensor_map(const fs::path& file) {
       if (pos + bytes > all.size()) throw std::runtime_error("truncated");
       at::Tensor t = at::empty(sizes, at::TensorOptions().dtype(dtype));
       if (static_cast<std::uint64_t>(t.numel() * t.element_size()) != bytes) throw std::runtime_error("size mismatch");
-      std::memcpy(t.data_ptr(), all.data() + pos, bytes);
+      if (bytes > 0) std::memcpy(t.data_ptr(), all.data() + pos, bytes);  // an empty tensor has no storage
       pos += bytes;
       map.emplace(std::move(name), std::move(t));
     }
