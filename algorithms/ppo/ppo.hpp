@@ -2,7 +2,7 @@
 // PPO as LBPO uses it (thesis §2.2.1, Alg. 1, 2, 8, 9): Monte-Carlo returns bootstrapped on the
 // critic's scale, returns standardised over the batch, a critic that regresses them and sees the
 // previous action (Eq. 3.3), advantages R̃ − v_old; GAE(λ) as an option. The update is a list of
-// Updater components (Proximal by default; Dreaming is added by config).
+// ActorCriticUpdater components (Proximal by default; Dreaming is added by config).
 #include <ATen/core/Generator.h>
 
 #include <memory>
