@@ -152,14 +152,14 @@ Metrics PPO::update(const Rollout& rollout, UpdateContext& context) {
     }
   }
   ReturnScale scale{return_mean_, return_std_};
-  batch_ = prepare_batch(rollout, bootstrap, config_, scale, ctx_.device);
+  const RolloutBatch batch = prepare_batch(rollout, bootstrap, config_, scale, ctx_.device);
   return_mean_ = scale.mean;
   return_std_ = scale.std;
   apply_learning_rate_schedule();
   Metrics metrics;
   for (std::size_t i = 0; i < updaters_.size(); ++i) {
     const auto start = std::chrono::steady_clock::now();
-    merge_metrics(metrics, updaters_[i]->update(n, batch_, context), updaters_[i]->metrics_prefix());
+    merge_metrics(metrics, updaters_[i]->update(n, batch, context), updaters_[i]->metrics_prefix());
     // Each updater's share of the update (LBPO's wall-time split: proximal vs dreaming).
     metrics["time." + config_.updaters[i].type()] += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }

@@ -101,7 +101,6 @@ class PPO final : public Agent {
   // The critic's scale (μ, σ of the returns it was last fitted to), for bootstrapping.
   double return_mean_ = 0, return_std_ = 1;
   std::int64_t updates_ = 0;
-  RolloutBatch batch_;
 };
 
 }  // namespace athletes

@@ -76,15 +76,16 @@ at::Tensor encode_action(const Space& space, const at::Tensor& action) {
 }
 
 Rollout::Rollout(const EnvironmentSpec& spec, std::int64_t steps, c10::Device device)
-    : action_space_(spec.action_space), steps_(steps), envs_(spec.num_envs), discrete_(spec.action_space.is_discrete()) {
+    : action_space_(spec.action_space), steps_(steps), envs_(spec.num_envs) {
   const auto& space = spec.action_space;
-  action_width_ = discrete_ ? space.n : space.flat_size();
+  const bool discrete = space.is_discrete();
+  action_width_ = discrete ? space.n : space.flat_size();
   const std::int64_t T = steps, B = envs_, O = spec.observation_space.flat_size();
   const auto f32 = at::TensorOptions().dtype(at::kFloat).device(device);
   observations = at::zeros({T, B, O}, f32);
   next_observations = at::zeros({T, B, O}, f32);
   previous_actions = at::zeros({T, B, action_width_}, f32);
-  actions = discrete_ ? at::zeros({T, B}, f32.dtype(at::kLong)) : at::zeros({T, B, action_width_}, f32);
+  actions = discrete ? at::zeros({T, B}, f32.dtype(at::kLong)) : at::zeros({T, B, action_width_}, f32);
   applied_actions = at::zeros_like(actions);
   log_probs = at::zeros({T, B}, f32);
   values = at::zeros({T, B}, f32);
@@ -93,7 +94,7 @@ Rollout::Rollout(const EnvironmentSpec& spec, std::int64_t steps, c10::Device de
   truncated = at::zeros({T, B}, f32.dtype(at::kBool));
   pending_observation = at::zeros({B, O}, f32);
   pending_previous_action = at::zeros({B, action_width_}, f32);
-  pending_action = discrete_ ? at::zeros({B}, f32.dtype(at::kLong)) : at::zeros({B, action_width_}, f32);
+  pending_action = discrete ? at::zeros({B}, f32.dtype(at::kLong)) : at::zeros({B, action_width_}, f32);
   pending_applied_action = at::zeros_like(pending_action);
   pending_log_prob = at::zeros({B}, f32);
   pending_value = at::zeros({B}, f32);

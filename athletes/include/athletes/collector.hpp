@@ -23,7 +23,6 @@ class Collector {
 
   Rollout& rollout() { return rollout_; }
   const Rollout& rollout() const { return rollout_; }
-  Environment& environment() { return env_; }
 
   /// The rollout, with the step in flight (the environment saves itself).
   void save(TensorMap& out, const std::string& prefix) const;

@@ -79,7 +79,6 @@ class Rollout {
 
   Space action_space_;
   std::int64_t steps_, envs_, action_width_;
-  bool discrete_;
   std::int64_t size_ = 0;
   bool has_pending_ = false;
   at::Tensor previous_action_;
