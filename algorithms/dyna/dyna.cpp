@@ -10,8 +10,10 @@
 //     D_im  = collect(agent, surrogate(world), num_planning_steps × planning_batch_size)
 //     agent.update(world, D_im)                                (planning: a rollout of its own)
 //
-// Planning starts from states drawn from D_off and borrows reward, termination and time limit
-// from the real environment by default; imagined episodes also end outside the state bounds.
+// Planning starts from states drawn from D_off; imagined rewards and terminations are the world
+// model's (Alg. 6), only the time limit is the real environment's by default; imagined episodes
+// also end outside the state bounds. The planning collector hands the acting policy to the
+// surrogate, so a full-mode LNNc plans with the dynamics it was fitted with.
 #include <torch/torch.h>
 
 #include <chrono>
@@ -47,7 +49,9 @@ class Dyna final : public Agent {
     config::Bounded<std::int64_t, 1, 1000000> planning_batch_size = 32;
     config::Bounded<std::int64_t, 0, 1000000000> capacity = 50000;  // of D_off (0: unbounded); Reading: total_steps
     config::Bounded<std::int64_t, 0, 1000000> warmup_iterations = 0;  // iterations before planning starts
-    Borrowing borrow = Borrowing{true, true, true, false};
+    // Alg. 6: imagined rewards and terminations come from the learned heads. Borrowing the real
+    // ones (`borrow.reward`, `borrow.termination`) is another algorithm: it knows the true reward.
+    Borrowing borrow = Borrowing{false, false, true, false};
     bool end_outside_bounds = true;
     std::optional<std::int64_t> planning_episode_steps;  // when the time limit is not borrowed
     PlanningGate planning_gate = PlanningGate::always;

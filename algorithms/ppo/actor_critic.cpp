@@ -127,9 +127,11 @@ at::Tensor ActorCritic::clip_to_box(const at::Tensor& a) const {
 }
 
 at::Tensor ActorCritic::observe_states(const at::Tensor& x) const {
-  if (spec.layout == ObservationLayout::generalized) return x.to(at::kFloat);
+  // In the networks' dtype: float32 in training; a float64 copy (derivative checks) keeps float64.
+  const auto dtype = actor->net->parameters().front().scalar_type();
+  if (spec.layout == ObservationLayout::generalized) return x.to(dtype);
   if (!physics) throw std::logic_error(spec.id + ": no physics to observe imagined states with");
-  return physics->observe(x).to(at::kFloat);
+  return physics->observe(x).to(dtype);
 }
 
 at::Tensor PolicyActor::physical_input(const at::Tensor& x) const {

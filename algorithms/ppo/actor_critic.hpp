@@ -57,7 +57,7 @@ struct ActorCritic {
   at::Tensor to_environment(const at::Tensor& action) const;
   /// Gaussian actions clipped into the Box, differentiably (as the environment clips them).
   at::Tensor clip_to_box(const at::Tensor& action) const;
-  /// The observation networks see of generalised states x (the environment's layout), float32.
+  /// The observation networks see of generalised states x (the environment's layout), in the networks' dtype.
   at::Tensor observe_states(const at::Tensor& x) const;
 
   PPO::Config config;

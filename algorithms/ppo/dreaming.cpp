@@ -8,9 +8,13 @@
 //     loss = −mean_b(v_b / H);  step the actor's optimizer only
 //
 // The critic sees the action that led to each state (Eq. 3.3); values after an imagined
-// termination are masked. The world model comes from the update context (Dyna passes its own)
-// or from this updater's `world_model` (e.g. GroundTruth, the thesis's Fig. 4.1). Batches are cut
-// into chunks whose gradients are accumulated, so the graph stays bounded.
+// termination are masked, the termination being the world model's continue head (Alg. 6) unless
+// `borrow_termination` takes the real rule. A trajectory that leaves the numbers (a diverging
+// model) is dropped before its values enter the loss: its chunk is imagined again without it, so
+// no NaN reaches the actor's gradient, and a step whose gradient is still non-finite is skipped
+// and counted. The world model comes from the update context (Dyna passes its own) or from this
+// updater's `world_model` (e.g. GroundTruth, the thesis's Fig. 4.1). Batches are cut into chunks
+// whose gradients are accumulated, so the graph stays bounded.
 #include <ATen/CPUGeneratorImpl.h>
 #include <torch/torch.h>
 
@@ -33,9 +37,15 @@ class Dreaming final : public ActorCriticUpdater {
     config::Bounded<std::int64_t, 1, 10000000> chunk_size = 4096;  // samples per backward pass
     config::Bounded<double, 0.0, 100.0> action_noise = 0.1;        // ε's standard deviation
     config::Bounded<double, 0.0, 1000.0> max_grad_norm = 0.5;
-    bool model_termination = false;  // true: the world model's continue head; false: the real rule
+    bool borrow_termination = false;  // true: the real environment's rule instead of the continue head
     Spec<WorldModel> world_model;    // used when the update context carries none
     std::string metrics_prefix = "Dreaming";  // its metrics as Dreaming.loss, ...
+
+    static std::optional<std::string> retired(std::string_view key) {
+      if (key == "model_termination")
+        return "the world model's continue head is the default now; `borrow_termination: true` takes the real rule";
+      return std::nullopt;
+    }
   };
 
   Dreaming(const Config& c, BuildContext& ctx)
@@ -57,6 +67,7 @@ class Dreaming final : public ActorCriticUpdater {
     const PolicyActor view(n);
     const Actor* actor = &view;
     double first = NAN, last = NAN, loss_sum = 0;
+    std::int64_t dropped = 0, skipped = 0;
     for (std::int64_t it = 0; it < config_.num_sgd_iters; ++it) {
       throw_if_interrupted();
       const at::Tensor rows = M == N ? at::Tensor() : at::randperm(N, generator_, at::kLong).narrow(0, 0, M);
@@ -66,12 +77,23 @@ class Dreaming final : public ActorCriticUpdater {
         const std::int64_t size = std::min<std::int64_t>(config_.chunk_size, M - start);
         at::Tensor x = rows.defined() ? b.states.index_select(0, rows.narrow(0, start, size).to(b.states.device()))
                                       : b.states.narrow(0, start, size);
-        const at::Tensor v = imagine(n, *world, actor, x);  // [size] Σ_h v / H
+        Imagined im = imagine(n, *world, actor, x);
+        // A diverged trajectory's graph holds non-finite numbers that a zero mask does not keep
+        // out of the backward pass (0 · NaN), so the chunk is imagined again without it.
+        for (int attempt = 0; attempt < 2 && !im.finite.all().item<bool>(); ++attempt) {
+          const at::Tensor keep = im.finite.nonzero().squeeze(1);
+          dropped += x.size(0) - keep.size(0);
+          x = x.index_select(0, keep.to(x.device()));
+          im = x.size(0) > 0 ? imagine(n, *world, actor, x) : Imagined{};
+          if (x.size(0) == 0) break;
+        }
+        if (!im.value.defined()) continue;
+        const at::Tensor v = at::where(im.finite.to(im.value.device()), im.value, at::zeros_like(im.value));
         const at::Tensor loss = -v.sum() / static_cast<double>(M);
         loss.backward();
         value_sum += v.sum().item<double>();
       }
-      n.actor_optimizer->step(config_.max_grad_norm);
+      if (!n.actor_optimizer->step_if_finite(config_.max_grad_norm)) ++skipped;
       const double mean_value = value_sum / static_cast<double>(M);
       if (it == 0) first = mean_value;
       last = mean_value;
@@ -79,7 +101,8 @@ class Dreaming final : public ActorCriticUpdater {
     }
     n.critic_optimizer->zero_grad();  // the critic was only a path for the gradient
     const double iters = std::max<double>(1.0, static_cast<double>(config_.num_sgd_iters.value));
-    return {{"loss", loss_sum / iters}, {"value_first", first}, {"value_last", last}};
+    return {{"loss", loss_sum / iters}, {"value_first", first}, {"value_last", last},
+            {"diverged_trajectories", static_cast<double>(dropped)}, {"skipped_steps", static_cast<double>(skipped)}};
   }
 
   void save(TensorMap& out, const std::string& prefix) const override {
@@ -92,11 +115,16 @@ class Dreaming final : public ActorCriticUpdater {
   }
 
  private:
-  // Σ_h alive_h · v(o_h, a_h) / H for imagined rollouts from x.
-  at::Tensor imagine(const ActorCritic& n, WorldModel& world, const Actor* actor, at::Tensor x) {
+  struct Imagined {
+    at::Tensor value;   // [B] Σ_h alive_h · v(o_h, a_h) / H
+    at::Tensor finite;  // [B] bool: every imagined state and value of the trajectory is a number
+  };
+
+  Imagined imagine(const ActorCritic& n, WorldModel& world, const Actor* actor, at::Tensor x) {
     const std::int64_t H = config_.horizon;
     at::Tensor total = torch::zeros({x.size(0)}, torch::TensorOptions().dtype(at::kFloat).device(x.device()));
     at::Tensor alive = torch::ones_like(total);
+    at::Tensor finite = torch::ones({x.size(0)}, torch::TensorOptions().dtype(at::kBool).device(x.device()));
     for (std::int64_t h = 0; h < H; ++h) {
       const ActionDistribution dist = n.policy(n.observe_states(x));
       at::Tensor action, u;
@@ -110,19 +138,24 @@ class Dreaming final : public ActorCriticUpdater {
       }
       const at::Tensor x_next = world.dynamics(x, u.to(x.scalar_type()), actor).to(x.scalar_type());
       const at::Tensor v = n.value(n.observe_states(x_next), n.encode_action(action));
-      total = total + alive * v;
+      {
+        torch::NoGradGuard no_grad;
+        finite = finite.logical_and(x_next.isfinite().all(1).to(finite.device())).logical_and(v.isfinite().to(finite.device()));
+      }
+      // Masked by selection, not by a product: alive · NaN would be NaN.
+      const at::Tensor counted = alive.to(at::kBool).logical_and(finite.to(alive.device()));
+      total = total + at::where(counted, v, at::zeros_like(v));
       {
         torch::NoGradGuard no_grad;
         at::Tensor cont;
-        if (config_.model_termination || !physics_) cont = world.continues(x_next).to(at::kFloat);
-        else cont = 1.0 - physics_->terminated(x_next).to(at::kFloat);
-        // A state outside the numbers (a diverging model) ends the imagined episode too.
-        cont = cont * x_next.isfinite().all(1).to(at::kFloat);
-        alive = alive * cont.to(alive.device());
+        if (!config_.borrow_termination) cont = world.continues(x_next).to(at::kFloat) >= 0.5;
+        else if (physics_) cont = physics_->terminated(x_next).logical_not();
+        else throw std::invalid_argument("Dreaming: `borrow_termination` needs the real environment's physics");
+        alive = alive * cont.to(at::kFloat).to(alive.device()) * finite.to(alive.dtype());
       }
       x = at::where(alive.unsqueeze(1).to(at::kBool), x_next, x_next.detach().nan_to_num());
     }
-    return total / static_cast<double>(H);
+    return {total / static_cast<double>(H), finite};
   }
 
   Config config_;

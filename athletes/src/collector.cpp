@@ -22,6 +22,7 @@ void Collector::act(const StepResult& r, Agent& agent) {
 
 const StepResult& Collector::step(Agent& agent) {
   const at::Tensor& action = rollout_.pending_applied_action;
+  set_acting_policy(env_, agent.actor());  // a full-mode world model's dynamics contain the actor
   last_ = env_.step(action.is_cpu() ? action : action.cpu());
   rollout_.complete(last_);
   act(last_, agent);

@@ -16,6 +16,10 @@ PhysicalEnvironment& physical(Environment& env) {
 }
 const PhysicalEnvironment& physical(const Environment& env) { return physical(const_cast<Environment&>(env)); }
 
+void set_acting_policy(Environment& env, const Actor* actor) {
+  if (auto* conditioned = dynamic_cast<PolicyConditionedEnvironment*>(&env)) conditioned->set_acting_policy(actor);
+}
+
 std::shared_ptr<const Physics> physics_of(const Environment& env) {
   const auto* p = as_physical(env);
   return p ? p->physics() : nullptr;

@@ -149,7 +149,7 @@ StepResult SurrogateEnvironment::reset_where(const at::Tensor& mask) {
 StepResult SurrogateEnvironment::step(const at::Tensor& action) {
   at::NoGradGuard no_grad;
   const at::Tensor u = physical_input(spec_, action.to(x_.device())).to(x_.scalar_type());
-  at::Tensor x_next = model_->dynamics(x_, u, nullptr).detach().to(x_.scalar_type());
+  at::Tensor x_next = model_->dynamics(x_, u, actor_).detach().to(x_.scalar_type());
   // A diverged model (non-finite state) ends the episode as a termination from the last finite
   // state with no reward; leaving the state bounds truncates it (the critic bootstraps, so an
   // imagined episode's end is neither a reward nor a punishment: Pendulum's rewards are all

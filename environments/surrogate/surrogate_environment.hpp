@@ -19,6 +19,9 @@ namespace athletes {
 
 
 /// Which functions of the real environment a surrogate uses instead of the model's own.
+// Borrowing the real reward or termination is for debugging a world model (a surrogate standing
+// in for the real environment does it by default); an agent that plans with them knows the true
+// reward function, a different algorithm from Alg. 6's, and its results say so in their label.
 struct Borrowing {
   bool reward = true;
   bool termination = true;
@@ -29,7 +32,7 @@ struct Borrowing {
 class WorldModel;
 class Physics;
 
-class SurrogateEnvironment final : public Environment, public PhysicalEnvironment {
+class SurrogateEnvironment final : public Environment, public PhysicalEnvironment, public PolicyConditionedEnvironment {
  public:
   struct Config {
     Spec<Environment> real;  // the environment imitated: its spaces, and what is borrowed
@@ -64,6 +67,7 @@ class SurrogateEnvironment final : public Environment, public PhysicalEnvironmen
   EpisodeProgress progress() const override;
   void set_progress(const EpisodeProgress& progress) override;
   std::shared_ptr<const Physics> physics() const override { return physics_; }
+  void set_acting_policy(const Actor* actor) override { actor_ = actor; }
   void save(TensorMap& out, const std::string& prefix) const override;
   void load(const TensorMap& in, const std::string& prefix) override;
 
@@ -90,6 +94,7 @@ class SurrogateEnvironment final : public Environment, public PhysicalEnvironmen
   at::Tensor start_states_;
   at::Tensor low_, high_;
   at::Generator generator_;  // draws start states from recorded data
+  const Actor* actor_ = nullptr;  // the acting policy, handed over by whoever steps this
 };
 
 }  // namespace athletes

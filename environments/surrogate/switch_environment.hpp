@@ -10,7 +10,7 @@
 
 namespace athletes {
 
-class SwitchEnvironment final : public Environment, public PhysicalEnvironment {
+class SwitchEnvironment final : public Environment, public PhysicalEnvironment, public PolicyConditionedEnvironment {
  public:
   struct Config {
     Spec<Environment> real;
@@ -38,6 +38,7 @@ class SwitchEnvironment final : public Environment, public PhysicalEnvironment {
   EpisodeProgress progress() const override { return physical(*active_).progress(); }
   void set_progress(const EpisodeProgress& p) override { physical(*active_).set_progress(p); }
   std::shared_ptr<const Physics> physics() const override { return physics_of(*real_); }
+  void set_acting_policy(const Actor* actor) override { surrogate_->set_acting_policy(actor); }
   void save(TensorMap& out, const std::string& prefix) const override;
   void load(const TensorMap& in, const std::string& prefix) override;
 

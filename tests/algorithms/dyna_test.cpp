@@ -4,6 +4,9 @@
 
 #include "athletes/agent.hpp"
 #include "athletes/environment.hpp"
+#include "athletes/registry.hpp"
+#include "athletes/world_model.hpp"
+#include "worlds/ground_truth/ground_truth.hpp"
 #include "athletes/run_config.hpp"
 #include "athletes/training.hpp"
 #include "support/helpers.hpp"
@@ -122,4 +125,56 @@ TEST_CASE("Dyna's planning gate skips planning while the model is worse than con
       CHECK(updates[i].count("model_free_agent.planning.actor_loss") == (gated ? 0u : 1u));
     }
   }
+}
+
+namespace {
+// The pendulum's true dynamics, except that it "diverges" (returns NaN) wherever θ̇ > 1: a world
+// model failing on part of the state space, as an untrained LNNc with a singular mass matrix does.
+class DivergingGroundTruth final : public WorldModel {
+ public:
+  struct Config {};
+  DivergingGroundTruth(const Config&, BuildContext& ctx) : truth_(ctx.physics) {}
+  at::Tensor dynamics(const at::Tensor& x, const at::Tensor& u, const Actor* actor) const override {
+    const at::Tensor next = truth_.dynamics(x, u, actor);
+    const at::Tensor bad = x.select(1, x.size(1) - 1).gt(1.0).unsqueeze(1);
+    return at::where(bad, at::full_like(next, NAN), next);
+  }
+  at::Tensor reward(const at::Tensor& x, const at::Tensor& u, const at::Tensor& n) const override { return truth_.reward(x, u, n); }
+  at::Tensor continues(const at::Tensor& x_next) const override { return truth_.continues(x_next); }
+  Metrics update(const TransitionBuffer&, const Actor*) override { return {}; }
+  void save(TensorMap&, const std::string&) const override {}
+  void load(const TensorMap&, const std::string&) override {}
+
+ private:
+  GroundTruth truth_;
+};
+ATHLETES_REGISTER(WorldModel, DivergingGroundTruth, "DivergingGroundTruthForTests");
+}  // namespace
+
+TEST_CASE("dreaming drops imagined trajectories that diverge: no NaN reaches the loss or the actor", "[dyna][dreaming][nan]") {
+  const auto dir = scratch_dir("dreaming_nan");
+  write_text(dir / "dream.yaml", R"(
+seed: 0
+env: {type: Pendulum-v1, num_envs: 16}
+agent:
+  type: PPO
+  lr_actor: 1.0e-3
+  updaters:
+    - {type: Dreaming, world_model: DivergingGroundTruthForTests, horizon: 5, num_sgd_iters: 3}
+runner: {type: OnPolicy, rollout_steps: 32, total_steps: 1024, report_every: 512}
+)");
+  auto run = load_run((dir / "dream.yaml").string(), {});
+  Session session(run);
+  auto metrics = train_updates(session, run, 1);
+  check_finite(metrics.back());
+  INFO("diverged " << metrics.back().at("Dreaming.diverged_trajectories"));
+  CHECK(metrics.back().at("Dreaming.diverged_trajectories") > 0);  // some start states had θ̇ > 1
+  CHECK(metrics.back().at("Dreaming.skipped_steps") == 0);          // and none of them reached a gradient
+  TensorMap saved;
+  session.agent().save(saved, "agent.");
+  for (const auto& [key, tensor] : saved)
+    if (at::isFloatingType(tensor.scalar_type())) {
+      INFO(key);
+      CHECK(tensor.isfinite().all().item<bool>());
+    }
 }

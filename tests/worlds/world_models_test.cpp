@@ -28,6 +28,11 @@ std::unique_ptr<WorldModel> make_model(const std::string& yaml, const Environmen
   return Spec<WorldModel>::from_node(config::parse_yaml(yaml, "<test>"), "world_model").build(ctx);
 }
 
+// A smooth state feedback u = tanh(0.3 Σ x) for full-mode models, which need an acting policy.
+struct FeedbackActor final : Actor {
+  at::Tensor physical_input(const at::Tensor& x) const override { return at::tanh(0.3 * x.sum(1, true)); }
+};
+
 // One-step θ̇ RMSE of the constant-velocity predictor on `data`.
 double constant_velocity_rmse(const Transitions& d, std::int64_t dim) { return (d.x_next.select(1, dim) - d.x.select(1, dim)).pow(2).mean().sqrt().item<double>(); }
 
@@ -51,8 +56,10 @@ TEST_CASE("every world model builds, predicts, fits, saves and loads on every ph
     for (const auto& yaml : models) {
       INFO(id << " " << yaml);
       auto model = make_model(yaml, *env);
-      Metrics m = model->update(buffer, nullptr);
-      auto next = model->dynamics(data.x, data.u, nullptr);
+      const FeedbackActor feedback;
+      const Actor* actor = yaml.find("mode: full") != std::string::npos ? &feedback : nullptr;
+      Metrics m = model->update(buffer, actor);
+      auto next = model->dynamics(data.x, data.u, actor);
       CHECK(next.sizes() == data.x.sizes());
       CHECK(next.isfinite().all().item<bool>());
       CHECK(model->reward(data.x, data.u, next).size(0) == data.size());
@@ -62,7 +69,7 @@ TEST_CASE("every world model builds, predicts, fits, saves and loads on every ph
       model->save(saved, "w.");
       auto copy = make_model(yaml, *env, 99);  // other initial parameters
       copy->load(saved, "w.");
-      CHECK(copy->dynamics(data.x, data.u, nullptr).equal(next));
+      CHECK(copy->dynamics(data.x, data.u, actor).equal(next));
     }
   }
 }

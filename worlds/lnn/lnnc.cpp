@@ -8,7 +8,8 @@
 //                (`world_action: taken`), or the actor's own action (`actor`, Alg. 6 literally);
 //   generalized  plus a network for a non-conservative generalised force (Xiao et al., Eq. 11).
 // Actions may also enter as an input-affine generalised force F = B·u (`action_input: force`
-// or `both`): a periodic-feature L cannot represent a torque term u·q, B·u can.
+// or `both`, a generalised-force variant): then L can ignore the action and full mode collapses
+// toward partial, so Table C.1's default keeps the action inside L only.
 #include <ATen/ATen.h>
 #include <torch/torch.h>
 
@@ -25,6 +26,8 @@
 namespace athletes {
 
 ATHLETES_ENUM(LagrangianMode, partial, full)
+// Where the action enters: inside L only (Table C.1's `is_generalized: false`, the default), as
+// a learned input-affine generalised force B·u only, or both.
 ATHLETES_ENUM(ActionInput, lagrangian, force, both)
 ATHLETES_ENUM(DerivativePath, closed_form, autograd)
 ATHLETES_ENUM(WorldAction, taken, actor)
@@ -34,7 +37,7 @@ class LNNc final : public LearnedWorld {
   struct Config {
     LagrangianMode mode = LagrangianMode::partial;
     bool generalized = false;
-    ActionInput action_input = ActionInput::both;
+    ActionInput action_input = ActionInput::lagrangian;
     LagrangianArchitecture architecture = LagrangianArchitecture::blocks;
     std::vector<std::int64_t> hidden{64, 64};
     Activation activation = Activation::softplus;  // of the `mlp` architecture
@@ -94,9 +97,11 @@ class LNNc final : public LearnedWorld {
   }
 
   // M, C and ∇_q L of the Euler–Lagrange equation at the states x.
+  // `actor` null: partial derivatives (only the sign choice at construction asks for them in full
+  // mode; everything that predicts with a full-mode model must hand it the actor).
   LagrangianTerms euler_lagrange_terms(const at::Tensor& x, const at::Tensor& u, const Actor* actor, const ForwardMode& mode) const {
     const bool action_in_l = config_.action_input != ActionInput::force;
-    const bool full = config_.mode == LagrangianMode::full && actor && action_in_l;
+    const bool full = actor && action_in_l;
     LagrangianTerms terms;
     if (config_.derivatives == DerivativePath::closed_form) {
       const Jet X = Jet::variable(x);
@@ -124,7 +129,7 @@ class LNNc final : public LearnedWorld {
 
   at::Tensor accelerations(const at::Tensor& x, const at::Tensor& u, const Actor* actor, const ForwardMode& mode) const {
     const at::Tensor qdot = x.narrow(1, n_, n_);
-    const LagrangianTerms terms = euler_lagrange_terms(x, u, actor, mode);
+    const LagrangianTerms terms = euler_lagrange_terms(x, u, full_mode() ? actor : nullptr, mode);
     if (mode.diagnostics) {
       record_mass_statistics(terms.mass, *mode.diagnostics);
       if (config_.mass_penalty > 0) {
@@ -139,7 +144,13 @@ class LNNc final : public LearnedWorld {
     return euler_lagrange_accelerations(terms, qdot, forces(x, u), config_.mass_regularizer);
   }
 
+  // Full mode differentiates L(q, q̇, π(q, q̇)): without the actor it would silently become the
+  // partial model, which nobody fitted.
+  bool full_mode() const { return config_.mode == LagrangianMode::full && config_.action_input != ActionInput::force; }
+
   at::Tensor predict(const at::Tensor& x, const at::Tensor& u, const Actor* actor, const ForwardMode& mode) const override {
+    if (full_mode() && !actor)
+      throw std::invalid_argument(spec_.id + ": LNNc in full mode needs the acting policy (the actor is inside its Lagrangian), and none was handed to it");
     return integrate(x, dt_, integrator_, [&](const at::Tensor& s) { return accelerations(s, u, actor, mode); });
   }
 

@@ -103,6 +103,21 @@ class PhysicalEnvironment {
   virtual std::shared_ptr<const Physics> physics() const = 0;
 };
 
+class Actor;
+
+/// The facet of an environment whose dynamics depend on the acting policy: a surrogate of a
+/// full-mode LNNc evaluates the actor inside its Lagrangian (L̃(q, q̇) = L(q, q̇, π(q, q̇))), so
+/// whoever steps it with an agent hands it that agent's actor first (the Collector, evaluation).
+class PolicyConditionedEnvironment {
+ public:
+  virtual ~PolicyConditionedEnvironment() = default;
+  /// The policy acting from the next step on (null: none; a model that needs one then refuses).
+  virtual void set_acting_policy(const Actor* actor) = 0;
+};
+
+/// Hands `actor` to `env` when its dynamics depend on the acting policy; otherwise nothing.
+void set_acting_policy(Environment& env, const Actor* actor);
+
 /// The physical facet of `env`, or null.
 PhysicalEnvironment* as_physical(Environment& env);
 const PhysicalEnvironment* as_physical(const Environment& env);

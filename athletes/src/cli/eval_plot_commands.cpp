@@ -52,6 +52,7 @@ Command add_eval(CLI::App& app, GlobalOptions& global) {
             std::vector<double> returns(static_cast<std::size_t>(B), NAN);
             std::int64_t remaining = B;
             while (remaining > 0) {
+              set_acting_policy(env, session.agent().actor());
               r = env.step(session.agent().act_deterministic(r.observation));
               for (std::int64_t i = 0; i < B; ++i)
                 if ((r.terminated[i].item<bool>() || r.truncated[i].item<bool>()) && std::isnan(returns[i])) {

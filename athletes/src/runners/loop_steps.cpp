@@ -59,6 +59,7 @@ void Evaluation::run(RunContext& ctx, std::int64_t env_steps) {
   std::vector<double> finished(static_cast<std::size_t>(B), NAN);
   std::int64_t remaining = B;
   while (remaining > 0) {
+    set_acting_policy(*env_, ctx.agent.actor());  // a full-mode surrogate's dynamics contain the actor
     r = env_->step(ctx.agent.act_deterministic(r.observation));
     const auto done = r.terminated.logical_or(r.truncated).contiguous();
     const bool* d = done.data_ptr<bool>();

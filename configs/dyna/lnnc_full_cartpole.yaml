@@ -1,0 +1,32 @@
+# Dyna-LNNc-full (LBPO without dreaming, Fig. 4.4's LNNc-full arm) on cartpole (a thesis baseline): Dyna with the lnnc (full mode) world model and plain PPO (no dreaming);
+# otherwise as configs/lbpo/cartpole.yaml.
+defaults:
+  - env: cartpole
+  - agent: dyna
+  - agent/world_model: lnnc
+  - agent/model_free_agent: ppo
+  - runner: on_policy
+  - _self_
+seed: 0
+agent:
+  num_planning_steps: 256
+  planning_batch_size: 32
+  capacity: 100000
+  model_free_agent:
+    gamma: 0.98
+    returns: gae
+    gae_lambda: 0.8
+    normalize_advantages: true
+    lr_actor: 1.0e-3
+    lr_critic: 1.0e-3
+    weight_decay: 0.0
+    updaters:
+      - type: Proximal
+        num_sgd_iters: 20
+        num_minibatches: 1    # the 256 real rows whole; an imagined batch gets as many SGD steps
+        clip_eps: 0.2
+runner:
+  rollout_steps: 32
+  total_steps: 100000
+  report_every: 4096
+  eval_episodes: 10

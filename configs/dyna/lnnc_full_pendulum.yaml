@@ -1,0 +1,35 @@
+# Dyna-LNNc-full (LBPO without dreaming, Fig. 4.4's LNNc-full arm) on pendulum (a thesis baseline): Dyna with the lnnc (full mode) world model and plain PPO (no dreaming);
+# otherwise as configs/lbpo/pendulum.yaml.
+defaults:
+  - env: pendulum
+  - agent: dyna
+  - agent/world_model: lnnc
+  - agent/model_free_agent: ppo
+  - runner: on_policy
+  - _self_
+seed: 0
+env:
+  num_envs: 8   # as configs/lbpo/pendulum.yaml
+agent:
+  num_planning_steps: 800
+  planning_batch_size: 32
+  capacity: 50000
+  model_free_agent:
+    gamma: 0.9
+    returns: gae
+    gae_lambda: 0.95
+    normalize_advantages: true
+    lr_actor: 1.0e-3
+    lr_critic: 1.0e-3
+    weight_decay: 0.0
+    initial_log_std: -0.5
+    updaters:
+      - type: Proximal
+        num_sgd_iters: 10
+        num_minibatches: 8    # minibatches of 128 real rows; an imagined batch gets as many SGD steps
+        clip_eps: 0.2
+runner:
+  rollout_steps: 128
+  total_steps: 50000
+  report_every: 2048
+  eval_episodes: 10

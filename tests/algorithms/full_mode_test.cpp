@@ -1,0 +1,126 @@
+// LNNc's full mode with the real policy (thesis §3.1.3, Fig. 3.1): the closed-form (jet) path
+// through PPO's actor equals autograd of L̃(q, q̇) = L(q, q̇, A(q, q̇)) in float64, and every
+// consumer of the model — planning rollouts through the collector in particular — evaluates the
+// full-mode dynamics the model is fitted with, never silently the partial one.
+#include <catch2/catch.hpp>
+#include <torch/torch.h>
+
+#include "algorithms/ppo/actor_critic.hpp"
+#include "athletes/agent.hpp"
+#include "athletes/build_context.hpp"
+#include "athletes/collector.hpp"
+#include "athletes/config/yaml.hpp"
+#include "athletes/log.hpp"
+#include "athletes/physics.hpp"
+#include "athletes/spec.hpp"
+#include "athletes/transition_buffer.hpp"
+#include "environments/surrogate/surrogate_environment.hpp"
+#include "support/environments.hpp"
+#include "worlds/common/random_transitions.hpp"
+
+using namespace athletes;
+using namespace athletes::testing;
+
+namespace {
+
+BuildContext context_for(const Environment& env, std::uint64_t seed) {
+  BuildContext ctx;
+  ctx.logger = logger();
+  ctx.seed = seed;
+  ctx.env = std::make_shared<EnvironmentSpec>(env.spec());
+  ctx.physics = physics_of(env);
+  return ctx;
+}
+
+std::shared_ptr<WorldModel> make_model(const std::string& yaml, const Environment& env, std::uint64_t seed = 0) {
+  BuildContext ctx = context_for(env, seed);
+  return Spec<WorldModel>::from_node(config::parse_yaml(yaml, "<test>"), "world_model").build(ctx);
+}
+
+std::unique_ptr<Agent> make_agent(const std::string& yaml, const Environment& env, std::uint64_t seed = 0) {
+  BuildContext ctx = context_for(env, seed);
+  return Spec<Agent>::from_node(config::parse_yaml(yaml, "<test>"), "agent").build(ctx);
+}
+
+double max_relative(const at::Tensor& a, const at::Tensor& b) { return ((a - b).abs().max() / b.abs().max()).item<double>(); }
+
+}  // namespace
+
+TEST_CASE("full mode with PPO's actor: closed-form q̈ equals autograd of L(q, q̇, A(q, q̇)) in float64", "[lagrangian][full]") {
+  for (const std::string id : {"Pendulum-v1", "CartPole-v1", "Acrobot-v1"}) {
+    INFO(id);
+    auto env = make_env("{type: " + id + ", num_envs: 8}");
+    const auto& spec = env->spec();
+    const std::int64_t N = static_cast<std::int64_t>(spec.coordinates.size());
+    // The policy in float64, with weights large enough that its derivatives matter.
+    PPO::Config ppo;
+    ActorCritic nets(ppo, spec, at::kCPU, physics_of(*env));
+    nets.actor->to(at::kDouble);
+    {
+      torch::NoGradGuard no_grad;
+      for (auto& p : nets.actor->parameters()) p.mul_(3.0);
+    }
+    const PolicyActor actor(nets);
+    const std::string common = "mode: full, integrator: euler, architecture: mlp, hidden: [32, 32], training: {precision: float64}";
+    auto closed = make_model("{type: LNNc, " + common + "}", *env);
+    auto autograd = make_model("{type: LNNc, derivatives: autograd, " + common + "}", *env);
+    auto partial = make_model("{type: LNNc, mode: partial, integrator: euler, architecture: mlp, hidden: [32, 32], training: {precision: float64}}", *env);
+    const Transitions data = random_transitions(*env, 4, 5);  // 32 states, random recorded actions
+    const double dt = spec.dt;
+    auto qddot = [&](const WorldModel& m, const Actor* a) {
+      return (m.dynamics(data.x, data.u, a).narrow(1, N, N) - data.x.narrow(1, N, N)) / dt;
+    };
+    const at::Tensor by_jets = qddot(*closed, &actor), by_autograd = qddot(*autograd, &actor);
+    INFO("closed form vs autograd " << max_relative(by_jets, by_autograd));
+    CHECK(max_relative(by_jets, by_autograd) <= 1e-6);
+    // The actor's derivatives matter: the partial model with the same parameters differs.
+    const at::Tensor partial_qddot = qddot(*partial, nullptr);
+    INFO("full vs partial " << max_relative(partial_qddot, by_autograd));
+    CHECK(max_relative(partial_qddot, by_autograd) > 1e-3);
+  }
+}
+
+TEST_CASE("a full-mode LNNc refuses to predict without the acting policy", "[lagrangian][full]") {
+  auto env = make_env("{type: Pendulum-v1, num_envs: 4}");
+  auto model = make_model("{type: LNNc, mode: full}", *env);
+  const Transitions data = random_transitions(*env, 2, 1);
+  CHECK_THROWS_WITH(model->dynamics(data.x, data.u, nullptr), Catch::Contains("needs the acting policy"));
+  TransitionBuffer buffer;
+  buffer.append(data);
+  CHECK_THROWS_WITH(model->update(buffer, nullptr), Catch::Contains("needs the acting policy"));
+}
+
+TEST_CASE("planning rollouts through the collector step a full-mode surrogate with the agent's actor", "[dyna][full]") {
+  for (const std::string id : {"Pendulum-v1", "CartPole-v1"}) {
+    INFO(id);
+    auto env = make_env("{type: " + id + ", num_envs: 8}");
+    auto agent = make_agent("{type: PPO}", *env);
+    const std::string common = "integrator: euler, architecture: mlp, hidden: [32, 32], training: {precision: float64}";
+    auto full = make_model("{type: LNNc, mode: full, " + common + "}", *env);
+    auto partial = make_model("{type: LNNc, mode: partial, " + common + "}", *env);  // the same parameters
+    SurrogateEnvironment::Options options;
+    options.borrow = Borrowing{false, false, true, false};
+    SurrogateEnvironment surrogate(full, env->spec(), physics_of(*env), options);
+    const Transitions data = random_transitions(*env, 4, 3);
+    surrogate.set_start_states(data.x);
+    Collector planner(surrogate, 3, at::kCPU);
+    planner.start(surrogate.reset(7), *agent);
+    while (!planner.rollout().full()) planner.step(*agent);
+    const Rollout& r = planner.rollout();
+    const std::int64_t T = r.size(), B = r.envs();
+    const at::Tensor x = r.states.narrow(0, 0, T).reshape({T * B, -1});
+    const at::Tensor next = r.next_states.narrow(0, 0, T).reshape({T * B, -1});
+    const at::Tensor applied = r.applied_actions.narrow(0, 0, T);
+    const at::Tensor u = physical_input(env->spec(), env->spec().action_space.is_discrete() ? applied.reshape({T * B}) : applied.reshape({T * B, -1}));
+    torch::NoGradGuard no_grad;
+    const at::Tensor with_actor = full->dynamics(x, u, agent->actor()).to(at::kDouble);
+    const at::Tensor without = partial->dynamics(x, u, nullptr).to(at::kDouble);
+    INFO("recorded vs full " << max_relative(next, with_actor) << ", vs partial " << max_relative(next, without));
+    // (PPO's actor computes in float32; batched differently here, its derivatives round differently.)
+    CHECK(max_relative(next, with_actor) <= 1e-6);
+    CHECK(max_relative(next, without) > 1e-3);
+    // Stepped by hand without anyone handing it a policy, the surrogate refuses.
+    surrogate.set_acting_policy(nullptr);
+    CHECK_THROWS_WITH(surrogate.step(r.pending_applied_action), Catch::Contains("needs the acting policy"));
+  }
+}
