@@ -1,169 +1,275 @@
-// The world-model accuracy table (issue: LNNc beside MLP and BlockNet, thesis Fig. 4.5/4.6):
-// each model is fitted to 20k random-action transitions of an environment, then measured on
-// held-out transitions (one-step RMSE per state dimension, beside the constant-velocity
-// predictor x' = (q + δt q̇, q̇)), on 64 open-loop rollouts of 100 steps against the simulator
-// (state error), and on the energy balance |ΔE − W| along the imagined trajectories.
-//   world_accuracy [--env ID]... [--model YAML]... [--iters N] [--out DIR]   (DIR defaults to runs/world_accuracy)
-#include <ATen/CPUGeneratorImpl.h>
+// World-model accuracy in the thesis's Fig. 4.5/4.6 setup: imagined trajectories of a trained
+// agent. Per environment and seed, PPO (its recipe, configs/ppo/<env>.yaml) is trained, the
+// trained agent collects the models' training data (its stochastic policy in the real
+// environment), and 64 test trajectories of 100 steps are recorded with its deterministic policy
+// in the simulator (no termination, no reset). Each model (2 × 128 hidden units) is fitted to the
+// data and rolled out open-loop from the trajectories' first states with the recorded inputs; a
+// full-mode LNNc gets the agent's actor, whose derivatives are part of its dynamics. Reported:
+// the mean over trajectories of the wrapped state error ‖x̂_t − x_t‖ per step, and the energy
+// error Σ_t |ΔE − W| with the true energy functions (steps where the simulator clipped a
+// velocity are left out: clipping injects energy), beside the simulator's own; medians over seeds.
+//   world_accuracy [--env ID]... [--model LABEL=YAML]... [--seeds 0,1,2] [--iters N]
+//                  [--train-steps N] [--out DIR]        (DIR defaults to runs/world_accuracy)
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <sstream>
 #include <string>
 #include <vector>
 
+#include "athletes/agent.hpp"
 #include "athletes/build_context.hpp"
+#include "athletes/collector.hpp"
 #include "athletes/config/yaml.hpp"
 #include "athletes/environment.hpp"
-#include "athletes/log.hpp"
 #include "athletes/physics.hpp"
 #include "athletes/plot.hpp"
+#include "athletes/rollout.hpp"
 #include "athletes/run_config.hpp"
 #include "athletes/spec.hpp"
+#include "athletes/training.hpp"
 #include "athletes/transition_buffer.hpp"
 #include "athletes/world_model.hpp"
-#include "worlds/common/learned_world.hpp"
-#include "worlds/common/random_transitions.hpp"
 
 using namespace athletes;
 
 namespace {
 
-struct Rollouts {
-  std::vector<double> state_error;   // mean over trajectories, per step
-  std::vector<double> energy_curve;  // mean over trajectories of Σ_{s≤t} |ΔE − W|, per step
-  double energy_error = 0;           // mean over trajectories of Σ_t |ΔE − W|
+const std::map<std::string, std::string> kRecipe = {
+    {"Pendulum-v1", "ppo/pendulum"}, {"CartPole-v1", "ppo/cartpole"}, {"Acrobot-v1", "ppo/acrobot"}};
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n == 0 ? NAN : (n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]));
+}
+
+// Trains the agent of `session` with the runner's rollout length for `steps` real steps.
+void train(Session& s, std::int64_t rollout_steps, std::int64_t steps, std::uint64_t seed) {
+  UpdateContext context;
+  Collector collector(s.env(), rollout_steps, s.context().device);
+  collector.start(s.env().reset(seed), s.agent());
+  for (std::int64_t done = 0; done < steps; done += s.env().spec().num_envs) {
+    if (collector.rollout().full()) {
+      s.agent().update(collector.rollout(), context);
+      collector.rollout().clear();
+    }
+    collector.step(s.agent());
+  }
+}
+
+// `steps` batched steps of the agent's stochastic policy in its real environment: x --u--> x'.
+Transitions collect(Session& s, std::int64_t steps, std::uint64_t seed) {
+  Collector collector(s.env(), steps, s.context().device);
+  collector.start(s.env().reset(seed), s.agent());
+  while (!collector.rollout().full()) collector.step(s.agent());
+  const Rollout& r = collector.rollout();
+  const auto& spec = s.env().spec();
+  const std::int64_t T = r.size(), B = r.envs(), rows = T * B;
+  const at::Tensor applied = r.applied_actions.reshape(spec.action_space.is_discrete() ? std::vector<std::int64_t>{rows} : std::vector<std::int64_t>{rows, -1});
+  return {r.states.reshape({rows, -1}).clone(), physical_input(spec, applied).to(at::kDouble).reshape({rows, -1}),
+          r.next_states.reshape({rows, -1}).clone(), r.rewards.reshape({rows}).to(at::kDouble),
+          1.0 - r.terminated.reshape({rows}).to(at::kDouble)};
+}
+
+struct Trajectories {
+  at::Tensor states;  // [H + 1, K, 2N] simulator states
+  at::Tensor inputs;  // [H, K, U] physical inputs of the agent's deterministic actions
+  at::Tensor clipped; // [H, K] bool: the simulator clipped a velocity on this step
 };
 
-Rollouts rollout(const Physics& physics, const std::function<at::Tensor(const at::Tensor&, const at::Tensor&)>& step,
-                 const at::Tensor& start, const at::Tensor& inputs, const Coordinates& coords) {
+Trajectories record(Agent& agent, const Physics& physics, const EnvironmentSpec& spec, const at::Tensor& starts, std::int64_t H) {
   torch::NoGradGuard no_grad;
-  Rollouts r;
-  at::Tensor xm = start.clone(), xs = start.clone();
-  at::Tensor energy = at::zeros({start.size(0)}, at::kDouble);
-  for (std::int64_t t = 0; t < inputs.size(0); ++t) {
-    const at::Tensor u = inputs[t];
-    const at::Tensor xm_next = step(xm, u).to(at::kDouble), xs_next = physics.step(xs, u);
-    if (physics.has_energy()) {
-      auto E = [&](const at::Tensor& x) { return physics.kinetic_energy(x) + physics.potential_energy(x); };
-      auto balance = (E(xm_next) - E(xm) - physics.actuator_work(xm, u, xm_next)).abs();
-      energy += at::where(balance.isfinite(), balance, at::full_like(balance, INFINITY));
+  const std::int64_t N = static_cast<std::int64_t>(spec.coordinates.size());
+  std::vector<at::Tensor> xs{starts}, us, clipped;
+  at::Tensor x = starts;
+  for (std::int64_t t = 0; t < H; ++t) {
+    const at::Tensor obs = spec.layout == ObservationLayout::gymnasium ? physics.observe(x).to(at::kFloat) : x.to(at::kFloat);
+    const at::Tensor u = physical_input(spec, agent.act_deterministic(obs)).to(at::kDouble).reshape({x.size(0), -1});
+    const at::Tensor next = physics.step(x, u);
+    at::Tensor at_bound = at::zeros({x.size(0)}, at::kBool);
+    for (std::int64_t d = N; d < 2 * N && !spec.state_high.empty(); ++d) {
+      const double hi = spec.state_high[d], lo = spec.state_low[d];
+      if (std::isfinite(hi)) at_bound = at_bound.logical_or(next.select(1, d).ge(hi * (1 - 1e-12)));
+      if (std::isfinite(lo)) at_bound = at_bound.logical_or(next.select(1, d).le(lo * (1 - 1e-12)));
     }
-    xm = xm_next;
-    xs = xs_next;
-    auto err = wrap_angles(xm - xs, coords).pow(2).sum(1).sqrt();
-    r.state_error.push_back(err.mean().item<double>());
-    r.energy_curve.push_back(energy.mean().item<double>());
+    xs.push_back(next);
+    us.push_back(u);
+    clipped.push_back(at_bound);
+    x = next;
   }
-  r.energy_error = energy.mean().item<double>();
-  return r;
+  return {at::stack(xs), at::stack(us), at::stack(clipped)};
+}
+
+struct Curves {
+  std::vector<double> state_error;   // per step, mean over trajectories
+  std::vector<double> energy_error;  // per step, mean over trajectories of Σ_{s≤t} |ΔE − W|
+  double diverged = 0;               // fraction of trajectories with a non-finite state
+};
+
+using StepFn = std::function<at::Tensor(const at::Tensor&, const at::Tensor&)>;
+
+Curves open_loop(const StepFn& step, const Physics& physics, const Coordinates& coords, const Trajectories& tr) {
+  torch::NoGradGuard no_grad;
+  Curves c;
+  const std::int64_t H = tr.inputs.size(0);
+  at::Tensor x = tr.states[0].clone();
+  at::Tensor energy = at::zeros({x.size(0)}, at::kDouble);
+  at::Tensor finite = at::ones({x.size(0)}, at::kBool);
+  auto E = [&](const at::Tensor& s) { return physics.kinetic_energy(s) + physics.potential_energy(s); };
+  for (std::int64_t t = 0; t < H; ++t) {
+    const at::Tensor u = tr.inputs[t];
+    const at::Tensor next = step(x, u).to(at::kDouble);
+    finite = finite.logical_and(next.isfinite().all(1));
+    if (physics.has_energy()) {
+      at::Tensor balance = (E(next) - E(x) - physics.actuator_work(x, u, next)).abs();
+      balance = at::where(balance.isfinite(), balance, at::full_like(balance, INFINITY));
+      energy += at::where(tr.clipped[t], at::zeros_like(balance), balance);
+    }
+    x = next;
+    const at::Tensor err = wrap_angles(x - tr.states[t + 1], coords).pow(2).sum(1).sqrt();
+    c.state_error.push_back(at::where(err.isfinite(), err, at::full_like(err, INFINITY)).mean().item<double>());
+    c.energy_error.push_back(energy.mean().item<double>());
+  }
+  c.diverged = 1.0 - finite.to(at::kDouble).mean().item<double>();
+  return c;
+}
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  for (std::string part; std::getline(in, part, sep);) out.push_back(part);
+  return out;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   apply_thread_count(1);
-  std::vector<std::string> envs, models;
-  std::int64_t iters = 3000;
+  std::vector<std::string> envs;
+  std::vector<std::pair<std::string, std::string>> models;
+  std::vector<std::uint64_t> seeds{0, 1, 2};
+  std::int64_t iters = 3000, train_steps = 100000, horizon = 100, trajectories = 64;
   std::string out_dir = "runs/world_accuracy";  // runs/ is ignored by git
   for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string a = argv[i];
-    if (a == "--env") envs.push_back(argv[i + 1]);
-    else if (a == "--model") models.push_back(argv[i + 1]);
-    else if (a == "--iters") iters = std::stoll(argv[i + 1]);
-    else if (a == "--out") out_dir = argv[i + 1];
+    const std::string a = argv[i], v = argv[i + 1];
+    if (a == "--env") envs.push_back(v);
+    else if (a == "--model") models.emplace_back(v.substr(0, v.find('=')), v.substr(v.find('=') + 1));
+    else if (a == "--iters") iters = std::stoll(v);
+    else if (a == "--train-steps") train_steps = std::stoll(v);
+    else if (a == "--out") out_dir = v;
+    else if (a == "--seeds") {
+      seeds.clear();
+      for (const auto& s : split(v, ',')) seeds.push_back(std::stoull(s));
+    }
   }
-  if (envs.empty()) envs = {"Pendulum-v1", "CartPole-v1"};
-  if (models.empty()) models = {"{type: MLP}", "{type: BlockNet}", "{type: LNNc}"};
+  if (envs.empty()) envs = {"Pendulum-v1", "CartPole-v1", "Acrobot-v1"};
+  if (models.empty())
+    models = {{"MLP", "{type: MLP, hidden: [128, 128], activation: relu, predicts: next_state}"},
+              {"BlockNet", "{type: BlockNet, hidden: [128, 128], dropout: 0.1}"},
+              {"LNNc-partial", "{type: LNNc, mode: partial, architecture: mlp, hidden: [128, 128], mass_penalty: 10.0, training: {huber_delta: 1.0}}"},
+              {"LNNc-full", "{type: LNNc, mode: full, architecture: mlp, hidden: [128, 128], mass_penalty: 10.0, training: {huber_delta: 1.0}}"}};
   std::filesystem::create_directories(out_dir);
   for (const auto& id : envs) {
-    BuildContext ctx;
-    ctx.logger = logger();
-    auto env_spec = Spec<Environment>::from_node(config::parse_yaml("{type: " + id + ", num_envs: 32}", "<bench>"), "env");
-    auto env = env_spec.build(ctx);
-    const auto physics = physics_of(*env);
-    const Transitions train = random_transitions(*env, 625, 1);     // 20,000 transitions
-    const Transitions held_out = random_transitions(*env, 125, 2);  // 4,000
-    TransitionBuffer buffer;
-    buffer.append(train);
-    const auto& coords = env->spec().coordinates;
-    const std::int64_t N = static_cast<std::int64_t>(coords.size());
-    // The constant-velocity predictor.
-    const double dt = env->spec().dt;
-    auto cv_next = at::cat({held_out.x.narrow(1, 0, N) + dt * held_out.x.narrow(1, N, N), held_out.x.narrow(1, N, N)}, 1);
-    const at::Tensor cv_mse = wrap_angles(cv_next - held_out.x_next, coords).pow(2).mean(0);
-    // Rollout inputs: 64 held-out starts, random physical inputs held for 100 steps each.
-    auto gen = at::make_generator<at::CPUGeneratorImpl>(3);
-    const at::Tensor starts = held_out.x.index_select(0, at::randperm(held_out.size(), gen, at::kLong).narrow(0, 0, 64));
-    const at::Tensor inputs = train.u.index_select(0, at::randint(train.size(), {100 * 64}, gen, at::kLong)).reshape({100, 64, -1});
-    std::printf("\n%s: %lld training / %lld held-out random-action transitions, %lld SGD steps of 256\n", id.c_str(),
-                static_cast<long long>(train.size()), static_cast<long long>(held_out.size()), static_cast<long long>(iters));
-    std::printf("%-44s %8s", "model", "fit s");
-    for (std::int64_t d = 0; d < 2 * N; ++d) std::printf(" %10s", ("rmse " + env->spec().state_names[d]).c_str());
-    std::printf(" %9s %9s %11s %11s\n", "vs cv", "err@100", "mean err", "|dE-W| sum");
-    std::printf("%-44s %8s", "constant velocity", "-");
-    for (std::int64_t d = 0; d < 2 * N; ++d) std::printf(" %10.4g", std::sqrt(cv_mse[d].item<double>()));
-    std::printf(" %9s\n", "1.000");
-    const std::string state_csv = out_dir + "/" + id + "_rollout_error.csv", energy_csv = out_dir + "/" + id + "_energy_error.csv";
-    std::ofstream csv(state_csv), ecsv(energy_csv);
-    csv << "step";
-    ecsv << "step,simulator";
-    std::vector<Rollouts> curves;
-    const auto simulator = rollout(*physics, [&](const at::Tensor& x, const at::Tensor& u) { return physics->step(x, u); },
-                                   starts, inputs, coords);
-    for (const auto& model_yaml : models) {
-      BuildContext mctx = ctx.child("world_model");
-      mctx.env = std::make_shared<EnvironmentSpec>(env->spec());
-      mctx.physics = physics;
-      config::Node node = config::parse_yaml(model_yaml, "<model>");
-      if (!node.find("training")) node.set("training", config::parse_yaml("{}", "<model>"));
-      node.find("training")->set("num_sgd_iters", config::Node::scalar(std::to_string(iters)));
-      auto spec = Spec<WorldModel>::from_node(node, "world_model");
-      auto model = spec.build(mctx);
-      const auto t0 = std::chrono::steady_clock::now();
-      Metrics m = model->update(buffer, nullptr);
-      const double fit = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      auto* learned = dynamic_cast<LearnedWorld*>(model.get());
-      const at::Tensor mse = learned->one_step_error(held_out).to(at::kDouble);
-      std::printf("%-44s %8.1f", model_yaml.substr(0, 44).c_str(), fit);
-      for (std::int64_t d = 0; d < 2 * N; ++d) std::printf(" %10.4g", std::sqrt(mse[d].item<double>()));
-      const double ratio = std::sqrt(mse[2 * N - 1].item<double>() / cv_mse[2 * N - 1].item<double>());
-      auto r = rollout(*physics, [&](const at::Tensor& x, const at::Tensor& u) { return model->dynamics(x, u, nullptr); },
-                       starts, inputs, coords);
-      double mean_err = 0;
-      for (double e : r.state_error) mean_err += e / static_cast<double>(r.state_error.size());
-      std::printf(" %9.3f %9.3g %11.3g %11.3g   (non-finite rows %g)\n", ratio, r.state_error.back(), mean_err, r.energy_error,
-                  m["non_finite_rows"]);
-      const std::string label = model_yaml.substr(0, model_yaml.find(',')) + (model_yaml.find(',') == std::string::npos ? "" : "}");
-      csv << "," << label;
-      ecsv << "," << label;
-      curves.push_back(r);
-      std::fflush(stdout);
-    }
-    std::printf("%-44s %8s %*s |dE-W| sum %.3g (the simulator's own integration error)\n", "simulator", "-",
-                static_cast<int>(11 * 2 * N + 32), "", simulator.energy_error);
-    csv << "\n";
-    ecsv << "\n";
-    for (std::size_t t = 0; t < 100; ++t) {
-      csv << t + 1;
-      ecsv << t + 1 << "," << simulator.energy_curve[t];
-      for (const auto& c : curves) {
-        csv << "," << c.state_error[t];
-        ecsv << "," << c.energy_curve[t];
+    // state_error[model][seed][t], energy_error[model][seed][t]
+    std::vector<std::vector<std::vector<double>>> state(models.size() + 1), energy(models.size() + 1);
+    std::vector<std::vector<double>> fit_seconds(models.size()), diverged(models.size());
+    bool has_energy = false;
+    for (const auto seed : seeds) {
+      LoadedRun run = load_run(kRecipe.at(id), {"seed=" + std::to_string(seed), "env.num_envs=32"});
+      Session session(run);
+      const std::int64_t T = std::stoll(run.config.runner.to_node().find("rollout_steps")->text());
+      train(session, T, train_steps, seed);
+      const auto& spec = session.env().spec();
+      const auto physics = physics_of(session.env());
+      has_energy = physics->has_energy();
+      TransitionBuffer data;
+      data.append(collect(session, 625, seed + 100));  // 20,000 transitions of the trained agent
+      auto starts_env = Spec<Environment>::from_node(
+          config::parse_yaml("{type: " + id + ", num_envs: " + std::to_string(trajectories) + "}", "<bench>"), "env");
+      BuildContext sctx = session.context().child("test_starts");
+      auto starts = starts_env.build(sctx);
+      starts->reset(seed + 200);
+      const Trajectories tr = record(session.agent(), *physics, spec, physical(*starts).state(), horizon);
+      const Curves sim = open_loop([&](const at::Tensor& x, const at::Tensor& u) { return physics->step(x, u); }, *physics,
+                                   spec.coordinates, tr);
+      energy.back().push_back(sim.energy_error);
+      std::printf("%s seed %llu: PPO trained %lld steps; %lld transitions of its policy; %lld SGD steps per model; "
+                  "simulator Σ|ΔE − W| %.4g; clipped steps %lld\n",
+                  id.c_str(), static_cast<unsigned long long>(seed), static_cast<long long>(train_steps),
+                  static_cast<long long>(data.size()), static_cast<long long>(iters), sim.energy_error.back(),
+                  static_cast<long long>(tr.clipped.sum().item<std::int64_t>()));
+      for (std::size_t m = 0; m < models.size(); ++m) {
+        BuildContext mctx = session.context().child("world_model");
+        mctx.seed = seed;
+        mctx.env = std::make_shared<EnvironmentSpec>(spec);
+        mctx.physics = physics;
+        config::Node node = config::parse_yaml(models[m].second, "<model>");
+        if (!node.find("training")) node.set("training", config::parse_yaml("{}", "<model>"));
+        node.find("training")->set("num_sgd_iters", config::Node::scalar(std::to_string(iters)));
+        auto model = Spec<WorldModel>::from_node(node, "world_model").build(mctx);
+        const Actor* actor = session.agent().actor();
+        const auto t0 = std::chrono::steady_clock::now();
+        const Metrics fit = model->update(data, actor);
+        fit_seconds[m].push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        const Curves c = open_loop([&](const at::Tensor& x, const at::Tensor& u) { return model->dynamics(x, u, actor); },
+                                   *physics, spec.coordinates, tr);
+        state[m].push_back(c.state_error);
+        energy[m].push_back(c.energy_error);
+        diverged[m].push_back(c.diverged);
+        std::printf("  %-14s fit %6.1f s  state error @10 %9.3g @100 %9.3g  Σ|ΔE − W| %9.3g  diverged %.2f  non-finite rows %g\n",
+                    models[m].first.c_str(), fit_seconds[m].back(), c.state_error[9], c.state_error.back(),
+                    c.energy_error.back(), c.diverged, fit.count("non_finite_rows") ? fit.at("non_finite_rows") : 0.0);
+        std::fflush(stdout);
       }
-      csv << "\n";
-      ecsv << "\n";
     }
-    csv.close();
-    ecsv.close();
-    // The thesis's Fig. 4.5/4.6: state error and energy error along the imagined trajectories.
+    // Medians over seeds, per step, into CSVs and plots.
+    const std::string state_csv = out_dir + "/" + id + "_rollout_error.csv", energy_csv = out_dir + "/" + id + "_energy_error.csv";
+    std::ofstream sc(state_csv), ec(energy_csv);
+    sc << "step";
+    ec << "step,simulator";
+    for (const auto& m : models) {
+      sc << "," << m.first;
+      ec << "," << m.first;
+    }
+    sc << "\n";
+    ec << "\n";
+    auto at_step = [](const std::vector<std::vector<double>>& runs, std::size_t t) {
+      std::vector<double> v;
+      for (const auto& r : runs) v.push_back(r[t]);
+      return median(v);
+    };
+    for (std::size_t t = 0; t < static_cast<std::size_t>(horizon); ++t) {
+      sc << t + 1;
+      ec << t + 1 << "," << at_step(energy.back(), t);
+      for (std::size_t m = 0; m < models.size(); ++m) {
+        sc << "," << at_step(state[m], t);
+        ec << "," << at_step(energy[m], t);
+      }
+      sc << "\n";
+      ec << "\n";
+    }
+    sc.close();
+    ec.close();
+    std::printf("\n%s, medians over %zu seeds:\n| model | state error @10 | state error @100 | Σ|ΔE − W| over 100 steps | diverged | fit s |\n|---|---|---|---|---|---|\n",
+                id.c_str(), seeds.size());
+    const std::size_t last = static_cast<std::size_t>(horizon - 1);
+    for (std::size_t m = 0; m < models.size(); ++m)
+      std::printf("| %s | %.3g | %.3g | %.3g | %.2f | %.0f |\n", models[m].first.c_str(), at_step(state[m], 9), at_step(state[m], last),
+                  at_step(energy[m], last), median(diverged[m]), median(fit_seconds[m]));
+    std::printf("| simulator | 0 | 0 | %.3g | 0 | - |\n", at_step(energy.back(), last));
     try {
-      plot_csv_columns(state_csv, out_dir + "/" + id + "_rollout_error.png", id + ": open-loop state error (64 rollouts)",
-                       "step", "mean |x_model - x_sim|", true);
-      if (physics->has_energy())
-        plot_csv_columns(energy_csv, out_dir + "/" + id + "_energy_error.png", id + ": energy error (64 rollouts)", "step",
+      plot_csv_columns(state_csv, out_dir + "/" + id + "_rollout_error.png",
+                       id + ": open-loop state error, trained agent (64 trajectories, median of seeds)", "step",
+                       "mean |x_model - x_sim|", true);
+      if (has_energy)
+        plot_csv_columns(energy_csv, out_dir + "/" + id + "_energy_error.png",
+                         id + ": energy error, trained agent (64 trajectories, median of seeds)", "step",
                          "mean cumulative |dE - W|", true);
       std::printf("curves: %s/%s_{rollout,energy}_error.{csv,png}\n", out_dir.c_str(), id.c_str());
     } catch (const std::exception& e) {

@@ -8,8 +8,8 @@ out=$1; threshold=$2
 printf '| arm | reached | steps to threshold per seed | median | min–max | final evaluation (mean over seeds) | wall s / CPU s per run (median) |\n|---|---|---|---|---|---|---|\n'
 for arm in $(ls -d "$out"/*/ | xargs -n1 basename); do
   steps=(); finals=(); reached=0; n=0
-  for run in $(ls -d "$out/$arm"/seed-* | sort -t- -k2 -n); do
-    [ -f "$run/metrics.csv" ] || continue
+  for run in $(ls -d "$out/$arm"/seed-*/ | sed 's:/$::' | sort -t- -k2 -n); do
+    [ -f "$run/summary.json" ] || continue  # finished runs only
     n=$((n + 1))
     read -r first final < <(awk -F, -v t="$threshold" '
       NR == 1 { for (i = 1; i <= NF; ++i) { if ($i == "env_steps") s = i; if ($i == "eval_return_mean") e = i }; next }
@@ -23,6 +23,6 @@ for arm in $(ls -d "$out"/*/ | xargs -n1 basename); do
   median=$(echo "$sorted" | awk '{a[NR] = $1} END { m = (NR % 2) ? a[(NR + 1) / 2] : (a[NR / 2] + a[NR / 2 + 1]) / 2; print (m >= 999999999 ? "never" : m) }')
   range=$(echo "$sorted" | awk 'NR == 1 {lo = $1} {hi = $1} END { printf "%s–%s", lo, (hi >= 999999999 ? "never" : hi) }')
   final=$(printf '%s\n' "${finals[@]}" | awk '{s += $1; q += $1 * $1; n++} END { m = s / n; printf "%.0f ± %.0f", m, sqrt(q / n - m * m) }')
-  times=$(grep "^$arm " "$out/times.txt" 2>/dev/null | awk '{print $4, $6}' | sort -n | awk '{w[NR] = $1; c[NR] = $2} END { if (NR) printf "%.0f / %.0f", w[int((NR + 1) / 2)], c[int((NR + 1) / 2)] }')
+  times=$( (grep "^$arm " "$out/times.txt" 2>/dev/null || true) | awk '{print $4, $6}' | sort -n | awk '{w[NR] = $1; c[NR] = $2} END { if (NR) printf "%.0f / %.0f", w[int((NR + 1) / 2)], c[int((NR + 1) / 2)] }')
   printf '| %s | %d/%d | %s | %s | %s | %s | %s |\n' "$arm" "$reached" "$n" "${steps[*]}" "$median" "$range" "$final" "$times"
 done

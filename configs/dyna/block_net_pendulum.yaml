@@ -28,6 +28,8 @@ agent:
         num_sgd_iters: 10
         num_minibatches: 8    # minibatches of 128 real rows; an imagined batch gets as many SGD steps
         clip_eps: 0.2
+        entropy_coef: 0.0   # thesis §4.1.2: the entropy bonus for exploration (off here: not measured to help)
+        kl_coef: 0.0        # thesis §4.1.2: the KL(π_old‖π_θ) penalty that stabilises the update (off here)
 runner:
   rollout_steps: 128
   total_steps: 50000

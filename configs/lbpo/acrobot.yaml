@@ -28,6 +28,8 @@ agent:
         num_sgd_iters: 10
         num_minibatches: 3    # minibatches of 266 of the 800 real rows; an imagined batch gets as many SGD steps
         clip_eps: 0.2
+        entropy_coef: 0.0   # thesis §4.1.2: the entropy bonus for exploration (off here: not measured to help)
+        kl_coef: 0.0        # thesis §4.1.2: the KL(π_old‖π_θ) penalty that stabilises the update (off here)
       - type: Dreaming
         horizon: 5
         num_sgd_iters: 5

@@ -26,6 +26,8 @@ agent:
         num_sgd_iters: 20
         num_minibatches: 1    # the 256 real rows whole; an imagined batch gets as many SGD steps
         clip_eps: 0.2
+        entropy_coef: 0.0   # thesis §4.1.2: the entropy bonus for exploration (off here: not measured to help)
+        kl_coef: 0.0        # thesis §4.1.2: the KL(π_old‖π_θ) penalty that stabilises the update (off here)
       - type: Dreaming
         horizon: 5
         num_sgd_iters: 5

@@ -18,7 +18,8 @@ agent:
       num_sgd_iters: 4
       batch_size: 256
       clip_eps: 0.2
-      entropy_coef: 0.0
+      entropy_coef: 0.0   # thesis §4.1.2: the entropy bonus for exploration (off here: not measured to help)
+      kl_coef: 0.0        # thesis §4.1.2: the KL(π_old‖π_θ) penalty that stabilises the update (off here)
 runner:
   rollout_steps: 64
   total_steps: 200000

@@ -22,6 +22,8 @@ agent:
       num_sgd_iters: 20
       batch_size: 256
       clip_eps: 0.2
+      entropy_coef: 0.0   # thesis §4.1.2: the entropy bonus for exploration (off here: not measured to help)
+      kl_coef: 0.0        # thesis §4.1.2: the KL(π_old‖π_θ) penalty that stabilises the update (off here)
 runner:
   rollout_steps: 32
   total_steps: 100000

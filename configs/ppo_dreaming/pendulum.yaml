@@ -22,6 +22,8 @@ agent:
       num_sgd_iters: 10
       batch_size: 128
       clip_eps: 0.2
+      entropy_coef: 0.0   # thesis §4.1.2: the entropy bonus for exploration (off here: not measured to help)
+      kl_coef: 0.0        # thesis §4.1.2: the KL(π_old‖π_θ) penalty that stabilises the update (off here)
     - type: Dreaming
       world_model: GroundTruth
       horizon: 5

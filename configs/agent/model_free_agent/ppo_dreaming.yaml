@@ -16,6 +16,8 @@ updaters:
     num_sgd_iters: 30
     batch_size: all
     clip_eps: 0.2
+    entropy_coef: 0.0   # thesis §4.1.2: the entropy bonus for exploration (off here: not measured to help)
+    kl_coef: 0.0        # thesis §4.1.2: the KL(π_old‖π_θ) penalty that stabilises the update (off here)
   - type: Dreaming
     horizon: 5
     num_sgd_iters: 30
