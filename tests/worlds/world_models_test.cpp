@@ -135,3 +135,29 @@ TEST_CASE("transition buffers refuse non-finite rows and keep the newest up to t
   CHECK(buffer.size() == 5);
   CHECK(buffer.all().x[0][0].item<double>() == 6.0);  // the oldest rows went first
 }
+
+TEST_CASE("features bounded whatever the state are not standardised by the data's spread", "[worlds][encoding]") {
+  // CartPole: q = (x, θ), θ an angle. Base features: sin θ, cos θ, wrapped θ, x, ẋ, θ̇.
+  Coordinates c;
+  c.names = {"x", "theta"};
+  c.is_angle = {false, true};
+  const StateEncoding e(c, /*raw_angles=*/true, /*degree=*/2);
+  const std::vector<bool> b = e.bounded_features();
+  REQUIRE(b.size() == static_cast<std::size_t>(e.size()));
+  CHECK(std::vector<bool>(b.begin(), b.begin() + 6) == std::vector<bool>{true, true, true, false, false, false});
+  CHECK(b[6] == true);    // sin θ · sin θ
+  CHECK(b[7] == true);    // sin θ · cos θ
+  CHECK(b[9] == false);   // sin θ · x
+  // States near upright, as a trained agent's: cos θ varies by ~0.005 there.
+  const at::Tensor x = at::cat({at::randn({512, 1}, at::kDouble), 0.1 * at::randn({512, 1}, at::kDouble),
+                                at::randn({512, 2}, at::kDouble)}, 1);
+  Standardizer s;
+  s.fit(e.features(x), b);
+  const at::Tensor fallen = at::tensor({0.0, 3.1, 0.0, 0.0}, at::kDouble).reshape({1, 4});
+  const at::Tensor f = s(e.features(fallen));
+  CHECK(f[0][1].item<double>() == Approx(std::cos(3.1)));  // cos θ as it is, not 400 deviations out
+  CHECK(f.abs().max().item<double>() < 100);
+  Standardizer by_spread;
+  by_spread.fit(e.features(x));
+  CHECK(by_spread(e.features(fallen)).abs().max().item<double>() > 100);  // what diverged
+}

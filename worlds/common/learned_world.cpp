@@ -12,10 +12,15 @@
 
 namespace athletes {
 
-void Standardizer::fit(const at::Tensor& f) {
+void Standardizer::fit(const at::Tensor& f, const std::vector<bool>& bounded) {
   torch::NoGradGuard no_grad;
   mean = f.mean(0);
   inv_std = 1.0 / f.std(0).clamp_min(1e-3);
+  if (bounded.empty()) return;
+  std::vector<std::uint8_t> flags(bounded.begin(), bounded.end());
+  const at::Tensor keep = at::tensor(flags, at::kByte).to(at::kBool).to(f.device());
+  mean = at::where(keep, at::zeros_like(mean), mean);
+  inv_std = at::where(keep, at::ones_like(inv_std), inv_std);
 }
 
 LearnedWorld::LearnedWorld(const WorldTraining& training, BuildContext& ctx, bool raw_angles, std::int64_t degree)
@@ -58,7 +63,7 @@ at::Tensor LearnedWorld::state_difference(const at::Tensor& a, const at::Tensor&
 
 void LearnedWorld::fit_normalization(const Transitions& all) {
   torch::NoGradGuard no_grad;
-  features_.fit(encoding_.features(all.x));
+  features_.fit(encoding_.features(all.x), training_.standardize_bounded_features ? std::vector<bool>{} : encoding_.bounded_features());
   u_scale_ = all.u.std(0).clamp_min(1e-3);
   if (all.size() < 2) u_scale_ = at::ones_like(u_scale_);
   delta_scale_ = state_difference(all.x_next, all.x).std(0).clamp_min(1e-6);

@@ -37,6 +37,9 @@ struct WorldTraining {
   bool learn_continue = true;
   std::vector<std::int64_t> reward_hidden{64, 64};
   bool normalize = true;
+  // true: sin q, cos q and their products standardised by the data's spread too (measured on
+  // CartPole: open-loop rollouts of every model then diverged, LNNc's state error 3.7e4 at step 100).
+  bool standardize_bounded_features = false;
   /// Huber loss on the normalised error with this threshold instead of the squared error:
   /// a few wild predictions (an ill-conditioned mass matrix) then cannot swamp the gradient.
   std::optional<double> huber_delta;  // standardise inputs and scale outputs by the data's statistics
@@ -46,7 +49,9 @@ struct WorldTraining {
 /// Mean and scale of features, fitted once from data; applied as an affine map (tensor or jet).
 struct Standardizer {
   at::Tensor mean, inv_std;  // undefined: identity
-  void fit(const at::Tensor& features);
+  /// Standardises each feature by the data's mean and spread, except those marked `bounded`
+  /// (left as they are: their range is known, the data's spread may be tiny).
+  void fit(const at::Tensor& features, const std::vector<bool>& bounded = {});
   template <class V>
   V operator()(const V& x) const {
     if (!mean.defined()) return x;

@@ -62,6 +62,23 @@ struct StateEncoding {
     return ops::cat({b, ops::mul(ops::columns(b, left), ops::columns(b, right))});
   }
 
+  /// Which features are bounded whatever the state (sin q, cos q, the wrapped angle and their
+  /// products), [size()]. These are not standardised by the data's spread: fitted to states near
+  /// upright, where cos θ varies by 0.005, standardisation multiplied it by 200, and every state
+  /// an open-loop rollout reached beyond the data became a feature hundreds of deviations out.
+  std::vector<bool> bounded_features() const {
+    std::vector<bool> b;
+    for (int k = 0; k < (raw_angles ? 3 : 2); ++k)
+      for (std::size_t i = 0; i < angles.size(); ++i) b.push_back(true);
+    if (angles.empty()) b.clear();
+    b.resize(static_cast<std::size_t>(base_size()), false);  // other coordinates, velocities
+    if (degree < 2) return b;
+    const auto m = static_cast<std::size_t>(base_size());
+    for (std::size_t i = 0; i < m; ++i)
+      for (std::size_t j = i; j < m; ++j) b.push_back(b[i] && b[j]);
+    return b;
+  }
+
   /// Which entries of x are angles (their differences are wrapped), [2N].
   std::vector<bool> angle_mask() const {
     std::vector<bool> m(static_cast<std::size_t>(2 * n), false);
