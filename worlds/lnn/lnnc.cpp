@@ -50,7 +50,7 @@ class LNNc final : public LearnedWorld {
     config::Bounded<double, 0.0, 1e6> mass_regularizer = 1e-3;      // εI added to M
     config::Bounded<double, 0.0, 1e6> velocity_regularizer = 0.0;   // c|q̇|² added to L
     config::Bounded<double, 0.0, 1e6> mass_penalty = 0.0;  // weight of mean relu(−λ_min(M))² in the loss
-    std::optional<Integrator> integrator;  // default: the simulator's scheme
+    std::optional<Integrator> integrator;  // default: the simulator's scheme, semi-implicit for explicit Euler
     DerivativePath derivatives = DerivativePath::closed_form;
     WorldAction world_action = WorldAction::taken;
     WorldTraining training;
@@ -58,7 +58,7 @@ class LNNc final : public LearnedWorld {
 
   LNNc(const Config& c, BuildContext& ctx)
       : LearnedWorld(c.training, ctx, c.raw_angles, c.polynomial_degree), config_(c) {
-    integrator_ = c.integrator ? *c.integrator : (physics_ ? physics_->integrator() : Integrator::euler);
+    integrator_ = c.integrator ? *c.integrator : default_integrator(physics_ ? physics_->integrator() : Integrator::euler);
     if (dt_ <= 0) throw std::invalid_argument(spec_.id + ": LNNc needs the environment's time step");
     const bool action_in_l = c.action_input != ActionInput::force;
     const std::int64_t in = encoding_.size() + (action_in_l ? u_dim_ : 0);
@@ -73,6 +73,15 @@ class LNNc final : public LearnedWorld {
   }
 
  private:
+  // The simulator's scheme, except that explicit Euler becomes semi-implicit Euler: explicit Euler
+  // adds energy to every oscillation at each step, and a learned Lagrangian rolled out open-loop
+  // leaves the data (CartPole's pole falls and swings) where that gain compounds. Measured on
+  // CartPole (bench/world_accuracy, a trained agent's trajectories, seed 0): state error after
+  // 100 steps 19.6 with explicit Euler, 0.40 with semi-implicit Euler (MLP: 0.41).
+  static Integrator default_integrator(Integrator simulator) {
+    return simulator == Integrator::euler ? Integrator::semi_implicit_euler : simulator;
+  }
+
   // L(x, u) [B, 1] on tensors or jets; `action` is the action's representation in the same type.
   template <class V>
   V lagrangian_input(const V& x, const V* action) const {
