@@ -19,8 +19,9 @@ arms=$here/arms/$env.txt
 mkdir -p "$out"
 shared=$(grep '^shared ' "$arms" | cut -d' ' -f2-)
 list=$(mktemp)
-grep -v '^#' "$arms" | grep -v '^shared ' | grep -v '^$' | while read -r label config overrides; do
-  for s in ${seeds//,/ }; do
+# Seed-major order: should the session end early, every arm has the same seeds done.
+for s in ${seeds//,/ }; do
+  grep -v '^#' "$arms" | grep -v '^shared ' | grep -v '^$' | while read -r label config overrides; do
     [ -f "$out/$label/seed-$s/summary.json" ] && continue  # done before: keep it
     echo "$label $s $config $shared $overrides"
   done

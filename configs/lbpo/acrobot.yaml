@@ -1,6 +1,7 @@
 # LBPO on Acrobot-v1: Dyna(world_model: LNNc full with RK4 stages as the simulator,
 # model_free_agent: PPO(updaters: [Proximal, Dreaming])); §4.3.3 uses 256 hidden units and 1600
-# planning steps for Acrobot.
+# planning steps for Acrobot. Planning uses the learned reward and continue heads; differences
+# from Table C.1: docs/lbpo-recipes.md.
 defaults:
   - env: acrobot
   - agent: dyna

@@ -1,6 +1,7 @@
 # LBPO on CartPole-v1: Dyna(world_model: LNNc full, model_free_agent: PPO(updaters: [Proximal, Dreaming])).
 # The PPO settings are configs/ppo/cartpole.yaml's; dreaming uses straight-through Gumbel-softmax
-# actions through the LNN (physical input one_hot · ±10 N). Planning starts from recorded states.
+# actions through the LNN (physical input one_hot · ±10 N). Planning starts from recorded states
+# and uses the learned reward and continue heads; differences from Table C.1: docs/lbpo-recipes.md.
 defaults:
   - env: cartpole
   - agent: dyna

@@ -1,8 +1,10 @@
 # LBPO on Pendulum-v1 — nothing but a composition (thesis §3.3):
 #   Dyna(world_model: LNNc full, model_free_agent: PPO(updaters: [Proximal, Dreaming])).
-# Table C.1's structure; the PPO settings are configs/ppo/pendulum.yaml's (Table C.1's
-# lr_actor 5e-5 with 30 full-batch iterations reached only -348 after 500k steps in a PyTorch
-# reference), except for 8 environments instead of 16 (twice the updates per real step).
+# The thesis's algorithm (Alg. 3-7): the model is fitted and planned with in full mode (the actor
+# inside L, the action nowhere else), imagined rewards and terminations come from its learned
+# heads. The tuned values (PPO's from configs/ppo/pendulum.yaml, with 8 environments) differ from
+# Table C.1 as listed, with the measurement behind each, in docs/lbpo-recipes.md; Table C.1
+# literally is configs/lbpo/thesis/pendulum.yaml. Measured results: docs/results/README.md.
 # (The rollout length T is the runner's: one setting for Dyna and PPO.)
 defaults:
   - env: pendulum
@@ -13,7 +15,7 @@ defaults:
   - _self_
 seed: 0
 env:
-  num_envs: 8   # measured (LBPO, 3 seeds): -200 reached at 16k real steps with 8 envs (1024 per iteration), 20-27k with 16
+  num_envs: 8   # measured 2026-12-14 (LBPO then planning with the true reward, 3 seeds): -200 at 16k real steps with 8 envs, 20-27k with 16
 agent:
   num_planning_steps: 800
   planning_batch_size: 32
