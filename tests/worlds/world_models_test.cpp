@@ -161,3 +161,20 @@ TEST_CASE("features bounded whatever the state are not standardised by the data'
   by_spread.fit(e.features(x));
   CHECK(by_spread(e.features(fallen)).abs().max().item<double>() > 100);  // what diverged
 }
+
+TEST_CASE("LNNc integrates CartPole (an explicit-Euler simulator) with semi-implicit Euler by default", "[worlds][lnnc][integrator]") {
+  auto env = make_env("{type: CartPole-v1, num_envs: 8}");
+  const Transitions data = random_transitions(*env, 2, 4);
+  auto by_default = make_model("{type: LNNc, architecture: mlp, training: {precision: float64}}", *env);
+  auto semi = make_model("{type: LNNc, architecture: mlp, integrator: semi_implicit_euler, training: {precision: float64}}", *env);
+  auto euler = make_model("{type: LNNc, architecture: mlp, integrator: euler, training: {precision: float64}}", *env);
+  const at::Tensor a = by_default->dynamics(data.x, data.u, nullptr);
+  CHECK(a.equal(semi->dynamics(data.x, data.u, nullptr)));
+  CHECK_FALSE(a.equal(euler->dynamics(data.x, data.u, nullptr)));
+  // Acrobot's RK4 stays RK4.
+  auto acrobot = make_env("{type: Acrobot-v1, num_envs: 8}");
+  const Transitions d2 = random_transitions(*acrobot, 2, 4);
+  auto rk4_default = make_model("{type: LNNc, architecture: mlp, training: {precision: float64}}", *acrobot);
+  auto rk4 = make_model("{type: LNNc, architecture: mlp, integrator: rk4, training: {precision: float64}}", *acrobot);
+  CHECK(rk4_default->dynamics(d2.x, d2.u, nullptr).equal(rk4->dynamics(d2.x, d2.u, nullptr)));
+}
