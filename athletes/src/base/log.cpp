@@ -14,7 +14,9 @@ std::shared_ptr<spdlog::logger> logger() {
     auto l = std::make_shared<spdlog::logger>("athletes", console);
     l->set_pattern("[%H:%M:%S.%e] [%^%l%$] %v");
     l->set_level(spdlog::level::info);
-    l->flush_on(spdlog::level::warn);
+    // Every line reaches train.log at once: a run killed hard keeps its log up to the kill
+    // (measured: a SIGTERM'd Acrobot run left an empty train.log; lines come once per report).
+    l->flush_on(spdlog::level::info);
     return l;
   }();
   return instance;
