@@ -20,8 +20,8 @@ for arm in $(ls -d "$out"/*/ | xargs -n1 basename); do
   done
   [ "$n" -gt 0 ] || continue
   sorted=$(printf '%s\n' "${steps[@]}" | sed 's/never/999999999/' | sort -n)
-  median=$(echo "$sorted" | awk '{a[NR] = $1} END { m = (NR % 2) ? a[(NR + 1) / 2] : (a[NR / 2] + a[NR / 2 + 1]) / 2; print (m >= 999999999 ? "never" : m) }')
-  range=$(echo "$sorted" | awk 'NR == 1 {lo = $1} {hi = $1} END { printf "%s–%s", lo, (hi >= 999999999 ? "never" : hi) }')
+  median=$(echo "$sorted" | awk '{a[NR] = $1} END { if (NR % 2) m = a[(NR + 1) / 2]; else if (a[NR / 2 + 1] >= 999999999) m = 999999999; else m = (a[NR / 2] + a[NR / 2 + 1]) / 2; print (m >= 999999999 ? "never" : m) }')
+  range=$(echo "$sorted" | awk 'NR == 1 {lo = $1} {hi = $1} END { printf "%s–%s", (lo >= 999999999 ? "never" : lo), (hi >= 999999999 ? "never" : hi) }')
   final=$(printf '%s\n' "${finals[@]}" | awk '{s += $1; q += $1 * $1; n++} END { m = s / n; printf "%.0f ± %.0f", m, sqrt(q / n - m * m) }')
   times=$( (grep "^$arm " "$out/times.txt" 2>/dev/null || true) | awk '{print $4, $6}' | sort -n | awk '{w[NR] = $1; c[NR] = $2} END { if (NR) printf "%.0f / %.0f", w[int((NR + 1) / 2)], c[int((NR + 1) / 2)] }')
   printf '| %s | %d/%d | %s | %s | %s | %s | %s |\n' "$arm" "$reached" "$n" "${steps[*]}" "$median" "$range" "$final" "$times"
