@@ -26,6 +26,15 @@ void check_finite(const Metrics& m) {
   }
 }
 
+// A PPO run on Pendulum (16 envs, 32-step rollouts) with the given updaters, in scratch dir `name`.
+LoadedRun pendulum_ppo_run(const std::string& name, const std::string& updaters) {
+  const auto dir = scratch_dir(name);
+  write_text(dir / "dream.yaml", "seed: 0\nenv: {type: Pendulum-v1, num_envs: 16}\nagent:\n  type: PPO\n  lr_actor: 1.0e-3\n"
+                                 "  updaters:\n" + updaters +
+                                 "runner: {type: OnPolicy, rollout_steps: 32, total_steps: 1024, report_every: 512}\n");
+  return load_run((dir / "dream.yaml").string(), {});
+}
+
 }  // namespace
 
 TEST_CASE("LBPO on Pendulum: a short run completes with finite metrics and no non-finite world-model rows", "[dyna][lbpo]") {
@@ -85,19 +94,8 @@ runner: {type: OnPolicy, rollout_steps: 16, total_steps: 256, report_every: 64, 
 }
 
 TEST_CASE("dreaming on GroundTruth raises the imagined critic value it optimises", "[dyna][dreaming]") {
-  const auto dir = scratch_dir("dreaming");
-  write_text(dir / "dream.yaml", R"(
-seed: 0
-env: {type: Pendulum-v1, num_envs: 16}
-agent:
-  type: PPO
-  lr_actor: 1.0e-3
-  updaters:
-    - {type: Proximal, num_sgd_iters: 5}
-    - {type: Dreaming, world_model: GroundTruth, horizon: 5, num_sgd_iters: 40}
-runner: {type: OnPolicy, rollout_steps: 32, total_steps: 1024, report_every: 512}
-)");
-  auto run = load_run((dir / "dream.yaml").string(), {});
+  auto run = pendulum_ppo_run("dreaming", "    - {type: Proximal, num_sgd_iters: 5}\n"
+                                           "    - {type: Dreaming, world_model: GroundTruth, horizon: 5, num_sgd_iters: 40}\n");
   Session session(run);
   auto metrics = train_updates(session, run, 2);
   for (const auto& m : metrics) {
@@ -152,18 +150,7 @@ ATHLETES_REGISTER(WorldModel, DivergingGroundTruth, "DivergingGroundTruthForTest
 }  // namespace
 
 TEST_CASE("dreaming drops imagined trajectories that diverge: no NaN reaches the loss or the actor", "[dyna][dreaming][nan]") {
-  const auto dir = scratch_dir("dreaming_nan");
-  write_text(dir / "dream.yaml", R"(
-seed: 0
-env: {type: Pendulum-v1, num_envs: 16}
-agent:
-  type: PPO
-  lr_actor: 1.0e-3
-  updaters:
-    - {type: Dreaming, world_model: DivergingGroundTruthForTests, horizon: 5, num_sgd_iters: 3}
-runner: {type: OnPolicy, rollout_steps: 32, total_steps: 1024, report_every: 512}
-)");
-  auto run = load_run((dir / "dream.yaml").string(), {});
+  auto run = pendulum_ppo_run("dreaming_nan", "    - {type: Dreaming, world_model: DivergingGroundTruthForTests, horizon: 5, num_sgd_iters: 3}\n");
   Session session(run);
   auto metrics = train_updates(session, run, 1);
   check_finite(metrics.back());
