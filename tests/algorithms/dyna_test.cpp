@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include "athletes/agent.hpp"
+#include "athletes/config/yaml.hpp"
 #include "athletes/environment.hpp"
 #include "athletes/registry.hpp"
 #include "athletes/world_model.hpp"
@@ -164,4 +165,22 @@ TEST_CASE("dreaming drops imagined trajectories that diverge: no NaN reaches the
       INFO(key);
       CHECK(tensor.isfinite().all().item<bool>());
     }
+}
+
+TEST_CASE("the Table C.1 recipes build as the thesis composes LBPO, and take an update", "[dyna][lbpo][thesis]") {
+  for (const char* env : {"pendulum", "cartpole", "acrobot"}) {
+    INFO(env);
+    // CI-sized: the recipe's own values except for the update and planning sizes.
+    auto run = load_run(config_path(std::string("lbpo/thesis/") + env + ".yaml"),
+                        {"env.num_envs=4", "runner.rollout_steps=8", "agent.num_planning_steps=4",
+                         "agent.world_model.training.num_sgd_iters=3", "agent.world_model.num_lagrangians=8",
+                         "agent.world_model.hidden=[16,16]", "agent.planning_batch_size=4"});
+    const std::string resolved = config::emit_yaml(run.resolved);
+    CHECK_THAT(resolved, Catch::Contains("mode: full") && Catch::Contains("action_input: lagrangian") &&
+                             Catch::Contains("returns: monte_carlo") && Catch::Contains("lr_actor: 5e-05"));
+    Session session(run);
+    auto metrics = train_updates(session, run, 1);
+    check_finite(metrics.back());
+    CHECK(metrics.back().count("model_free_agent.planning.Dreaming.loss"));
+  }
 }

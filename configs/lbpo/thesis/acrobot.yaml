@@ -31,6 +31,7 @@ agent:
     activation: softplus        # activation_dynamics
     num_lagrangians: 1000       # num_lagrangians
     polynomial_degree: 2        # Reading: the polynomial features' degree
+    raw_angles: false           # §4 (lbpo-algorithm.md): networks see sin q and cos q of angles
     dropout: 0.0                # Reading: dropout p (off: the Lagrangian is differentiated)
     se_ratio: 4                 # Reading: squeeze-and-excitation ratio
     mass_regularizer: 1.0e-3    # Reading: εI added to M before it is solved
@@ -42,6 +43,7 @@ agent:
       lr: 1.0e-4                # lr_dynamics
       lr_reward: 1.0e-4         # lr_reward
       weight_decay: 1.0e-2      # weight_decay
+      huber_delta: null         # Alg. 6: the squared error
       reward_hidden: [256, 256]   # §4.3.3: 256 hidden units, ReLU
       learn_reward: true
       learn_continue: true
