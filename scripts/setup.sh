@@ -15,6 +15,7 @@ packages=(
   libjemalloc-dev         # allocator: the default one made large tensor work 15-20x slower
   gnuplot-nox             # learning-curve plots
   clang libclang-rt-14-dev  # the config fuzzer (libFuzzer; ATHLETES_FUZZ, fuzz/CMakeLists.txt)
+  libmujoco-dev           # MuJoCo 2.2.2: InvertedPendulum-v4, Hopper-v4 (athletes/envs/mujoco)
 )
 
 missing=()

@@ -14,6 +14,7 @@
 #include "athletes/csv.hpp"
 #include "athletes/environment.hpp"
 #include "athletes/log.hpp"
+#include "athletes/physics.hpp"
 #include "athletes/spec.hpp"
 
 namespace athletes {
@@ -68,7 +69,7 @@ double float32_ulps(float a, float b) {
 
 class Checker {
  public:
-  Checker(const CheckOptions& o) : options_(o) {}
+  Checker(const CheckOptions& o, double abs_tolerance) : options_(o), abs_tolerance_(abs_tolerance) {}
 
   void compare(const std::string& column, bool float32, double got, double want, std::int64_t row) {
     auto [it, fresh] = index_.try_emplace(column, columns_.size());
@@ -86,7 +87,7 @@ class Checker {
       bad = ulps > options_.ulp_tolerance;
     } else {
       if (rel_err > c.max_rel_error) c.worst_row = row;
-      bad = !(rel_err <= options_.rel_tolerance || abs_err <= options_.rel_tolerance * 1e-300);
+      bad = !(rel_err <= options_.rel_tolerance || abs_err <= abs_tolerance_);
     }
     c.max_abs_error = std::max(c.max_abs_error, abs_err);
     c.max_rel_error = std::max(c.max_rel_error, rel_err);
@@ -105,6 +106,7 @@ class Checker {
 
  private:
   CheckOptions options_;
+  double abs_tolerance_;
   std::vector<ColumnCheck> columns_;
   std::map<std::string, std::size_t> index_;
 };
@@ -118,10 +120,46 @@ std::unique_ptr<Environment> build_single(const std::string& name) {
   return spec.build(ctx);
 }
 
-at::Tensor action_tensor(const EnvironmentSpec& spec, const std::string& text, const std::string& where) {
-  const double a = number(text, where);
-  if (spec.action_space.is_discrete()) return at::full({1}, static_cast<std::int64_t>(a), at::kLong);
-  return at::full({1, 1}, static_cast<float>(a), at::kFloat);
+/// The action of a row: one `action` column (Discrete or a 1-D Box) or `action_0..action_{U-1}`.
+std::vector<int> action_columns(const Csv& csv, const EnvironmentSpec& spec, const std::string& file) {
+  if (csv.col("action") >= 0) return {csv.col("action")};
+  std::vector<int> cols;
+  for (std::int64_t k = 0; k < spec.action_space.flat_size(); ++k) {
+    cols.push_back(csv.col("action_" + std::to_string(k)));
+    if (cols.back() < 0) throw std::runtime_error(file + " has no column action or action_" + std::to_string(k));
+  }
+  return cols;
+}
+
+at::Tensor action_tensor(const EnvironmentSpec& spec, const std::vector<std::string>& row, const std::vector<int>& cols,
+                         const std::string& where) {
+  if (spec.action_space.is_discrete()) return at::full({1}, static_cast<std::int64_t>(number(row[cols[0]], where)), at::kLong);
+  at::Tensor a = at::empty({1, static_cast<std::int64_t>(cols.size())}, at::kFloat);
+  for (std::size_t k = 0; k < cols.size(); ++k) a[0][static_cast<std::int64_t>(k)] = static_cast<float>(number(row[cols[k]], where));
+  return a;
+}
+
+/// The column of observation element k: `<prefix><name>` or, failing that, `<prefix><k>`.
+std::vector<int> observation_columns(const Csv& csv, const EnvironmentSpec& spec, const std::string& prefix,
+                                     const std::string& file) {
+  std::vector<int> cols;
+  for (std::size_t k = 0; k < spec.observation_names.size(); ++k) {
+    int c = csv.col(prefix + spec.observation_names[k]);
+    if (c < 0) c = csv.col(prefix + std::to_string(k));
+    if (c < 0) throw std::runtime_error(file + " has no column " + prefix + spec.observation_names[k] + " or " + prefix + std::to_string(k));
+    cols.push_back(c);
+  }
+  return cols;
+}
+
+/// A reference simulator that kept float64 observations (MuJoCo) writes values no float32 holds;
+/// one that kept float32 (classic control) writes only float32 values.
+bool holds_float64(const Csv& csv, int col) {
+  for (const auto& row : csv.rows) {
+    const double v = std::strtod(row[col].c_str(), nullptr);
+    if (std::isfinite(v) && static_cast<double>(static_cast<float>(v)) != v) return true;
+  }
+  return false;
 }
 
 }  // namespace
@@ -152,42 +190,92 @@ CheckReport check_environment(const std::string& env_name, const std::filesystem
   const Csv csv = read_csv(file);
   auto env = build_single(env_name);
   const EnvironmentSpec& spec = env->spec();
+  const std::string where_file = file.string();
   if (spec.state_names.empty()) throw std::runtime_error(env_name + " declares no state names to check against");
-  std::vector<int> s_cols, ns_cols, obs_cols;
-  for (const auto& n : spec.state_names) {
-    s_cols.push_back(csv.col("s_" + n));
-    ns_cols.push_back(csv.col("ns_" + n));
-    if (s_cols.back() < 0 || ns_cols.back() < 0)
-      throw std::runtime_error(file.string() + " has no columns s_" + n + " / ns_" + n + " for " + env_name);
-  }
-  for (const auto& n : spec.observation_names) {
-    obs_cols.push_back(csv.col("obs_" + n));
-    if (obs_cols.back() < 0) throw std::runtime_error(file.string() + " has no column obs_" + n);
-  }
-  const int action_col = csv.col("action"), reward_col = csv.col("reward"), term_col = csv.col("terminated");
-  const int trunc_col = csv.col("truncated"), episode_col = csv.col("episode"), seed_col = csv.col("seed");
-  const int already_col = csv.col("already_terminated"), step_col = csv.col("step");
-  if (action_col < 0 || reward_col < 0 || term_col < 0) throw std::runtime_error(file.string() + " lacks action/reward/terminated");
-  const bool trajectory = episode_col >= 0 && seed_col >= 0 && step_col >= 0;
-
-  CheckReport report;
-  report.kind = trajectory ? "trajectory" : "setstate";
-  Checker checker(options);
   const auto N = static_cast<std::int64_t>(spec.state_names.size());
+  Checker checker(options, options.abs_tolerance.value_or(spec.reference_abs_tolerance));
+  CheckReport report;
   auto state_of = [&](const std::vector<std::string>& row, const std::vector<int>& cols, std::int64_t r) {
     at::Tensor x = at::empty({1, N}, at::kDouble);
-    for (std::int64_t k = 0; k < N; ++k) x[0][k] = number(row[cols[k]], file.string() + " row " + std::to_string(r));
+    for (std::int64_t k = 0; k < N; ++k) x[0][k] = number(row[cols[k]], where_file + " row " + std::to_string(r));
     return x;
   };
+  auto columns_for = [&](const std::string& prefix) {
+    std::vector<int> cols;
+    for (const auto& n : spec.state_names) {
+      cols.push_back(csv.col(prefix + n));
+      if (cols.back() < 0) throw std::runtime_error(where_file + " has no column " + prefix + n + " for " + env_name);
+    }
+    return cols;
+  };
+  // Observations: the environment's float32 ones in ulps; where the reference kept float64, also
+  // the float64 observation of the state (the Physics' observe) at the float64 tolerance.
+  const auto physics = physics_of(*env);
+  auto compare_observation = [&](const std::string& prefix, const std::vector<int>& cols, const std::vector<bool>& wide,
+                                 const StepResult& res, const std::vector<std::string>& row, std::int64_t where) {
+    const float* obs = res.observation.data_ptr<float>();
+    at::Tensor obs64;
+    for (std::size_t k = 0; k < cols.size(); ++k) {
+      const double want = number(row[cols[k]], "obs");
+      const std::string name = prefix + spec.observation_names[k];
+      checker.compare(wide[k] ? name + ":float32" : name, true, obs[k], want, where);
+      if (wide[k] && physics) {
+        if (!obs64.defined()) obs64 = physics->observe(physical(*env).state()).contiguous();
+        checker.compare(name, false, obs64.data_ptr<double>()[k], want, where);
+      }
+    }
+  };
+  auto wide_columns = [&](const std::vector<int>& cols) {
+    std::vector<bool> wide;
+    for (int c : cols) wide.push_back(holds_float64(csv, c));
+    return wide;
+  };
+
+  const int seed_col = csv.col("seed"), episode_col = csv.col("episode"), step_col = csv.col("step");
+  if (seed_col >= 0 && step_col < 0 && csv.col("reward") < 0) {
+    // resets_*: the state and observation right after reset(seed).
+    report.kind = "resets";
+    const auto s0_cols = columns_for("s0_");
+    const auto obs_cols = observation_columns(csv, spec, "obs0_", where_file);
+    const auto wide = wide_columns(obs_cols);
+    for (std::size_t r = 0; r < csv.rows.size(); ++r) {
+      const auto& row = csv.rows[r];
+      const auto where = static_cast<std::int64_t>(r) + 2;
+      StepResult res = env->reset(static_cast<std::uint64_t>(number(row[seed_col], "seed")));
+      at::Tensor x = physical(*env).state();
+      for (std::int64_t k = 0; k < N; ++k)
+        checker.compare("s0_" + spec.state_names[k], false, x[0][k].item<double>(), number(row[s0_cols[k]], "state"), where);
+      compare_observation("obs0_", obs_cols, wide, res, row, where);
+      ++report.rows;
+    }
+    report.columns = checker.take();
+    return report;
+  }
+
+  const auto s_cols = columns_for("s_"), ns_cols = columns_for("ns_");
+  const auto obs_cols = observation_columns(csv, spec, "obs_", where_file);
+  const auto wide = wide_columns(obs_cols);
+  const auto action_cols = action_columns(csv, spec, where_file);
+  const int reward_col = csv.col("reward"), term_col = csv.col("terminated");
+  const int trunc_col = csv.col("truncated"), already_col = csv.col("already_terminated");
+  if (reward_col < 0 || term_col < 0) throw std::runtime_error(where_file + " lacks reward/terminated");
+  const bool trajectory = episode_col >= 0 && step_col >= 0;
+  report.kind = trajectory ? "trajectory" : "setstate";
+
   std::string current_episode;
   for (std::size_t r = 0; r < csv.rows.size(); ++r) {
     const auto& row = csv.rows[r];
     const auto where = static_cast<std::int64_t>(r) + 2;  // the line in the file
-    const at::Tensor action = action_tensor(spec, row[action_col], file.string() + " row " + std::to_string(where));
+    const at::Tensor action = action_tensor(spec, row, action_cols, where_file + " row " + std::to_string(where));
     if (trajectory) {
       if (row[episode_col] != current_episode || number(row[step_col], "step") == 0) {
         current_episode = row[episode_col];
-        env->reset(static_cast<std::uint64_t>(number(row[seed_col], "seed")));
+        if (seed_col >= 0) {
+          env->reset(static_cast<std::uint64_t>(number(row[seed_col], "seed")));
+        } else {  // recorded from a set first state: reset, then set_state as Gymnasium's
+          env->reset(0);
+          physical(*env).set_state(state_of(row, s_cols, where));
+        }
       }
       // The state before the step: checks the reset distribution and the continuity of the trajectory.
       at::Tensor before = physical(*env).state();
@@ -208,9 +296,7 @@ CheckReport check_environment(const std::string& env_name, const std::filesystem
     at::Tensor after = physical(*env).state();
     for (std::int64_t k = 0; k < N; ++k)
       checker.compare("ns_" + spec.state_names[k], false, after[0][k].item<double>(), number(row[ns_cols[k]], "state"), where);
-    const float* obs = res.observation.data_ptr<float>();
-    for (std::size_t k = 0; k < obs_cols.size(); ++k)
-      checker.compare("obs_" + spec.observation_names[k], true, obs[k], number(row[obs_cols[k]], "obs"), where);
+    compare_observation("obs_", obs_cols, wide, res, row, where);
     checker.compare("reward", false, res.reward.data_ptr<double>()[0], number(row[reward_col], "reward"), where);
     checker.flag("terminated", res.terminated.data_ptr<bool>()[0], row[term_col] == "1", where, report);
     if (trunc_col >= 0) checker.flag("truncated", res.truncated.data_ptr<bool>()[0], row[trunc_col] == "1", where, report);

@@ -1,9 +1,11 @@
 #pragma once
-// Replays transitions recorded from a reference simulator (the golden CSV format: `setstate_*`
-// one-step cases and `traj_*` trajectories) through a registered environment and measures the
-// largest error per column. The tool for porting an environment.
+// Replays transitions recorded from a reference simulator through a registered environment and
+// measures the largest error per column: the golden CSV formats `setstate_*` (one-step cases from
+// set states), `traj_*` (trajectories, started from a seed or from their first state) and
+// `resets_*` (the state and observation after reset(seed)). The tool for porting an environment.
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,7 +22,7 @@ struct ColumnCheck {
 };
 
 struct CheckReport {
-  std::string kind;  // "setstate" or "trajectory"
+  std::string kind;  // "setstate", "trajectory" or "resets"
   std::int64_t rows = 0;
   std::vector<ColumnCheck> columns;
   std::int64_t flag_mismatches = 0;  // terminated / truncated
@@ -30,8 +32,9 @@ struct CheckReport {
 };
 
 struct CheckOptions {
-  double rel_tolerance = 1e-12;  // float64 columns
-  double ulp_tolerance = 1;      // float32 columns
+  double rel_tolerance = 1e-12;         // float64 columns: pass within this relative error...
+  std::optional<double> abs_tolerance;  // ...or this absolute one (default: the environment's stated one)
+  double ulp_tolerance = 1;             // float32 columns
 };
 
 /// `env` is a registered Environment name; it is built with num_envs 1, autoreset off and the

@@ -40,6 +40,10 @@ struct EnvironmentSpec {
   std::vector<double> state_low, state_high;  // bounds of state() (may be ±inf)
   std::vector<double> action_forces;     // Discrete: the physical input of each action value
   std::optional<double> reward_threshold;  // "solved" (Gymnasium's registration)
+  // How closely this port reproduces its reference simulator, as an absolute error per float64
+  // value (check-env's default). 0: bit for bit up to the relative tolerance (classic control);
+  // MuJoCo ports are held to 1e-9 (contact solvers differ in the last bits across builds).
+  double reference_abs_tolerance = 0;
 };
 
 /// The environment's reply to an action. Tensors are on the CPU and are reused: a result stays
