@@ -8,3 +8,5 @@ foreach(src ${ATHLETES_BENCH_SOURCES})
   target_compile_definitions(${name} PRIVATE ATHLETES_BENCH_CONFIGS="${PROJECT_SOURCE_DIR}/configs")
   athletes_link_allocator(${name})
 endforeach()
+# env_steps runs a bare mj_step loop beside the MuJoCo environments (the limit of their design).
+target_link_libraries(env_steps PRIVATE athletes_mujoco)
