@@ -53,6 +53,9 @@ class Dyna final : public Agent {
     // ones (`borrow.reward`, `borrow.termination`) is another algorithm: it knows the true reward.
     Borrowing borrow = Borrowing{false, false, true, false};
     bool end_outside_bounds = true;
+    // Also truncate imagined episodes leaving the replay data's range widened by this multiple of
+    // its extent (for states without natural bounds, MuJoCo's); unset: the spec's bounds only.
+    std::optional<config::Bounded<double, 0.0, 1000.0>> data_bounds_margin;
     std::optional<std::int64_t> planning_episode_steps;  // when the time limit is not borrowed
     PlanningGate planning_gate = PlanningGate::always;
 
@@ -76,6 +79,7 @@ class Dyna final : public Agent {
     planning.num_envs = c.planning_batch_size;
     SurrogateEnvironment::Options o{c.borrow, c.end_outside_bounds, c.planning_episode_steps, Precision::float64, ctx.device,
                                     derive_seed(ctx.seed, "planning")};
+    if (c.data_bounds_margin) o.data_bounds_margin = c.data_bounds_margin->value;
     surrogate_ = std::make_unique<SurrogateEnvironment>(world_, planning, ctx.physics, o);
     if (c.num_planning_steps > 0) planner_ = std::make_unique<Collector>(*surrogate_, c.num_planning_steps, ctx.device);
   }

@@ -19,7 +19,9 @@ std::shared_ptr<WorldModel> build_model(const Spec<WorldModel>& spec, BuildConte
 }
 
 SurrogateEnvironment::Options options_of(const SurrogateEnvironment::Config& c, const BuildContext& ctx) {
-  return {c.borrow, c.end_outside_bounds, c.max_episode_steps, c.precision, ctx.device, ctx.seed};
+  std::optional<double> margin;
+  if (c.data_bounds_margin) margin = c.data_bounds_margin->value;
+  return {c.borrow, c.end_outside_bounds, c.max_episode_steps, c.precision, ctx.device, ctx.seed, margin};
 }
 
 std::shared_ptr<Environment> build_real(const Spec<Environment>& spec, BuildContext& ctx) {
@@ -84,6 +86,17 @@ at::Tensor SurrogateEnvironment::observe(const at::Tensor& x) const {
 
 void SurrogateEnvironment::set_start_states(const at::Tensor& states) {
   start_states_ = states.detach().to(x_.options());
+  if (!options_.data_bounds_margin || start_states_.size(0) == 0) return;
+  // The data's range per coordinate, widened by margin × extent (an extent of 0 still leaves a
+  // band of margin × 1e-3), within the spec's own bounds.
+  const at::Tensor lo = std::get<0>(start_states_.min(0)), hi = std::get<0>(start_states_.max(0));
+  const at::Tensor width = (hi - lo).clamp_min(1e-3) * *options_.data_bounds_margin;
+  low_ = lo - width;
+  high_ = hi + width;
+  if (!spec_.state_low.empty()) {
+    low_ = at::maximum(low_, at::tensor(spec_.state_low, x_.options()));
+    high_ = at::minimum(high_, at::tensor(spec_.state_high, x_.options()));
+  }
 }
 
 void SurrogateEnvironment::start_episodes(const at::Tensor& mask) {

@@ -41,6 +41,10 @@ class SurrogateEnvironment final : public Environment, public PhysicalEnvironmen
     bool end_outside_bounds = true;
     std::optional<std::int64_t> max_episode_steps;  // when the time limit is not borrowed
     Precision precision = Precision::float64;
+    // With end_outside_bounds: also end (truncate) where a state leaves the range of the start
+    // states widened by this multiple of its extent on each side -- where the model has no data.
+    // For environments whose states have no natural bounds (MuJoCo's); unset: the spec's bounds only.
+    std::optional<config::Bounded<double, 0.0, 1000.0>> data_bounds_margin;
   };
   struct Options {
     Borrowing borrow;
@@ -49,6 +53,7 @@ class SurrogateEnvironment final : public Environment, public PhysicalEnvironmen
     Precision precision = Precision::float64;
     c10::Device device{c10::DeviceType::CPU};
     std::uint64_t seed = 0;
+    std::optional<double> data_bounds_margin;
   };
 
   SurrogateEnvironment(const Config& config, BuildContext& ctx);

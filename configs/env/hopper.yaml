@@ -1,0 +1,2 @@
+type: Hopper-v4
+num_envs: 8

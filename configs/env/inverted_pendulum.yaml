@@ -1,0 +1,2 @@
+type: InvertedPendulum-v4
+num_envs: 8
