@@ -68,3 +68,32 @@ TEST_CASE("a surrogate can start from recorded states and keep its own time limi
   CHECK(res.truncated.all().item<bool>());
   CHECK(env->spec().max_episode_steps == 7);
 }
+
+TEST_CASE("a surrogate's data bounds truncate imagined episodes that leave the data's range", "[env][switch][bounds]") {
+  // Hopper's states have no natural bounds; the start states span rootx ∈ [0, 0.1] (extent 0.1),
+  // so with margin 0.5 an imagined state beyond 0.15 (or below −0.05) ends its episode.
+  for (const bool with_margin : {false, true}) {
+    CAPTURE(with_margin);
+    auto env = make_env(std::string("{type: Surrogate, real: {type: Hopper-v4, num_envs: 2}, borrow: {reset: false}") +
+                        (with_margin ? ", data_bounds_margin: 0.5}" : "}"));
+    auto* s = dynamic_cast<SurrogateEnvironment*>(env.get());
+    REQUIRE(s);
+    // Every other coordinate spans [−5, 5] (z: [1, 1.5]).
+    at::Tensor starts = at::cat({at::full({1, 12}, -5.0, at::kDouble), at::full({1, 12}, 5.0, at::kDouble)});
+    starts[0][0] = 0.0, starts[1][0] = 0.1;
+    starts[0][1] = 1.0, starts[1][1] = 1.5;
+    s->set_start_states(starts);
+    env->reset(3);
+    at::Tensor x = at::zeros({2, 12}, at::kDouble);
+    x.select(1, 1).fill_(1.25);
+    x[0][0] = 0.12;  // inside [−0.05, 0.15]: moving forward at 1 m/s stays inside for a step
+    x[0][6] = 1.0;
+    x[1][0] = 0.12;
+    x[1][6] = 20.0;  // 0.16 m in one 8 ms step: outside
+    physical(*env).set_state(x);
+    StepResult r = env->step(at::zeros({2, 3}, at::kFloat));
+    CHECK_FALSE(r.truncated[0].item<bool>());
+    CHECK(r.truncated[1].item<bool>() == with_margin);
+    CHECK_FALSE(r.terminated[1].item<bool>());  // truncated, not terminated: the critic bootstraps
+  }
+}
