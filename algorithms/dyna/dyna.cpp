@@ -87,6 +87,7 @@ class Dyna final : public Agent {
   Decision act(const ActInput& input) override { return model_free_->act(input); }
   at::Tensor act_deterministic(const at::Tensor& observation) override { return model_free_->act_deterministic(observation); }
   const Actor* actor() const override { return model_free_->actor(); }
+  DensePolicy dense_policy() const override { return model_free_->dense_policy(); }  // the agent that acts
 
   Metrics update(const Rollout& real, UpdateContext&) override {
     if (!real.states.defined()) throw std::invalid_argument("Dyna needs the generalised states of the environment it acts in");

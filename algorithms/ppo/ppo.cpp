@@ -110,6 +110,33 @@ at::Tensor PPO::act_deterministic_on_host(const at::Tensor& observation) {
   return action;
 }
 
+DensePolicy PPO::dense_policy() const {
+  const auto& n = *nets_;
+  DensePolicy p;
+  p.environment = n.spec.id;
+  p.activation = config_.actor_activation;
+  p.output = n.discrete ? DensePolicy::Output::argmax : DensePolicy::Output::clipped_mean;
+  for (const auto& module : n.actor->net->children()) {
+    const auto* linear = module->as<torch::nn::Linear>();
+    if (!linear) continue;  // the activations between the layers
+    const at::Tensor w = linear->weight.detach().to(at::kCPU, at::kFloat).contiguous();
+    const at::Tensor b = linear->bias.detach().to(at::kCPU, at::kFloat).contiguous();
+    DenseLayer layer;
+    layer.outputs = w.size(0);
+    layer.inputs = w.size(1);
+    layer.weight.assign(w.data_ptr<float>(), w.data_ptr<float>() + w.numel());
+    layer.bias.assign(b.data_ptr<float>(), b.data_ptr<float>() + b.numel());
+    p.layers.push_back(std::move(layer));
+  }
+  if (!n.discrete) {
+    // As to_environment clips (in float32).
+    for (double v : n.spec.action_space.low) p.low.push_back(static_cast<float>(v));
+    for (double v : n.spec.action_space.high) p.high.push_back(static_cast<float>(v));
+  }
+  validate(p);
+  return p;
+}
+
 void PPO::apply_learning_rate_schedule() {
   if (!config_.cosine_restart_period) return;
   // Cosine annealing with warm restarts, per update.

@@ -79,6 +79,7 @@ class PPO final : public Agent {
   Decision act(const ActInput& input) override;
   at::Tensor act_deterministic(const at::Tensor& observation) override;
   const Actor* actor() const override;
+  DensePolicy dense_policy() const override;
   Metrics update(const Rollout& rollout, UpdateContext& context) override;
   void save(TensorMap& out, const std::string& prefix) const override;
   void load(const TensorMap& in, const std::string& prefix) override;

@@ -22,14 +22,10 @@
 #include "athletes/build_context.hpp"
 #include "athletes/config/types.hpp"
 #include "athletes/environment.hpp"
+#include "environments/classic/model_types.hpp"
 #include "environments/classic/pcg64.hpp"
 
 namespace athletes::classic {
-
-struct Outcome {
-  double reward;
-  bool terminated;
-};
 
 struct ClassicConfig {
   config::Bounded<std::int64_t, 1, 16777216> num_envs = 1;
@@ -219,17 +215,6 @@ class ClassicEnvironment final : public ClassicEnvironmentBase {
   ObservationLayout layout_;
   bool autoreset_;
   std::vector<State> states_;
-};
-
-/// For models whose raw state already is (q, q̇) in that order: the conversions are copies.
-template <class State, int Size>
-struct GeneralizedStateLayout {
-  static void to_generalized(const State& st, double* x) {
-    for (int k = 0; k < Size; ++k) x[k] = st.s[k];
-  }
-  static void from_generalized(const double* x, State& st) {
-    for (int k = 0; k < Size; ++k) st.s[k] = x[k];
-  }
 };
 
 /// The spec of a model in the chosen observation layout.

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "athletes/metrics.hpp"
+#include "athletes/policy_export.hpp"
 #include "athletes/tensor_map.hpp"
 
 namespace athletes {
@@ -51,6 +52,9 @@ class Agent {
   virtual at::Tensor act_deterministic(const at::Tensor& observation) = 0;
   /// The policy as a world model sees it (u(x) with gradient), or null.
   virtual const Actor* actor() const { return nullptr; }
+  /// The deterministic policy as plain data for `athletes export`; an agent whose policy is not
+  /// a feed-forward network of the supported kind throws std::invalid_argument saying why.
+  virtual DensePolicy dense_policy() const;
 
   /// Learns from a complete rollout (its rows and the step in flight after them).
   virtual Metrics update(const Rollout& rollout, UpdateContext& context) = 0;

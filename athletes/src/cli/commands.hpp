@@ -34,6 +34,7 @@ Command add_list(CLI::App& app, GlobalOptions& global);
 Command add_check_env(CLI::App& app, GlobalOptions& global);
 Command add_eval(CLI::App& app, GlobalOptions& global);
 Command add_plot(CLI::App& app, GlobalOptions& global);
+Command add_export(CLI::App& app, GlobalOptions& global);
 
 /// Loads the --plugin libraries given before the subcommand.
 void load_global_plugins(const GlobalOptions& global);

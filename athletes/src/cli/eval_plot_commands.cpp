@@ -1,4 +1,5 @@
-// athletes eval RUN_DIR [--episodes N]: mean ± std return of the saved policy (deterministic).
+// athletes eval RUN_DIR [--episodes N] [--seed S] [--actions FILE.csv]: mean ± std return of the
+// saved policy (deterministic), and optionally every action it took.
 // athletes plot RUN_DIR... -o FILE.png|svg: learning curves, mean ± std across runs.
 #include <ATen/ATen.h>
 
@@ -7,6 +8,7 @@
 #include <filesystem>
 #include <optional>
 #include <sstream>
+#include <fstream>
 #include <iostream>
 
 #include "athletes/agent.hpp"
@@ -27,11 +29,13 @@ Command add_eval(CLI::App& app, GlobalOptions& global) {
     std::string run_dir;
     std::int64_t episodes = 10;
     std::uint64_t seed = 12345;
+    std::string actions;
   };
   auto o = std::make_shared<Options>();
   sub->add_option("run_dir", o->run_dir, "Run directory")->required()->check(CLI::ExistingDirectory);
   sub->add_option("--episodes", o->episodes, "Number of episodes")->capture_default_str()->check(CLI::PositiveNumber);
   sub->add_option("--seed", o->seed, "Seed of the evaluation episodes")->capture_default_str();
+  sub->add_option("--actions", o->actions, "Write every step's action to this CSV (episode, step, action_0..)");
   auto* g = &global;
   return {sub, [o, g] {
             const std::filesystem::path dir = o->run_dir;
@@ -51,9 +55,31 @@ Command add_eval(CLI::App& app, GlobalOptions& global) {
             const std::int64_t B = env.spec().num_envs;
             std::vector<double> returns(static_cast<std::size_t>(B), NAN);
             std::int64_t remaining = B;
+            std::ofstream actions_csv;
+            if (!o->actions.empty()) {
+              actions_csv.open(o->actions);
+              if (!actions_csv) throw std::runtime_error("cannot write " + o->actions);
+              actions_csv << "episode,step";
+              const auto width = env.spec().action_space.is_discrete() ? 1 : env.spec().action_space.flat_size();
+              for (std::int64_t k = 0; k < width; ++k) actions_csv << ",action_" << k;
+              actions_csv << "\n";
+              actions_csv.precision(9);
+            }
+            std::int64_t t = 0;
             while (remaining > 0) {
               set_acting_policy(env, session.agent().actor());
-              r = env.step(session.agent().act_deterministic(r.observation));
+              const at::Tensor action = session.agent().act_deterministic(r.observation);
+              if (actions_csv.is_open()) {
+                const at::Tensor a = action.to(at::kCPU).reshape({B, -1}).to(at::kDouble);
+                for (std::int64_t i = 0; i < B; ++i) {
+                  if (!std::isnan(returns[i])) continue;  // that episode has ended
+                  actions_csv << i << "," << t;
+                  for (std::int64_t k = 0; k < a.size(1); ++k) actions_csv << "," << a[i][k].item<double>();
+                  actions_csv << "\n";
+                }
+              }
+              ++t;
+              r = env.step(action);
               for (std::int64_t i = 0; i < B; ++i)
                 if ((r.terminated[i].item<bool>() || r.truncated[i].item<bool>()) && std::isnan(returns[i])) {
                   returns[i] = r.episode_return[i].item<double>();
