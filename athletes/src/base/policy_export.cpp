@@ -27,7 +27,7 @@ void array(std::ostringstream& out, const std::string& name, const std::vector<f
 // torch's definitions (LeakyReLU slope 0.01, ELU α 1, Softplus β 1 threshold 20), in float.
 const char* activation_body(Activation a) {
   switch (a) {
-    case Activation::tanh: return "return std::tanh(x);";
+    case Activation::tanh: return "return tanh_float(x);";
     case Activation::relu: return "return x > 0.0f ? x : 0.0f;";
     case Activation::leaky_relu: return "return x > 0.0f ? x : 0.01f * x;";
     case Activation::softplus: return "return x > 20.0f ? x : std::log1p(std::exp(x));";
@@ -35,6 +35,34 @@ const char* activation_body(Activation a) {
   }
   return "";
 }
+
+// tanh in float without libm: this machine's tanhf costs ~35 ns, more than a 64-wide layer's
+// products. Cephes' tanhf -- an odd polynomial below 0.625, 1 − 2/(e^{2|x|} + 1) above with
+// Cephes' expf, |x| capped at 10 where tanh is 1 in float -- within 7.5e-8 of tanh (measured over
+// [−20, 20] in steps of 1e-5); NaN stays NaN.
+constexpr const char* kTanhFloat = R"(
+inline float exp_of_positive(float x) {  // Cephes expf for 0 <= x <= 20
+  const float t = x * 1.44269504088896341f;
+  const int n = static_cast<int>(t + 0.5f);
+  const float r = (x - static_cast<float>(n) * 0.693359375f) - static_cast<float>(n) * -2.12194440e-4f;
+  const float p = ((((((1.9875691500e-4f * r + 1.3981999507e-3f) * r + 8.3334519073e-3f) * r + 4.1665795894e-2f) * r +
+                     1.6666665459e-1f) * r + 5.0000001201e-1f) * (r * r) + r) + 1.0f;
+  const std::int32_t bits = (n + 127) << 23;  // 2^n
+  float scale;
+  std::memcpy(&scale, &bits, sizeof scale);
+  return p * scale;
+}
+
+inline float tanh_float(float x) {
+  const float z = std::fabs(x);
+  const float x2 = x * x;
+  const float small = ((((-5.70498872745e-3f * x2 + 2.06390887954e-2f) * x2 - 5.37397155531e-2f) * x2 + 1.33314422036e-1f) * x2 -
+                       3.33332819422e-1f) * x2 * x + x;
+  const float capped = z < 10.0f ? z : 10.0f;
+  const float large = 1.0f - 2.0f / (exp_of_positive(capped + capped) + 1.0f);
+  return z >= 0.625f ? std::copysign(large, x) : small;
+}
+)";
 
 }  // namespace
 
@@ -71,7 +99,7 @@ std::string policy_header(const DensePolicy& p, const std::string& name, const s
       << "// The deterministic policy of " << p.environment << " (" << p.observation_size() << " observations -> "
       << (discrete ? "argmax over " + std::to_string(p.output_size()) + " actions" : std::to_string(p.output_size()) + " clipped actions")
       << "), in float32. C++17, the standard library only; no heap, no exceptions.\n"
-      << "#pragma once\n#include <cmath>\n#include <cstddef>\n\nnamespace " << name << " {\n\n"
+      << "#pragma once\n#include <cmath>\n#include <cstddef>\n#include <cstdint>\n#include <cstring>\n\nnamespace " << name << " {\n\n"
       << "inline constexpr const char* kEnvironment = \"" << p.environment << "\";\n"
       << "inline constexpr std::size_t kObservationSize = " << p.observation_size() << ";\n"
       << "inline constexpr bool kDiscrete = " << (discrete ? "true" : "false") << ";\n"
@@ -80,8 +108,14 @@ std::string policy_header(const DensePolicy& p, const std::string& name, const s
       << "namespace detail {\n\n"
       << "inline constexpr std::size_t kWidest = " << widest << ";\n";
   for (std::size_t l = 0; l < p.layers.size(); ++l) {
-    array(out, "kWeight" + std::to_string(l), p.layers[l].weight);
-    array(out, "kBias" + std::to_string(l), p.layers[l].bias);
+    // Stored transposed ([inputs][outputs]): the forward pass then runs over the outputs in its
+    // inner loop, independent sums the compiler vectorises without reordering any of them.
+    const auto& L = p.layers[l];
+    std::vector<float> transposed(L.weight.size());
+    for (std::int64_t o = 0; o < L.outputs; ++o)
+      for (std::int64_t i = 0; i < L.inputs; ++i) transposed[i * L.outputs + o] = L.weight[o * L.inputs + i];
+    array(out, "kWeightT" + std::to_string(l), transposed);
+    array(out, "kBias" + std::to_string(l), L.bias);
   }
   if (!p.observation_shift.empty()) {
     array(out, "kObservationShift", p.observation_shift);
@@ -91,14 +125,20 @@ std::string policy_header(const DensePolicy& p, const std::string& name, const s
     array(out, "kLow", p.low);
     array(out, "kHigh", p.high);
   }
+  if (p.activation == Activation::tanh) out << kTanhFloat;
   out << "\ninline float activate(float x) { " << activation_body(p.activation) << " }\n\n"
-      << "// y = W x + b (torch.nn.Linear), then the activation unless this is the output layer.\n"
-      << "inline void dense(const float* w, const float* b, std::size_t in, std::size_t out, const float* x, float* y, bool activation) {\n"
-      << "  for (std::size_t o = 0; o < out; ++o) {\n"
-      << "    float s = b[o];\n"
-      << "    for (std::size_t i = 0; i < in; ++i) s += w[o * in + i] * x[i];\n"
-      << "    y[o] = activation ? activate(s) : s;\n"
-      << "  }\n}\n\n"
+      << "// y = W x + b (torch.nn.Linear; each output summed from its bias in the order of the inputs),\n"
+      << "// then the activation unless this is the output layer.\n"
+      << "template <std::size_t In, std::size_t Out, bool Activation>\n"
+      << "inline void dense(const float* wt, const float* b, const float* x, float* y) {\n"
+      << "  for (std::size_t o = 0; o < Out; ++o) y[o] = b[o];\n"
+      << "  for (std::size_t i = 0; i < In; ++i) {\n"
+      << "    const float xi = x[i];\n"
+      << "    for (std::size_t o = 0; o < Out; ++o) y[o] += wt[i * Out + o] * xi;\n"
+      << "  }\n"
+      << "  if (Activation)\n"
+      << "    for (std::size_t o = 0; o < Out; ++o) y[o] = activate(y[o]);\n"
+      << "}\n\n"
       << "/// The network's outputs (logits or means) for one observation.\n"
       << "inline void forward(const float* observation, float* output) {\n"
       << "  float a[kWidest], b[kWidest];\n";
@@ -110,8 +150,8 @@ std::string policy_header(const DensePolicy& p, const std::string& name, const s
     const bool last = l + 1 == p.layers.size();
     const char* from = l % 2 == 0 ? "a" : "b";
     const std::string to = last ? "output" : (l % 2 == 0 ? "b" : "a");
-    out << "  dense(kWeight" << l << ", kBias" << l << ", " << p.layers[l].inputs << ", " << p.layers[l].outputs << ", " << from
-        << ", " << to << ", " << (last ? "false" : "true") << ");\n";
+    out << "  dense<" << p.layers[l].inputs << ", " << p.layers[l].outputs << ", " << (last ? "false" : "true") << ">(kWeightT" << l
+        << ", kBias" << l << ", " << from << ", " << to << ");\n";
   }
   out << "}\n\n}  // namespace detail\n\n";
   if (discrete) {
