@@ -3,6 +3,7 @@
 // thread (the calling thread takes the first). The split depends only on n and the thread count
 // and each index is handled by exactly one thread, so work whose iterations are independent gives
 // the same results whatever the thread count.
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <exception>
@@ -34,8 +35,8 @@ class WorkerPool {
   std::vector<std::thread> workers_;
   std::mutex mutex_;
   std::condition_variable start_, done_;
-  std::uint64_t generation_ = 0;
-  int pending_ = 0;
+  std::atomic<std::uint64_t> generation_{0};  // bumped per loop (and at shutdown)
+  std::atomic<int> pending_{0};               // workers still running the current loop
   bool stopping_ = false;
   std::int64_t n_ = 0;
   const std::function<void(std::int64_t, std::int64_t)>* body_ = nullptr;

@@ -1,9 +1,27 @@
 #include "athletes/worker_pool.hpp"
 
+#include <chrono>
 #include <stdexcept>
 #include <utility>
 
 namespace athletes {
+namespace {
+
+// Before sleeping on a condition variable, a thread spins this long: a batched step of 32 MuJoCo
+// sub-environments takes about a millisecond per thread, and waking a sleeping thread can cost a
+// good part of a millisecond on a busy virtual machine.
+constexpr auto kSpin = std::chrono::microseconds(50);
+
+template <class Ready>
+bool spin_until(Ready&& ready) {
+  const auto end = std::chrono::steady_clock::now() + kSpin;
+  do {
+    if (ready()) return true;
+  } while (std::chrono::steady_clock::now() < end);
+  return ready();
+}
+
+}  // namespace
 
 WorkerPool::WorkerPool(int threads) {
   if (threads < 1) throw std::invalid_argument("WorkerPool needs at least one thread");
@@ -14,6 +32,7 @@ WorkerPool::~WorkerPool() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     stopping_ = true;
+    generation_.fetch_add(1);
   }
   start_.notify_all();
   for (auto& t : workers_) t.join();
@@ -42,13 +61,16 @@ void WorkerPool::parallel_for(std::int64_t n, const std::function<void(std::int6
     n_ = n;
     body_ = &body;
     error_ = nullptr;
-    pending_ = static_cast<int>(workers_.size());
-    ++generation_;
+    pending_.store(static_cast<int>(workers_.size()));
+    generation_.fetch_add(1);
   }
   start_.notify_all();
   run_chunk(0);
-  std::unique_lock<std::mutex> lock(mutex_);
-  done_.wait(lock, [this] { return pending_ == 0; });
+  if (!spin_until([this] { return pending_.load() == 0; })) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    done_.wait(lock, [this] { return pending_.load() == 0; });
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
   body_ = nullptr;
   if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
 }
@@ -56,17 +78,18 @@ void WorkerPool::parallel_for(std::int64_t n, const std::function<void(std::int6
 void WorkerPool::work(int index) {
   std::uint64_t seen = 0;
   for (;;) {
-    {
+    if (!spin_until([&] { return generation_.load() != seen; })) {
       std::unique_lock<std::mutex> lock(mutex_);
-      start_.wait(lock, [&] { return stopping_ || generation_ != seen; });
+      start_.wait(lock, [&] { return generation_.load() != seen; });
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex_);  // publishes n_ and body_ to this thread
       if (stopping_) return;
-      seen = generation_;
+      seen = generation_.load();
     }
     run_chunk(index);
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (--pending_ == 0) done_.notify_one();
-    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (pending_.fetch_sub(1) == 1) done_.notify_one();
   }
 }
 

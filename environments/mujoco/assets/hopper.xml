@@ -12,6 +12,11 @@
 <mujoco model="hopper">
   <compiler angle="degree" inertiafromgeom="true"/>
   <option timestep="0.002" integrator="RK4"/>
+  <!-- Room for far more constraints than the hopper meets (measured over 400k random steps: at
+       most 3 contacts and 13 constraint rows) instead of MuJoCo's default arena: 3.2 MB per
+       simulation, all of it cleared by every mj_resetData (measured: 36 µs a reset; 0.6 MB and
+       13 µs with this; the dynamics are the same). MuJoCo warns if it ever fills. -->
+  <size njmax="200" nconmax="50"/>
   <visual>
     <map znear="0.02"/>
   </visual>
