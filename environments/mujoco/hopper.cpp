@@ -61,9 +61,7 @@ class HopperTask final : public Task {
     return s;
   }
   void reset(classic::Pcg64& rng, const double* init_qpos, double* qpos, double* qvel, int nq, int nv) const override {
-    const double a = r_.reset_noise_scale;
-    for (int k = 0; k < nq; ++k) qpos[k] = init_qpos[k] + rng.uniform(-a, a);
-    for (int k = 0; k < nv; ++k) qvel[k] = 0.0 + rng.uniform(-a, a);
+    reset_with_uniform_noise(rng, r_.reset_noise_scale, init_qpos, qpos, qvel, nq, nv);
   }
   void observe(const double* qpos, const double* qvel, float* obs) const override {
     int o = 0;

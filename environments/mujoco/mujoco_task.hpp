@@ -46,4 +46,12 @@ class Task {
   virtual at::Tensor terminated(const at::Tensor& x) const = 0;
 };
 
+/// Gymnasium's reset_model for both tasks: qpos = init_qpos + U(−a, a), all of qpos drawn first,
+/// then qvel = init_qvel (0) + U(−a, a).
+inline void reset_with_uniform_noise(classic::Pcg64& rng, double a, const double* init_qpos, double* qpos, double* qvel,
+                                     int nq, int nv) {
+  for (int k = 0; k < nq; ++k) qpos[k] = init_qpos[k] + rng.uniform(-a, a);
+  for (int k = 0; k < nv; ++k) qvel[k] = 0.0 + rng.uniform(-a, a);
+}
+
 }  // namespace athletes::mujoco
