@@ -2,9 +2,16 @@
 // The subcommands of `athletes`. Each adds itself to the app and runs when selected.
 #include <CLI/CLI.hpp>
 
+#include <filesystem>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
+
+namespace athletes {
+struct LoadedRun;
+class Session;
+}  // namespace athletes
 
 namespace athletes::cli {
 
@@ -35,6 +42,18 @@ Command add_check_env(CLI::App& app, GlobalOptions& global);
 Command add_eval(CLI::App& app, GlobalOptions& global);
 Command add_plot(CLI::App& app, GlobalOptions& global);
 Command add_export(CLI::App& app, GlobalOptions& global);
+
+/// A finished run's agent, rebuilt from its config.yaml and loaded from its latest checkpoint
+/// (eval, export). The session refers to the loaded config, so both live here.
+struct TrainedRun {
+  std::unique_ptr<LoadedRun> run;
+  std::unique_ptr<Session> session;
+  std::filesystem::path checkpoint;
+  TrainedRun();
+  TrainedRun(TrainedRun&&) noexcept;
+  ~TrainedRun();
+};
+TrainedRun load_trained_run(const std::filesystem::path& dir, const std::vector<std::string>& plugins);
 
 /// Loads the --plugin libraries given before the subcommand.
 void load_global_plugins(const GlobalOptions& global);

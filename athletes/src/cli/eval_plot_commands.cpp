@@ -23,6 +23,20 @@
 
 namespace athletes::cli {
 
+TrainedRun::TrainedRun() = default;
+TrainedRun::TrainedRun(TrainedRun&&) noexcept = default;
+TrainedRun::~TrainedRun() = default;
+
+TrainedRun load_trained_run(const std::filesystem::path& dir, const std::vector<std::string>& plugins) {
+  TrainedRun t;
+  t.run = std::make_unique<LoadedRun>(load_run((dir / "config.yaml").string(), {}, plugins));
+  t.session = std::make_unique<Session>(*t.run);
+  t.checkpoint = RunDirectory(dir, true).latest_checkpoint();
+  if (t.checkpoint.empty()) throw std::runtime_error("no checkpoint in " + dir.string());
+  t.session->agent().load(load_checkpoint(t.checkpoint), "agent.");
+  return t;
+}
+
 Command add_eval(CLI::App& app, GlobalOptions& global) {
   auto* sub = app.add_subcommand("eval", "Evaluate the saved policy of a run (deterministic actions)");
   struct Options {
@@ -40,12 +54,9 @@ Command add_eval(CLI::App& app, GlobalOptions& global) {
   return {sub, [o, g] {
             const std::filesystem::path dir = o->run_dir;
             // The registered time limit, one sub-environment per episode.
-            LoadedRun run = load_run((dir / "config.yaml").string(), {}, g->plugins);
-            Session session(run);  // the agent exactly as trained
-            RunDirectory rd(dir, true);
-            auto ckpt = rd.latest_checkpoint();
-            if (ckpt.empty()) throw std::runtime_error("no checkpoint in " + dir.string());
-            session.agent().load(load_checkpoint(ckpt), "agent.");
+            TrainedRun trained = load_trained_run(dir, g->plugins);  // the agent exactly as trained
+            Session& session = *trained.session;
+            const auto& ckpt = trained.checkpoint;
             LoadedRun eval_run = load_run((dir / "config.yaml").string(),
                                           {"env.max_episode_steps=null", "env.num_envs=" + std::to_string(o->episodes)}, g->plugins);
             BuildContext ctx = session.context().child("evaluation");

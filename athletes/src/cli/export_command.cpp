@@ -7,8 +7,6 @@
 
 #include "athletes/agent.hpp"
 #include "athletes/policy_export.hpp"
-#include "athletes/run_config.hpp"
-#include "athletes/run_directory.hpp"
 #include "athletes/training.hpp"
 #include "commands.hpp"
 
@@ -55,13 +53,9 @@ Command add_export(CLI::App& app, GlobalOptions& global) {
   auto* g = &global;
   return {sub, [o, g] {
             const std::filesystem::path dir = o->run_dir;
-            LoadedRun run = load_run((dir / "config.yaml").string(), {}, g->plugins);
-            Session session(run);
-            RunDirectory rd(dir, true);
-            const auto ckpt = rd.latest_checkpoint();
-            if (ckpt.empty()) throw std::runtime_error("no checkpoint in " + dir.string());
-            session.agent().load(load_checkpoint(ckpt), "agent.");
-            const DensePolicy policy = session.agent().dense_policy();
+            const TrainedRun trained = load_trained_run(dir, g->plugins);
+            const auto& ckpt = trained.checkpoint;
+            const DensePolicy policy = trained.session->agent().dense_policy();
             const std::string name = o->name.empty() ? default_name(policy.environment) : o->name;
             if (!is_identifier(name)) throw std::invalid_argument("--name '" + name + "' is not a C++ identifier");
             const std::string source = (dir / ckpt.filename()).string();
