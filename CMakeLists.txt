@@ -33,6 +33,11 @@ pkg_check_modules(JEMALLOC IMPORTED_TARGET jemalloc)
 find_path(MUJOCO_INCLUDE_DIR mujoco/mujoco.h REQUIRED)
 find_library(MUJOCO_LIBRARY mujoco REQUIRED)
 add_library(athletes_mujoco INTERFACE)
+# Pictures (athletes render): cairo draws classic control and captions, giflib writes the
+# animation, OSMesa gives MuJoCo's renderer an offscreen OpenGL context without a display.
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+find_package(GIF 5 REQUIRED)
 target_include_directories(athletes_mujoco SYSTEM INTERFACE ${MUJOCO_INCLUDE_DIR})
 target_link_libraries(athletes_mujoco INTERFACE ${MUJOCO_LIBRARY})
 
@@ -112,6 +117,7 @@ set_source_files_properties(athletes/src/config/compose.cpp PROPERTIES COMPILE_D
 add_library(athletes_core_headers INTERFACE)
 target_link_libraries(athletes_core_headers INTERFACE athletes_config_headers torch spdlog::spdlog)
 athletes_layer(athletes_base SOURCES ${ATHLETES_BASE_SOURCES} DEPENDS athletes_core_headers PCH none)
+target_link_libraries(athletes_base PRIVATE PkgConfig::CAIRO GIF::GIF)
 # Layer-wide loops (vector_kernels.hpp): allowed to vectorise and contract; NaNs still propagate.
 set_source_files_properties(athletes/src/base/vector_kernels.cpp PROPERTIES COMPILE_OPTIONS
   "-O3;-fno-math-errno;-fno-trapping-math;-ffp-contract=fast")
@@ -121,7 +127,7 @@ athletes_layer(athletes_core SOURCES ${ATHLETES_CORE_SOURCES} DEPENDS athletes_c
 athletes_layer(athletes_environments SOURCES ${ATHLETES_ENVIRONMENT_SOURCES} DEPENDS athletes_core_headers VIEW environments PCH shared)
 # The MuJoCo models are compiled in (environments/mujoco/assets/*.xml as string constants), so a
 # run never depends on where the files were installed; they are installed as well, for viewers.
-target_link_libraries(athletes_environments PRIVATE athletes_mujoco)
+target_link_libraries(athletes_environments PRIVATE athletes_mujoco PkgConfig::CAIRO PkgConfig::OSMESA)
 file(GLOB ATHLETES_MUJOCO_ASSETS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/environments/mujoco/assets/*.xml)
 set(ATHLETES_MUJOCO_ASSET_TABLE "")
 foreach(asset ${ATHLETES_MUJOCO_ASSETS})
@@ -169,7 +175,8 @@ target_include_directories(athletes PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/athletes/components>)
-target_link_libraries(athletes PUBLIC torch yaml-cpp spdlog::spdlog Boost::headers PRIVATE BLAS::BLAS $<BUILD_INTERFACE:athletes_mujoco> ${CMAKE_DL_LIBS})
+target_link_libraries(athletes PUBLIC torch yaml-cpp spdlog::spdlog Boost::headers PRIVATE BLAS::BLAS $<BUILD_INTERFACE:athletes_mujoco>
+  $<BUILD_INTERFACE:PkgConfig::CAIRO> $<BUILD_INTERFACE:PkgConfig::OSMESA> $<BUILD_INTERFACE:GIF::GIF> ${CMAKE_DL_LIBS})
 set_target_properties(athletes PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 # Executables that share the core's precompiled header.
 function(athletes_share_pch target)

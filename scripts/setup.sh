@@ -15,7 +15,10 @@ packages=(
   libjemalloc-dev         # allocator: the default one made large tensor work 15-20x slower
   gnuplot-nox             # learning-curve plots
   clang libclang-rt-14-dev  # the config fuzzer (libFuzzer; ATHLETES_FUZZ, fuzz/CMakeLists.txt)
-  libmujoco-dev           # MuJoCo 2.2.2: InvertedPendulum-v4, Hopper-v4 (athletes/envs/mujoco)
+  libmujoco-dev           # MuJoCo 2.2.2: InvertedPendulum-v4, Hopper-v4 (environments/mujoco)
+  libcairo2-dev           # athletes render: classic-control pictures and captions
+  libgif-dev              # athletes render: the animated GIF
+  libosmesa6-dev          # athletes render: MuJoCo's renderer in an offscreen software OpenGL context
 )
 
 missing=()

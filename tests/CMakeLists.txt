@@ -13,7 +13,7 @@ target_include_directories(athletes_config_tests PRIVATE ${CMAKE_CURRENT_SOURCE_
 
 list(REMOVE_ITEM ATHLETES_TEST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
 add_executable(athletes_tests ${ATHLETES_TEST_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
-target_link_libraries(athletes_tests PRIVATE athletes Catch2::Catch2 ${CMAKE_DL_LIBS})
+target_link_libraries(athletes_tests PRIVATE athletes Catch2::Catch2 GIF::GIF ${CMAKE_DL_LIBS})  # giflib: render tests decode the GIFs
 target_include_directories(athletes_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 athletes_share_pch(athletes_tests)
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/main.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)

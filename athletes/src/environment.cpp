@@ -1,5 +1,6 @@
 #include "athletes/jet.hpp"
 #include "athletes/environment.hpp"
+#include "athletes/render.hpp"
 
 #include <ATen/ATen.h>
 
@@ -15,6 +16,11 @@ PhysicalEnvironment& physical(Environment& env) {
   throw std::invalid_argument(env.spec().id + " is not a physical environment (it has no generalised state)");
 }
 const PhysicalEnvironment& physical(const Environment& env) { return physical(const_cast<Environment&>(env)); }
+
+RenderableEnvironment& renderable(Environment& env) {
+  if (auto* r = dynamic_cast<RenderableEnvironment*>(&env)) return *r;
+  throw std::invalid_argument(env.spec().id + " cannot be drawn (it has no renderer)");
+}
 
 void set_acting_policy(Environment& env, const Actor* actor) {
   if (auto* conditioned = dynamic_cast<PolicyConditionedEnvironment*>(&env)) conditioned->set_acting_policy(actor);

@@ -13,6 +13,7 @@
 //   static Outcome step(State&, Action);  (Action: std::int64_t or float)
 //   static void observe(const State&, float* gymnasium_observation);
 //   static void to_generalized(const State&, double* x);  static void from_generalized(const double* x, State&);
+//   static RenderInfo render_info();  static std::unique_ptr<StateRenderer> renderer(RenderSize);  (its picture)
 #include <cstdint>
 #include <cstring>
 #include <optional>
@@ -22,6 +23,7 @@
 #include "athletes/build_context.hpp"
 #include "athletes/config/types.hpp"
 #include "athletes/environment.hpp"
+#include "athletes/render.hpp"
 #include "environments/classic/model_types.hpp"
 #include "environments/classic/pcg64.hpp"
 
@@ -35,7 +37,7 @@ struct ClassicConfig {
 };
 
 /// The non-template part: output tensors, action conversion, RNGs and counters.
-class ClassicEnvironmentBase : public Environment, public PhysicalEnvironment {
+class ClassicEnvironmentBase : public Environment, public PhysicalEnvironment, public RenderableEnvironment {
  public:
   const EnvironmentSpec& spec() const override { return spec_; }
   EpisodeProgress progress() const override;
@@ -142,6 +144,9 @@ class ClassicEnvironment final : public ClassicEnvironmentBase {
   }
 
   std::shared_ptr<const Physics> physics() const override { return Model::physics(); }
+
+  RenderInfo render_info() const override { return Model::render_info(); }
+  std::unique_ptr<StateRenderer> make_renderer(RenderSize size) const override { return Model::renderer(size); }
 
  private:
   // Starts a new episode in every sub-environment (mask null) or in the masked ones.

@@ -8,6 +8,8 @@ namespace athletes::classic::mountain_car_continuous {
 struct Model : Dynamics {
   static EnvironmentSpec spec(ObservationLayout layout);
   static std::shared_ptr<const Physics> physics();
+  static RenderInfo render_info();  // Gymnasium's picture size and render_fps
+  static std::unique_ptr<StateRenderer> renderer(RenderSize size);  // in *_render.cpp
 };
 
 using MountainCarContinuous = ClassicEnvironment<Model>;

@@ -20,6 +20,7 @@ class InvertedPendulumTask final : public Task {
  public:
   explicit InvertedPendulumTask(InvertedPendulumRules rules) : r_(rules) {}
   std::string model() const override { return "inverted_pendulum.xml"; }
+  CameraConfig camera() const override { return {.track_body = 0, .distance = 2.04}; }  // Gymnasium's, v4 and v5
   int frame_skip() const override { return r_.frame_skip; }
   EnvironmentSpec gymnasium_spec() const override {
     EnvironmentSpec s;

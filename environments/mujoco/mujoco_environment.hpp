@@ -38,6 +38,10 @@ class MujocoEnvironment : public classic::ClassicEnvironmentBase {
   void save(TensorMap& out, const std::string& prefix) const override;
   void load(const TensorMap& in, const std::string& prefix) override;
   std::shared_ptr<const Physics> physics() const override { return physics_; }
+  /// MuJoCo's own renderer in an offscreen OSMesa context (mujoco_renderer.cpp); Gymnasium's
+  /// 480 × 480 at 1 / dt frames a second.
+  RenderInfo render_info() const override;
+  std::unique_ptr<StateRenderer> make_renderer(RenderSize size) const override;
 
   const Model& model() const { return *model_; }
   /// Sub-environment i's simulation data (for viewers and renderers; do not step it).

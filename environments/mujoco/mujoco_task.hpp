@@ -15,6 +15,14 @@ namespace athletes::mujoco {
 
 ATHLETES_ENUM(GymnasiumVersion, v4, v5)
 
+/// Gymnasium's DEFAULT_CAMERA_CONFIG of a task: a free camera (or one tracking a body), used when
+/// the model has no camera named "track" (Gymnasium's MujocoRenderer prefers that one).
+struct CameraConfig {
+  int track_body = -1;  // > 0: follow this body's subtree centre of mass
+  double distance = 0;  // 0: MuJoCo's default (1.5 × the model's extent)
+  double elevation = -45, azimuth = 90;  // degrees (mjv_defaultFreeCamera's)
+};
+
 struct Outcome {
   double reward;
   bool terminated;
@@ -27,6 +35,7 @@ class Task {
   virtual std::string model() const = 0;
   virtual int frame_skip() const = 0;
   virtual std::int64_t default_max_steps() const { return 1000; }
+  virtual CameraConfig camera() const { return {}; }
   /// id, spaces, observation names and threshold in Gymnasium's layout (the environment adds the
   /// coordinates, state names, dt and the generalised layout).
   virtual EnvironmentSpec gymnasium_spec() const = 0;

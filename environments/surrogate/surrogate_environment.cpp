@@ -215,6 +215,16 @@ void SurrogateEnvironment::set_progress(const EpisodeProgress& p) {
   returns_.copy_(p.episode_return);
 }
 
+RenderInfo SurrogateEnvironment::render_info() const {
+  if (!real_) throw std::invalid_argument("a surrogate made without its real environment cannot be drawn");
+  return renderable(*real_).render_info();
+}
+
+std::unique_ptr<StateRenderer> SurrogateEnvironment::make_renderer(RenderSize size) const {
+  if (!real_) throw std::invalid_argument("a surrogate made without its real environment cannot be drawn");
+  return renderable(*real_).make_renderer(size);
+}
+
 void SurrogateEnvironment::save(TensorMap& out, const std::string& prefix) const {
   out[prefix + "x"] = x_.cpu();
   out[prefix + "elapsed_steps"] = elapsed_;

@@ -12,6 +12,7 @@
 #include "athletes/config/types.hpp"
 #include "athletes/environment.hpp"
 #include "athletes/precision.hpp"
+#include "athletes/render.hpp"
 #include "athletes/spec.hpp"
 
 namespace athletes {
@@ -32,7 +33,10 @@ struct Borrowing {
 class WorldModel;
 class Physics;
 
-class SurrogateEnvironment final : public Environment, public PhysicalEnvironment, public PolicyConditionedEnvironment {
+class SurrogateEnvironment final : public Environment,
+                                   public PhysicalEnvironment,
+                                   public PolicyConditionedEnvironment,
+                                   public RenderableEnvironment {
  public:
   struct Config {
     Spec<Environment> real;  // the environment imitated: its spaces, and what is borrowed
@@ -73,6 +77,10 @@ class SurrogateEnvironment final : public Environment, public PhysicalEnvironmen
   void set_progress(const EpisodeProgress& progress) override;
   std::shared_ptr<const Physics> physics() const override { return physics_; }
   void set_acting_policy(const Actor* actor) override { actor_ = actor; }
+  // Drawn by the real environment's renderer (the states are the same coordinates); a surrogate
+  // made without one (planning's) cannot be drawn.
+  RenderInfo render_info() const override;
+  std::unique_ptr<StateRenderer> make_renderer(RenderSize size) const override;
   void save(TensorMap& out, const std::string& prefix) const override;
   void load(const TensorMap& in, const std::string& prefix) override;
 

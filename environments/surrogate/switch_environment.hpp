@@ -10,7 +10,10 @@
 
 namespace athletes {
 
-class SwitchEnvironment final : public Environment, public PhysicalEnvironment, public PolicyConditionedEnvironment {
+class SwitchEnvironment final : public Environment,
+                                public PhysicalEnvironment,
+                                public PolicyConditionedEnvironment,
+                                public RenderableEnvironment {
  public:
   struct Config {
     Spec<Environment> real;
@@ -39,6 +42,11 @@ class SwitchEnvironment final : public Environment, public PhysicalEnvironment, 
   void set_progress(const EpisodeProgress& p) override { physical(*active_).set_progress(p); }
   std::shared_ptr<const Physics> physics() const override { return physics_of(*real_); }
   void set_acting_policy(const Actor* actor) override { surrogate_->set_acting_policy(actor); }
+  // Both sides are drawn as the real system.
+  RenderInfo render_info() const override { return athletes::renderable(*real_).render_info(); }
+  std::unique_ptr<StateRenderer> make_renderer(RenderSize size) const override {
+    return athletes::renderable(*real_).make_renderer(size);
+  }
   void save(TensorMap& out, const std::string& prefix) const override;
   void load(const TensorMap& in, const std::string& prefix) override;
 

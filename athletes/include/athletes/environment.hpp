@@ -122,6 +122,10 @@ class PolicyConditionedEnvironment {
 /// Hands `actor` to `env` when its dynamics depend on the acting policy; otherwise nothing.
 void set_acting_policy(Environment& env, const Actor* actor);
 
+class RenderableEnvironment;
+/// The drawable facet of `env` (render.hpp); throws, naming the environment, when it has none.
+RenderableEnvironment& renderable(Environment& env);
+
 /// The physical facet of `env`, or null.
 PhysicalEnvironment* as_physical(Environment& env);
 const PhysicalEnvironment* as_physical(const Environment& env);

@@ -27,7 +27,7 @@ void array(std::ostringstream& out, const std::string& name, const std::vector<f
 // torch's definitions (LeakyReLU slope 0.01, ELU α 1, Softplus β 1 threshold 20), in float.
 const char* activation_body(Activation a) {
   switch (a) {
-    case Activation::tanh: return "return tanh_float(x);";
+    case Activation::tanh: return "";  // tanh_float, a layer at a time
     case Activation::relu: return "return x > 0.0f ? x : 0.0f;";
     case Activation::leaky_relu: return "return x > 0.0f ? x : 0.01f * x;";
     case Activation::softplus: return "return x > 20.0f ? x : std::log1p(std::exp(x));";
@@ -39,7 +39,10 @@ const char* activation_body(Activation a) {
 // tanh in float without libm: this machine's tanhf costs ~35 ns, more than a 64-wide layer's
 // products. Cephes' tanhf -- an odd polynomial below 0.625, 1 − 2/(e^{2|x|} + 1) above with
 // Cephes' expf, |x| capped at 10 where tanh is 1 in float -- within 7.5e-8 of tanh (measured over
-// [−20, 20] in steps of 1e-5); NaN stays NaN.
+// [−20, 20] in steps of 1e-5); NaN stays NaN. Written for a whole layer in two passes without a
+// branch whose arms compute (both branches into arrays, then a select; the cap an integer
+// minimum on the bits), so that compilers vectorise it under the default -ftrapping-math:
+// GCC 12 at -O2 and -O3 does, both loops.
 constexpr const char* kTanhFloat = R"(
 inline float exp_of_positive(float x) {  // Cephes expf for 0 <= x <= 20
   const float t = x * 1.44269504088896341f;
@@ -53,14 +56,22 @@ inline float exp_of_positive(float x) {  // Cephes expf for 0 <= x <= 20
   return p * scale;
 }
 
-inline float tanh_float(float x) {
-  const float z = std::fabs(x);
-  const float x2 = x * x;
-  const float small = ((((-5.70498872745e-3f * x2 + 2.06390887954e-2f) * x2 - 5.37397155531e-2f) * x2 + 1.33314422036e-1f) * x2 -
-                       3.33332819422e-1f) * x2 * x + x;
-  const float capped = z < 10.0f ? z : 10.0f;
-  const float large = 1.0f - 2.0f / (exp_of_positive(capped + capped) + 1.0f);
-  return z >= 0.625f ? std::copysign(large, x) : small;
+template <std::size_t N>
+inline void tanh_float(float* y) {
+  float small[N], large[N];
+  for (std::size_t o = 0; o < N; ++o) {
+    const float x = y[o], x2 = x * x;
+    small[o] = ((((-5.70498872745e-3f * x2 + 2.06390887954e-2f) * x2 - 5.37397155531e-2f) * x2 + 1.33314422036e-1f) * x2 -
+                3.33332819422e-1f) * x2 * x + x;
+    const float z = std::fabs(x);
+    std::int32_t bits;  // min(|x|, 10) on the bits (non-negative floats order as integers)
+    std::memcpy(&bits, &z, sizeof bits);
+    bits = bits < 0x41200000 ? bits : 0x41200000;
+    float capped;
+    std::memcpy(&capped, &bits, sizeof capped);
+    large[o] = std::copysign(1.0f - 2.0f / (exp_of_positive(capped + capped) + 1.0f), x);
+  }
+  for (std::size_t o = 0; o < N; ++o) y[o] = !(std::fabs(y[o]) >= 0.625f) ? small[o] : large[o];  // NaN: small, NaN
 }
 )";
 
@@ -126,7 +137,12 @@ std::string policy_header(const DensePolicy& p, const std::string& name, const s
     array(out, "kHigh", p.high);
   }
   if (p.activation == Activation::tanh) out << kTanhFloat;
-  out << "\ninline float activate(float x) { " << activation_body(p.activation) << " }\n\n"
+  if (p.activation == Activation::tanh)
+    out << "\ntemplate <std::size_t N>\ninline void activate(float* y) { tanh_float<N>(y); }\n\n";
+  else
+    out << "\ntemplate <std::size_t N>\ninline void activate(float* y) {\n  for (std::size_t o = 0; o < N; ++o) {\n    const float x = y[o];\n    y[o] = [x] { "
+        << activation_body(p.activation) << " }();\n  }\n}\n\n";
+  out
       << "// y = W x + b (torch.nn.Linear; each output summed from its bias in the order of the inputs),\n"
       << "// then the activation unless this is the output layer.\n"
       << "template <std::size_t In, std::size_t Out, bool Activation>\n"
@@ -136,8 +152,8 @@ std::string policy_header(const DensePolicy& p, const std::string& name, const s
       << "    const float xi = x[i];\n"
       << "    for (std::size_t o = 0; o < Out; ++o) y[o] += wt[i * Out + o] * xi;\n"
       << "  }\n"
-      << "  if (Activation)\n"
-      << "    for (std::size_t o = 0; o < Out; ++o) y[o] = activate(y[o]);\n"
+      << "  if constexpr (Activation)\n"
+      << "    activate<Out>(y);\n"
       << "}\n\n"
       << "/// The network's outputs (logits or means) for one observation.\n"
       << "inline void forward(const float* observation, float* output) {\n"

@@ -2,9 +2,12 @@
 // The subcommands of `athletes`. Each adds itself to the app and runs when selected.
 #include <CLI/CLI.hpp>
 
+#include "athletes/render.hpp"
+
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -42,6 +45,7 @@ Command add_check_env(CLI::App& app, GlobalOptions& global);
 Command add_eval(CLI::App& app, GlobalOptions& global);
 Command add_plot(CLI::App& app, GlobalOptions& global);
 Command add_export(CLI::App& app, GlobalOptions& global);
+Command add_render(CLI::App& app, GlobalOptions& global);
 
 /// A finished run's agent, rebuilt from its config.yaml and loaded from its latest checkpoint
 /// (eval, export). The session refers to the loaded config, so both live here.
@@ -54,6 +58,31 @@ struct TrainedRun {
   ~TrainedRun();
 };
 TrainedRun load_trained_run(const std::filesystem::path& dir, const std::vector<std::string>& plugins);
+
+/// What `athletes render` (and `eval --render`) draws.
+struct RenderRequest {
+  std::filesystem::path output;  // the GIF
+  std::int64_t episodes = 1;
+  std::uint64_t seed = 12345;      // episode i starts from seed + i, as eval's sub-environment i
+  std::optional<std::int64_t> every;  // a frame every K steps (default: at most 50 a second)
+  RenderSize size;                  // 0 × 0: the environment's
+};
+struct RenderSummary {
+  struct Episode {
+    double episode_return;
+    std::int64_t length;
+    int frames;
+  };
+  std::vector<Episode> episodes;
+  int frames = 0;
+  std::int64_t every = 1;
+  RenderSize size;
+};
+RenderSummary render_episodes(const TrainedRun& trained, const std::filesystem::path& run_dir, const RenderRequest& request,
+                              const std::vector<std::string>& plugins);
+void print_render_summary(const RenderSummary& summary, const std::filesystem::path& output);
+/// "600x400" -> {600, 400}; empty -> 0 × 0.
+RenderSize parse_render_size(const std::string& text);
 
 /// Loads the --plugin libraries given before the subcommand.
 void load_global_plugins(const GlobalOptions& global);

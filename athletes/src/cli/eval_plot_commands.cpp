@@ -1,5 +1,6 @@
-// athletes eval RUN_DIR [--episodes N] [--seed S] [--actions FILE.csv]: mean ± std return of the
-// saved policy (deterministic), and optionally every action it took.
+// athletes eval RUN_DIR [--episodes N] [--seed S] [--actions FILE.csv] [--render FILE.gif]: mean ±
+// std return of the saved policy (deterministic), optionally every action it took and a GIF of
+// the same episodes (athletes render's).
 // athletes plot RUN_DIR... -o FILE.png|svg: learning curves, mean ± std across runs.
 #include <ATen/ATen.h>
 
@@ -43,16 +44,19 @@ Command add_eval(CLI::App& app, GlobalOptions& global) {
     std::string run_dir;
     std::int64_t episodes = 10;
     std::uint64_t seed = 12345;
-    std::string actions;
+    std::string actions, render, render_size;
   };
   auto o = std::make_shared<Options>();
   sub->add_option("run_dir", o->run_dir, "Run directory")->required()->check(CLI::ExistingDirectory);
   sub->add_option("--episodes", o->episodes, "Number of episodes")->capture_default_str()->check(CLI::PositiveNumber);
   sub->add_option("--seed", o->seed, "Seed of the evaluation episodes")->capture_default_str();
   sub->add_option("--actions", o->actions, "Write every step's action to this CSV (episode, step, action_0..)");
+  sub->add_option("--render", o->render, "Also draw the evaluated episodes into this GIF (as athletes render)");
+  sub->add_option("--render-size", o->render_size, "Picture size WIDTHxHEIGHT for --render");
   auto* g = &global;
   return {sub, [o, g] {
             const std::filesystem::path dir = o->run_dir;
+            const RenderSize render_size = parse_render_size(o->render_size);
             // The registered time limit, one sub-environment per episode.
             TrainedRun trained = load_trained_run(dir, g->plugins);  // the agent exactly as trained
             Session& session = *trained.session;
@@ -103,6 +107,10 @@ Command add_eval(CLI::App& app, GlobalOptions& global) {
             for (double x : returns) v += (x - m) * (x - m);
             std::cout << "return " << m << " ± " << std::sqrt(v / static_cast<double>(B)) << " over " << B
                       << " episodes (" << ckpt.filename().string() << ")\n";
+            if (!o->render.empty())
+              print_render_summary(
+                  render_episodes(trained, dir, {o->render, o->episodes, o->seed, std::nullopt, render_size}, g->plugins),
+                  o->render);
             return int(kOk);
           }};
 }

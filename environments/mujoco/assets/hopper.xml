@@ -20,6 +20,12 @@
   <visual>
     <map znear="0.02"/>
   </visual>
+  <!-- Looks only (athletes render): a sky and a checkered floor, so the hopper's progress shows. -->
+  <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1=".4 .5 .6" rgb2="0 0 0" width="100" height="100"/>
+    <texture name="checker" type="2d" builtin="checker" rgb1="0.2 0.3 0.4" rgb2="0.8 0.8 0.8" width="100" height="100"/>
+    <material name="floor" texture="checker" texrepeat="60 60" reflectance="0.2"/>
+  </asset>
 
   <default>
     <joint armature="1" damping="1" limited="true"/>
@@ -29,7 +35,7 @@
 
   <worldbody>
     <light name="sun" cutoff="100" diffuse="1 1 1" dir="0 0 -1.3" directional="true" exponent="1" pos="0 0 1.3" specular=".1 .1 .1"/>
-    <geom name="floor" type="plane" pos="0 0 0" size="20 20 .125" condim="3" rgba="0.8 0.9 0.8 1"/>
+    <geom name="floor" type="plane" pos="0 0 0" size="20 20 .125" condim="3" material="floor" rgba="1 1 1 1"/>
     <body name="torso" pos="0 0 1.25">
       <camera name="track" mode="trackcom" pos="0 -3 -0.25" xyaxes="1 0 0 0 0 1"/>
       <joint name="rootx" type="slide" axis="1 0 0" pos="0 0 0" limited="false" armature="0" damping="0" stiffness="0"/>
