@@ -78,7 +78,7 @@ class Dyna final : public Agent {
     EnvironmentSpec planning = spec_;
     planning.num_envs = c.planning_batch_size;
     SurrogateEnvironment::Options o{c.borrow, c.end_outside_bounds, c.planning_episode_steps, Precision::float64, ctx.device,
-                                    derive_seed(ctx.seed, "planning")};
+                                    derive_seed(ctx.seed, "planning"), std::nullopt};
     if (c.data_bounds_margin) o.data_bounds_margin = c.data_bounds_margin->value;
     surrogate_ = std::make_unique<SurrogateEnvironment>(world_, planning, ctx.physics, o);
     if (c.num_planning_steps > 0) planner_ = std::make_unique<Collector>(*surrogate_, c.num_planning_steps, ctx.device);
@@ -88,6 +88,7 @@ class Dyna final : public Agent {
   at::Tensor act_deterministic(const at::Tensor& observation) override { return model_free_->act_deterministic(observation); }
   const Actor* actor() const override { return model_free_->actor(); }
   DensePolicy dense_policy() const override { return model_free_->dense_policy(); }  // the agent that acts
+  const WorldModel* world_model() const override { return world_.get(); }
 
   Metrics update(const Rollout& real, UpdateContext&) override {
     if (!real.states.defined()) throw std::invalid_argument("Dyna needs the generalised states of the environment it acts in");

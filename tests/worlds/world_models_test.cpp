@@ -47,6 +47,7 @@ TEST_CASE("every world model builds, predicts, fits, saves and loads on every ph
       "{type: LNNc, training: {num_sgd_iters: 5}}",
       "{type: LNNc, architecture: mlp, ensemble: 2, generalized: true, training: {num_sgd_iters: 5}}",
       "{type: LNNc, mode: full, derivatives: autograd, integrator: rk4, training: {num_sgd_iters: 5}}",
+      "{type: SINDy, ensemble: 3, training: {num_sgd_iters: 5}}",
       "{type: GroundTruth}"};
   for (const std::string id : {"Pendulum-v1", "CartPole-v1", "Acrobot-v1"}) {
     auto env = make_env("{type: " + id + ", num_envs: 8}");

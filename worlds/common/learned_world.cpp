@@ -98,6 +98,8 @@ Metrics LearnedWorld::update(const TransitionBuffer& data, const Actor* actor) {
     fit_normalization(data.all().to(options_));
     fitted_ = true;
   }
+  // SINDy-like models fit their dynamics in closed form here; the loop then trains the heads only.
+  const std::optional<Metrics> closed_form = fit_dynamics(data.all().to(options_));
   double dynamics_loss = 0, reward_loss = 0, continue_loss = 0, grad_norm = 0;
   std::int64_t non_finite_rows = 0, skipped = 0, steps = 0;
   Metrics extra_sum;
@@ -107,39 +109,41 @@ Metrics LearnedWorld::update(const TransitionBuffer& data, const Actor* actor) {
     throw_if_interrupted();
     Transitions batch = data.sample(training_.batch_size, generator_).to(options_);
     batch.u = batch.u.reshape({batch.size(), u_dim_});
-    const ForwardMode mode{true, &generator_, &diagnostics};
-    at::Tensor pred = predict(batch.x, batch.u, actor, mode);
-    at::Tensor error = state_difference(pred, batch.x_next) / delta_scale_;
-    // Non-finite predictions (a singular mass matrix, an overflow) are counted and left out: the
-    // step is recomputed on the finite rows, so no NaN reaches the gradient.
-    const at::Tensor finite = error.detach().isfinite().all(1);
-    const std::int64_t good = finite.sum().item<std::int64_t>();
-    if (good < batch.size()) {
-      non_finite_rows += batch.size() - good;
-      if (good == 0) {
-        ++skipped;
-        continue;
+    if (!closed_form) {
+      const ForwardMode mode{true, &generator_, &diagnostics};
+      at::Tensor pred = predict(batch.x, batch.u, actor, mode);
+      at::Tensor error = state_difference(pred, batch.x_next) / delta_scale_;
+      // Non-finite predictions (a singular mass matrix, an overflow) are counted and left out: the
+      // step is recomputed on the finite rows, so no NaN reaches the gradient.
+      const at::Tensor finite = error.detach().isfinite().all(1);
+      const std::int64_t good = finite.sum().item<std::int64_t>();
+      if (good < batch.size()) {
+        non_finite_rows += batch.size() - good;
+        if (good == 0) {
+          ++skipped;
+          continue;
+        }
+        batch = batch.rows(finite.nonzero().squeeze(1));
+        pred = predict(batch.x, batch.u, actor, mode);
+        error = state_difference(pred, batch.x_next) / delta_scale_;
       }
-      batch = batch.rows(finite.nonzero().squeeze(1));
-      pred = predict(batch.x, batch.u, actor, mode);
-      error = state_difference(pred, batch.x_next) / delta_scale_;
-    }
-    at::Tensor loss = training_.huber_delta ? at::huber_loss(error, at::zeros_like(error), at::Reduction::Mean, *training_.huber_delta)
-                                            : error.pow(2).mean();
-    Metrics extra;
-    at::Tensor more = extra_loss(batch, diagnostics, extra);
-    diagnostics = {};
-    if (more.defined()) loss = loss + more;
-    for (const auto& [k, v] : extra) extra_sum[k] += v;
-    optimizer_->zero_grad();
-    loss.backward();
-    double norm = 0;
-    if (optimizer_->step_if_finite(training_.max_grad_norm, &norm)) {
-      grad_norm += norm;
-      dynamics_loss += loss.item<double>();
-      ++steps;
-    } else {
-      ++skipped;
+      at::Tensor loss = training_.huber_delta ? at::huber_loss(error, at::zeros_like(error), at::Reduction::Mean, *training_.huber_delta)
+                                              : error.pow(2).mean();
+      Metrics extra;
+      at::Tensor more = extra_loss(batch, diagnostics, extra);
+      diagnostics = {};
+      if (more.defined()) loss = loss + more;
+      for (const auto& [k, v] : extra) extra_sum[k] += v;
+      optimizer_->zero_grad();
+      loss.backward();
+      double norm = 0;
+      if (optimizer_->step_if_finite(training_.max_grad_norm, &norm)) {
+        grad_norm += norm;
+        dynamics_loss += loss.item<double>();
+        ++steps;
+      } else {
+        ++skipped;
+      }
     }
     if (training_.learn_reward || training_.learn_continue) {
       at::Tensor head_loss = at::zeros({}, options_);
@@ -163,11 +167,12 @@ Metrics LearnedWorld::update(const TransitionBuffer& data, const Actor* actor) {
   ++updates_;
   const double iters = std::max<double>(1.0, static_cast<double>(training_.num_sgd_iters.value));
   const double s = std::max<double>(1.0, static_cast<double>(steps));
-  Metrics m{{"dynamics_loss", dynamics_loss / s},
-            {"grad_norm", grad_norm / s},
-            {"non_finite_rows", static_cast<double>(non_finite_rows)},
-            {"skipped_steps", static_cast<double>(skipped)},
-            {"buffer_size", static_cast<double>(data.size())}};
+  Metrics m = closed_form ? *closed_form
+                          : Metrics{{"dynamics_loss", dynamics_loss / s},
+                                    {"grad_norm", grad_norm / s},
+                                    {"non_finite_rows", static_cast<double>(non_finite_rows)},
+                                    {"skipped_steps", static_cast<double>(skipped)}};
+  m["buffer_size"] = static_cast<double>(data.size());
   if (training_.learn_reward) m["reward_loss"] = reward_loss / iters;
   if (training_.learn_continue) m["continue_loss"] = continue_loss / iters;
   for (const auto& [k, v] : extra_sum) m[k] = v / iters;

@@ -84,6 +84,10 @@ class LearnedWorld : public WorldModel {
   virtual at::Tensor extra_loss(const Transitions& batch, const TrainingDiagnostics& diagnostics, Metrics& metrics) const {
     return {};
   }
+  /// A model fitted in closed form (SINDy's regression) rather than by SGD fits itself to all the
+  /// data here, once per update, and returns its metrics; the SGD loop then trains only the
+  /// reward and continue heads. nullopt (the default): the dynamics are fitted by SGD.
+  virtual std::optional<Metrics> fit_dynamics(const Transitions& all) { return std::nullopt; }
   /// Fits the input standardisation and output scales to the first data seen.
   virtual void fit_normalization(const Transitions& all);
 

@@ -55,6 +55,8 @@ class Agent {
   /// The deterministic policy as plain data for `athletes export`; an agent whose policy is not
   /// a feed-forward network of the supported kind throws std::invalid_argument saying why.
   virtual DensePolicy dense_policy() const;
+  /// The world model a model-based agent learns, or null.
+  virtual const WorldModel* world_model() const { return nullptr; }
 
   /// Learns from a complete rollout (its rows and the step in flight after them).
   virtual Metrics update(const Rollout& rollout, UpdateContext& context) = 0;

@@ -43,6 +43,10 @@ class WorldModel {
 
   virtual void save(TensorMap& out, const std::string& prefix) const = 0;
   virtual void load(const TensorMap& in, const std::string& prefix) = 0;
+
+  /// The learned dynamics as equations a person can read (`athletes world show`), or empty for a
+  /// model that has none (networks).
+  virtual std::string equations() const { return {}; }
 };
 
 }  // namespace athletes

@@ -27,7 +27,8 @@ int main(int argc, char** argv) {
   std::vector<cli::Command> commands = {cli::add_train(app, global), cli::add_config(app, global),
                                         cli::add_list(app, global), cli::add_check_env(app, global),
                                         cli::add_eval(app, global),  cli::add_plot(app, global),
-                                        cli::add_export(app, global), cli::add_render(app, global)};
+                                        cli::add_export(app, global), cli::add_render(app, global),
+                                        cli::add_world(app, global)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

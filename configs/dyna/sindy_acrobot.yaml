@@ -1,0 +1,35 @@
+# Dyna-SINDy on acrobot (the thesis's symbolic baseline, §4.3.3 / Fig. 4.7): Dyna with the SINDy world
+# model (configs/agent/world_model/sindy.yaml) and plain PPO (no dreaming); everything else is
+# configs/dyna/mlp_acrobot.yaml's, so the two differ in the world model only.
+defaults:
+  - env: acrobot
+  - agent: dyna
+  - agent/world_model: sindy
+  - agent/model_free_agent: ppo
+  - runner: on_policy
+  - _self_
+seed: 0
+agent:
+  num_planning_steps: 400
+  planning_batch_size: 32
+  capacity: 200000
+  model_free_agent:
+    gamma: 0.99
+    returns: gae
+    gae_lambda: 0.95
+    normalize_advantages: true
+    lr_actor: 1.0e-3
+    lr_critic: 1.0e-3
+    weight_decay: 0.0
+    updaters:
+      - type: Proximal
+        num_sgd_iters: 10
+        num_minibatches: 3    # minibatches of 266 of the 800 real rows; an imagined batch gets as many SGD steps
+        clip_eps: 0.2
+        entropy_coef: 0.0   # thesis §4.1.2: the entropy bonus for exploration (off here: not measured to help)
+        kl_coef: 0.0        # thesis §4.1.2: the KL(π_old‖π_θ) penalty that stabilises the update (off here)
+runner:
+  rollout_steps: 50
+  total_steps: 200000
+  report_every: 8000
+  eval_episodes: 10
