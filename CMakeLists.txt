@@ -204,6 +204,13 @@ add_executable(athletes-cli ${ATHLETES_CLI_SOURCES})
 set_target_properties(athletes-cli PROPERTIES OUTPUT_NAME athletes INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 target_link_libraries(athletes-cli PRIVATE athletes CLI11::CLI11)
 athletes_link_allocator(athletes-cli)  # no precompiled header: one of its files needs torch
+# `athletes experiment` under mpirun (Debian's Open MPI); without it experiments run locally only.
+set(MPI_CXX_SKIP_MPICXX TRUE)  # the C API only
+find_package(MPI COMPONENTS CXX)
+if(MPI_CXX_FOUND)
+  target_link_libraries(athletes-cli PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(athletes-cli PRIVATE ATHLETES_HAVE_MPI=1)
+endif()
 
 # ---- tests, benchmarks -----------------------------------------------------------------------------
 if(ATHLETES_BUILD_TESTS)

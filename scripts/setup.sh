@@ -19,6 +19,7 @@ packages=(
   libcairo2-dev           # athletes render: classic-control pictures and captions
   libgif-dev              # athletes render: the animated GIF
   libosmesa6-dev          # athletes render: MuJoCo's renderer in an offscreen software OpenGL context
+  libopenmpi-dev openmpi-bin  # athletes experiment under mpirun (ranks share the runs)
 )
 
 missing=()

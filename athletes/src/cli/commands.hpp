@@ -47,6 +47,7 @@ Command add_plot(CLI::App& app, GlobalOptions& global);
 Command add_export(CLI::App& app, GlobalOptions& global);
 Command add_render(CLI::App& app, GlobalOptions& global);
 Command add_world(CLI::App& app, GlobalOptions& global);
+Command add_experiment(CLI::App& app, GlobalOptions& global);
 
 /// A finished run's agent, rebuilt from its config.yaml and loaded from its latest checkpoint
 /// (eval, export). The session refers to the loaded config, so both live here.

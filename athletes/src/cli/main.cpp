@@ -28,7 +28,7 @@ int main(int argc, char** argv) {
                                         cli::add_list(app, global), cli::add_check_env(app, global),
                                         cli::add_eval(app, global),  cli::add_plot(app, global),
                                         cli::add_export(app, global), cli::add_render(app, global),
-                                        cli::add_world(app, global)};
+                                        cli::add_world(app, global), cli::add_experiment(app, global)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,143 @@
+// plan_experiment: an experiment file read strictly (the config layer's reflected decoding) and
+// laid out as runs; run_state: what a run directory says about a run.
+#include <algorithm>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "athletes/config/codec.hpp"
+#include "athletes/config/error.hpp"
+#include "athletes/config/yaml.hpp"
+#include "athletes/experiment.hpp"
+
+namespace athletes {
+namespace {
+
+std::string substitute(std::string text, const std::string& environment) {
+  for (std::size_t at = text.find("{env}"); at != std::string::npos; at = text.find("{env}", at + environment.size()))
+    text.replace(at, 5, environment);
+  return text;
+}
+
+// Arm and environment names become folder names.
+bool is_folder_name(const std::string& s) {
+  if (s.empty() || s == "." || s == "..") return false;
+  return std::all_of(s.begin(), s.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.' || c == '+'; });
+}
+
+const config::Node& item_of(const config::Node& root, const char* list, std::size_t i) {
+  const config::Node* n = root.find(list);
+  return n && n->is_sequence() && i < n->items().size() ? n->items()[i] : root;
+}
+
+// "lbpo/pendulum" -> the file in the configs folder nearest above the experiment file (or
+// beside it) when there is one; otherwise the name as given, for `athletes train` to look up.
+std::string resolve_recipe(const std::string& recipe, const std::filesystem::path& file) {
+  const std::filesystem::path here = std::filesystem::absolute(file).parent_path();
+  auto with_yaml = [](std::filesystem::path p) { return p.extension() == ".yaml" ? p : p.replace_extension(p.extension().string() + ".yaml"); };
+  if (std::filesystem::is_regular_file(here / with_yaml(recipe))) return (here / with_yaml(recipe)).lexically_normal().string();
+  for (std::filesystem::path dir = here; !dir.empty(); dir = dir.parent_path()) {
+    if (dir.filename() == "configs" && std::filesystem::is_regular_file(dir / with_yaml(recipe)))
+      return (dir / with_yaml(recipe)).lexically_normal().string();
+    if (dir == dir.parent_path()) break;
+  }
+  return recipe;
+}
+
+}  // namespace
+
+ExperimentPlan plan_experiment(const std::filesystem::path& file, const std::string& size, const std::filesystem::path& output) {
+  const config::Node root = config::parse_yaml_file(file);
+  ExperimentPlan plan;
+  config::decode(root, plan.config, "", "an experiment");
+  plan.file = file;
+  plan.output = output;
+  plan.size = size;
+  const ExperimentConfig& c = plan.config;
+  auto fail = [&](const char* list, std::size_t i, const std::string& key, const std::string& problem) {
+    const config::Node& n = item_of(root, list, i);
+    const config::Node* k = n.find(key);
+    throw config::ConfigError((k ? *k : n).mark(), std::string(list) + "." + std::to_string(i) + "." + key, problem);
+  };
+  if (c.arms.empty()) throw config::ConfigError(root.mark(), "arms", "an experiment needs at least one arm");
+  if (c.environments.empty()) throw config::ConfigError(root.mark(), "environments", "an experiment needs at least one environment");
+  std::set<std::string> arms, environments, sizes;
+  for (std::size_t i = 0; i < c.arms.size(); ++i) {
+    if (!is_folder_name(c.arms[i].name)) fail("arms", i, "name", "expected a name of letters, digits and - _ . +");
+    if (!arms.insert(c.arms[i].name).second) fail("arms", i, "name", "a second arm named '" + c.arms[i].name + "'");
+    if (c.arms[i].recipe.empty()) fail("arms", i, "recipe", "expected the arm's config (e.g. ppo/{env})");
+  }
+  for (std::size_t i = 0; i < c.environments.size(); ++i) {
+    if (!is_folder_name(c.environments[i].name)) fail("environments", i, "name", "expected a name of letters, digits and - _ . +");
+    if (!environments.insert(c.environments[i].name).second)
+      fail("environments", i, "name", "a second environment named '" + c.environments[i].name + "'");
+  }
+  for (std::size_t i = 0; i < c.claims.size(); ++i) {
+    const auto& claim = c.claims[i];
+    if (!arms.count(claim.arm)) fail("claims", i, "arm", "no arm named '" + claim.arm + "'");
+    if (claim.against.empty()) fail("claims", i, "against", "a claim compares its arm against at least one other");
+    for (const auto& a : claim.against)
+      if (!arms.count(a)) fail("claims", i, "against", "no arm named '" + a + "'");
+    for (const auto& e : claim.environments)
+      if (!environments.count(e)) fail("claims", i, "environments", "no environment named '" + e + "'");
+  }
+  const ExperimentSize* chosen = nullptr;
+  for (std::size_t i = 0; i < c.sizes.size(); ++i) {
+    if (!sizes.insert(c.sizes[i].name).second) fail("sizes", i, "name", "a second size named '" + c.sizes[i].name + "'");
+    if (c.sizes[i].name == size) chosen = &c.sizes[i];
+    for (const auto& e : c.sizes[i].environments.value_or(std::vector<std::string>{}))
+      if (!environments.count(e)) fail("sizes", i, "environments", "no environment named '" + e + "'");
+  }
+  if (!size.empty() && size != "full" && !chosen) {
+    std::string known = "full";
+    for (const auto& s : c.sizes) known += ", " + s.name;
+    throw config::ConfigError(root.mark(), "sizes", "no size named '" + size + "' (known: " + known + ")");
+  }
+  if (size == "full") plan.size.clear();
+
+  const std::vector<std::int64_t> seeds = chosen && chosen->seeds ? *chosen->seeds : c.seeds;
+  for (const std::int64_t seed : seeds)
+    for (const auto& env : c.environments) {
+      if (chosen && chosen->environments &&
+          std::find(chosen->environments->begin(), chosen->environments->end(), env.name) == chosen->environments->end())
+        continue;
+      for (std::size_t a = 0; a < c.arms.size(); ++a) {
+        const ExperimentArm& arm = c.arms[a];
+        PlannedRun run;
+        run.origin = item_of(root, "arms", a).mark();
+        run.origin_path = "arms." + std::to_string(a);
+        run.arm = arm.name;
+        run.environment = env.name;
+        run.seed = seed;
+        run.recipe = resolve_recipe(substitute(arm.recipe, env.name), file);
+        for (const auto* list : {&c.overrides, &env.overrides, &arm.overrides})
+          for (const auto& o : *list) run.overrides.push_back(substitute(o, env.name));
+        if (chosen)
+          for (const auto& o : chosen->overrides) run.overrides.push_back(substitute(o, env.name));
+        run.overrides.push_back("seed=" + std::to_string(seed));
+        run.dir = output / "runs" / arm.name / env.name / ("seed-" + std::to_string(seed));
+        plan.runs.push_back(std::move(run));
+      }
+    }
+  return plan;
+}
+
+RunState run_state(const std::filesystem::path& dir) {
+  std::ifstream summary(dir / "summary.json");
+  if (summary) {
+    std::stringstream text;
+    text << summary.rdbuf();
+    const std::string s = text.str();
+    const auto at = s.find("\"interrupted\":");
+    const bool interrupted = at != std::string::npos && s.find_first_not_of(" ", at + 14) != std::string::npos &&
+                             s[s.find_first_not_of(" ", at + 14)] != '0';
+    if (!interrupted) return RunState::finished;
+  }
+  const auto checkpoints = dir / "checkpoints";
+  if (std::filesystem::is_regular_file(dir / "config.yaml") && std::filesystem::is_directory(checkpoints))
+    for (const auto& e : std::filesystem::directory_iterator(checkpoints))
+      if (e.path().extension() == ".ckpt") return RunState::resumable;
+  return RunState::fresh;
+}
+
+}  // namespace athletes

@@ -1,0 +1,285 @@
+// What an experiment measured: each run's steps to threshold and final return read back from its
+// metrics.csv, summarised per arm and environment (median, range, how many seeds reached it),
+// drawn as mean ± std curves, and written up with a verdict on each claim.
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <sstream>
+
+#include "athletes/csv.hpp"
+#include "athletes/experiment.hpp"
+#include <spdlog/spdlog.h>
+
+#include "athletes/log.hpp"
+#include "athletes/plot.hpp"
+
+namespace athletes {
+namespace {
+
+double json_number(const std::string& json, const std::string& key) {
+  const auto at = json.find("\"" + key + "\":");
+  if (at == std::string::npos) return 0;
+  return std::strtod(json.c_str() + at + key.size() + 3, nullptr);
+}
+
+std::string format_steps(std::optional<double> s) {
+  if (!s) return "never";
+  std::ostringstream out;
+  out << static_cast<std::int64_t>(std::llround(*s));
+  return out.str();
+}
+
+std::string format_number(double x, int precision = 1) {
+  std::ostringstream out;
+  out.setf(std::ios::fixed);
+  out.precision(precision);
+  out << x;
+  return out.str();
+}
+
+const ExperimentEnvironment* environment_of(const ExperimentPlan& plan, const std::string& name) {
+  for (const auto& e : plan.config.environments)
+    if (e.name == name) return &e;
+  return nullptr;
+}
+
+const ArmSummary* find_summary(const std::vector<ArmSummary>& all, const std::string& arm, const std::string& env) {
+  for (const auto& s : all)
+    if (s.arm == arm && s.environment == env) return &s;
+  return nullptr;
+}
+
+}  // namespace
+
+RunResult read_run_result(const std::filesystem::path& dir, std::optional<double> threshold) {
+  RunResult r;
+  r.finished = run_state(dir) == RunState::finished;
+  if (!r.finished) return r;
+  std::ifstream csv(dir / "metrics.csv");
+  std::string line;
+  if (std::getline(csv, line)) {
+    const auto header = split_csv_line(line);
+    const auto column = [&](const char* name) -> std::ptrdiff_t {
+      const auto it = std::find(header.begin(), header.end(), name);
+      return it == header.end() ? -1 : it - header.begin();
+    };
+    const auto steps = column("env_steps"), eval = column("eval_return_mean");
+    while (steps >= 0 && eval >= 0 && std::getline(csv, line)) {
+      const auto cells = split_csv_line(line);
+      if (static_cast<std::ptrdiff_t>(cells.size()) <= std::max(steps, eval) || cells[eval].empty() || cells[eval] == "nan") continue;
+      const double value = std::stod(cells[eval]);
+      r.final_return = value;
+      if (threshold && !r.steps_to_threshold && value >= *threshold) r.steps_to_threshold = std::stoll(cells[steps]);
+    }
+  }
+  std::ifstream summary(dir / "summary.json");
+  std::stringstream text;
+  text << summary.rdbuf();
+  r.wall_seconds = json_number(text.str(), "wall_seconds");
+  r.cpu_seconds = json_number(text.str(), "cpu_seconds");
+  return r;
+}
+
+std::vector<ArmSummary> summarize_experiment(const ExperimentPlan& plan) {
+  std::vector<ArmSummary> out;
+  for (const auto& env : plan.config.environments)
+    for (const auto& arm : plan.config.arms) {
+      ArmSummary s;
+      s.arm = arm.name;
+      s.environment = env.name;
+      for (const auto& run : plan.runs) {
+        if (run.arm != arm.name || run.environment != env.name) continue;
+        RunResult r = read_run_result(run.dir, env.threshold);
+        if (!r.finished) continue;
+        s.seeds.push_back(run.seed);
+        s.runs.push_back(r);
+      }
+      if (s.runs.empty()) continue;
+      const double never = std::numeric_limits<double>::infinity();
+      std::vector<double> steps, finals, cpu, wall;
+      for (const auto& r : s.runs) {
+        steps.push_back(r.steps_to_threshold ? static_cast<double>(*r.steps_to_threshold) : never);
+        if (r.steps_to_threshold) {
+          ++s.reached;
+          s.min_steps = std::min(s.min_steps.value_or(*r.steps_to_threshold), *r.steps_to_threshold);
+          s.max_steps = std::max(s.max_steps.value_or(*r.steps_to_threshold), *r.steps_to_threshold);
+        }
+        if (r.final_return) finals.push_back(*r.final_return);
+        cpu.push_back(r.cpu_seconds);
+        wall.push_back(r.wall_seconds);
+      }
+      auto median = [](std::vector<double> v) {
+        std::sort(v.begin(), v.end());
+        const std::size_t n = v.size();
+        return n % 2 ? v[n / 2] : (std::isinf(v[n / 2]) ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]));
+      };
+      if (env.threshold) {
+        const double m = median(steps);
+        if (!std::isinf(m)) s.median_steps = m;
+      }
+      if (!finals.empty()) {
+        s.median_final = median(finals);
+        double sum = 0, sq = 0;
+        for (double f : finals) sum += f;
+        s.mean_final = sum / static_cast<double>(finals.size());
+        for (double f : finals) sq += (f - *s.mean_final) * (f - *s.mean_final);
+        s.std_final = std::sqrt(sq / static_cast<double>(finals.size()));
+      }
+      s.median_cpu_seconds = median(cpu);
+      s.median_wall_seconds = median(wall);
+      out.push_back(std::move(s));
+    }
+  return out;
+}
+
+void write_experiment_report(const ExperimentPlan& plan, const std::string& command) {
+  const auto summaries = summarize_experiment(plan);
+  std::filesystem::create_directories(plan.output);
+  const ExperimentConfig& c = plan.config;
+
+  {  // summary.csv: the tables' numbers, for scripts (and the tests that recompute them)
+    std::ofstream csv(plan.output / "summary.csv.partial");
+    csv << "environment,arm,seeds,reached,median_steps,min_steps,max_steps,median_final,mean_final,std_final,median_cpu_seconds,median_wall_seconds\n";
+    csv.precision(10);
+    for (const auto& s : summaries) {
+      csv << s.environment << "," << s.arm << "," << s.runs.size() << "," << s.reached << "," << format_steps(s.median_steps) << ","
+          << (s.min_steps ? std::to_string(*s.min_steps) : "") << "," << (s.max_steps ? std::to_string(*s.max_steps) : "") << ",";
+      if (s.median_final) csv << *s.median_final << "," << *s.mean_final << "," << *s.std_final;
+      else csv << ",,";
+      csv << "," << s.median_cpu_seconds << "," << s.median_wall_seconds << "\n";
+    }
+  }
+  std::filesystem::rename(plan.output / "summary.csv.partial", plan.output / "summary.csv");
+
+  std::ostringstream md;
+  md << "# " << (c.title.empty() ? plan.file.stem().string() : c.title) << (plan.size.empty() ? "" : " (size " + plan.size + ")")
+     << "\n\n";
+  if (!c.description.empty()) md << c.description << "\n\n";
+  std::size_t finished = 0;
+  for (const auto& s : summaries) finished += s.runs.size();
+  md << "Made by `" << command << "` from `" << plan.file.filename().string() << "`: " << plan.runs.size() << " runs planned ("
+     << c.arms.size() << " arms × environments × seeds), " << finished << " finished. Each run's directory is under `runs/ARM/ENV/seed-S/`; "
+     << "the numbers below are also in `summary.csv`.\n\n";
+
+  std::vector<std::string> environments;
+  for (const auto& run : plan.runs)
+    if (std::find(environments.begin(), environments.end(), run.environment) == environments.end()) environments.push_back(run.environment);
+  for (const auto& env_name : environments) {
+    const ExperimentEnvironment& env = *environment_of(plan, env_name);
+    md << "## " << env_name;
+    if (env.threshold) md << " (threshold " << env.threshold.value() << ")";
+    md << "\n\n| arm | seeds | reached | steps to threshold per seed | median | min–max | final return (mean ± std) |\n"
+       << "|---|---|---|---|---|---|---|\n";
+    std::vector<CurveGroup> groups;
+    for (const auto& arm : c.arms) {
+      const ArmSummary* s = find_summary(summaries, arm.name, env_name);
+      if (!s) {
+        md << "| " << arm.name << " | 0 | – | not run yet | | | |\n";
+        continue;
+      }
+      std::string per_seed;
+      for (std::size_t k = 0; k < s->runs.size(); ++k)
+        per_seed += (k ? ", " : "") + (s->runs[k].steps_to_threshold ? std::to_string(*s->runs[k].steps_to_threshold) : std::string("never"));
+      md << "| " << arm.name << " | " << s->runs.size() << " | " << (env.threshold ? std::to_string(s->reached) + "/" + std::to_string(s->runs.size()) : "–")
+         << " | " << (env.threshold ? per_seed : "–") << " | " << (env.threshold ? format_steps(s->median_steps) : "–") << " | "
+         << (s->min_steps ? std::to_string(*s->min_steps) + "–" + std::to_string(*s->max_steps) : "–") << " | "
+         << (s->mean_final ? format_number(*s->mean_final) + " ± " + format_number(*s->std_final) : "–") << " |\n";
+      CurveGroup g{arm.name, {}};
+      for (const auto& run : plan.runs)
+        if (run.arm == arm.name && run.environment == env_name && run_state(run.dir) == RunState::finished) g.runs.push_back(run.dir);
+      if (!g.runs.empty()) groups.push_back(std::move(g));
+    }
+    md << "\nA seed that never reached the threshold counts as +∞ in the median; \"final\" is the last evaluation.\n\n";
+    if (!groups.empty()) {
+      try {
+        PlotOptions options;
+        options.threshold = env.threshold;
+        plot_learning_curves(groups, plan.output / (env_name + ".png"), options);
+        md << "![" << env_name << ": evaluation return, mean ± std over seeds](" << env_name << ".png)\n\n";
+      } catch (const std::exception& e) {
+        logger()->warn("no curves drawn for {}: {}", env_name, e.what());
+        md << "(no curves drawn: " << e.what() << ")\n\n";
+      }
+    }
+  }
+
+  if (!c.claims.empty()) md << "## Claims\n\n";
+  for (const auto& claim : c.claims) {
+    md << "### " << claim.id << " — " << claim.statement << "\n\n";
+    int comparisons = 0, wins = 0;
+    std::vector<std::string> lines, losses;
+    const std::vector<std::string>& envs = claim.environments.empty() ? environments : claim.environments;
+    for (const auto& env_name : envs) {
+      const ArmSummary* mine = find_summary(summaries, claim.arm, env_name);
+      for (const auto& rival_name : claim.against) {
+        const ArmSummary* rival = find_summary(summaries, rival_name, env_name);
+        if (!mine || !rival) {
+          lines.push_back("- " + env_name + ": " + claim.arm + " vs " + rival_name + ": not measured yet");
+          continue;
+        }
+        std::string line = "- " + env_name + ": " + claim.arm + " vs " + rival_name + ": ";
+        bool win = false, decided = true;
+        if (claim.metric == ClaimMetric::steps_to_threshold) {
+          const double inf = std::numeric_limits<double>::infinity();
+          const double a = mine->median_steps.value_or(inf), b = rival->median_steps.value_or(inf);
+          decided = !(std::isinf(a) && std::isinf(b));
+          win = a < b;
+          line += "median steps to threshold " + format_steps(mine->median_steps) + " (" + std::to_string(mine->reached) + "/" +
+                  std::to_string(mine->runs.size()) + " reached) vs " + format_steps(rival->median_steps) + " (" +
+                  std::to_string(rival->reached) + "/" + std::to_string(rival->runs.size()) + ")";
+        } else {
+          decided = mine->median_final && rival->median_final;
+          win = decided && *mine->median_final > *rival->median_final;
+          line += "median final return " + (mine->median_final ? format_number(*mine->median_final) : "–") + " (" +
+                  std::to_string(mine->runs.size()) + " seeds) vs " + (rival->median_final ? format_number(*rival->median_final) : "–") +
+                  " (" + std::to_string(rival->runs.size()) + ")";
+        }
+        if (!decided) {
+          lines.push_back(line + ": neither reached it");
+          ++comparisons;
+          losses.push_back(env_name + " vs " + rival_name + " (neither reached the threshold)");
+          continue;
+        }
+        ++comparisons;
+        wins += win;
+        if (!win) losses.push_back(env_name + " vs " + rival_name);
+        lines.push_back(line + (win ? ": better" : ": not better"));
+      }
+    }
+    for (const auto& l : lines) md << l << "\n";
+    std::string verdict, why;
+    if (comparisons == 0) {
+      verdict = "not measured";
+      why = "no finished runs to compare";
+    } else if (wins == comparisons) {
+      verdict = "reproduced";
+      why = claim.arm + " is better in all " + std::to_string(comparisons) + " comparisons";
+    } else if (wins == 0) {
+      verdict = "refuted";
+      why = claim.arm + " is better in none of the " + std::to_string(comparisons) + " comparisons";
+    } else {
+      verdict = "partly";
+      why = claim.arm + " is better in " + std::to_string(wins) + " of " + std::to_string(comparisons) + "; not in: ";
+      for (std::size_t k = 0; k < losses.size(); ++k) why += (k ? ", " : "") + losses[k];
+    }
+    md << "\n**Verdict: " << verdict << "** — " << why << ".";
+    if (!plan.size.empty()) md << " (A size-" << plan.size << " run: too small to support a claim.)";
+    md << "\n\n";
+  }
+  // Last, as it differs from one execution of the same experiment to the next.
+  md << "## Cost\n\nMedian seconds per finished run (they depend on the machine and its load; not part of any comparison):\n\n"
+     << "| environment | arm | CPU s | wall s |\n|---|---|---|---|\n";
+  for (const auto& s : summaries)
+    md << "| " << s.environment << " | " << s.arm << " | " << format_number(s.median_cpu_seconds) << " | " << format_number(s.median_wall_seconds)
+       << " |\n";
+  const auto report = plan.output / "REPORT.md";
+  {
+    std::ofstream out(report.string() + ".partial");
+    out << md.str();
+  }
+  std::filesystem::rename(report.string() + ".partial", report);
+}
+
+}  // namespace athletes

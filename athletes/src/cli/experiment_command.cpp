@@ -1,0 +1,93 @@
+// athletes experiment FILE.yaml [size=NAME] [-o DIR] [--jobs N] [--report-only]: every run of an
+// experiment's grid, then its REPORT.md. Every distinct config is loaded (and so checked) before
+// anything runs; finished runs are skipped and interrupted ones resume from their checkpoints,
+// so the same command continues an experiment. Under `mpirun -np N` the ranks share the runs.
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <iostream>
+#include <set>
+
+#include "athletes/config/error.hpp"
+#include "athletes/experiment.hpp"
+#include "athletes/registry.hpp"
+#include "athletes/run_config.hpp"
+#include "commands.hpp"
+#include "experiment_scheduler.hpp"
+
+namespace athletes::cli {
+namespace {
+
+std::atomic<bool> g_experiment_stop{false};
+extern "C" void on_experiment_signal(int) { g_experiment_stop.store(true); }
+
+}  // namespace
+
+Command add_experiment(CLI::App& app, GlobalOptions& global) {
+  auto* sub = app.add_subcommand("experiment", "Run a grid of runs (arms × environments × seeds) and write its REPORT.md");
+  struct Options {
+    std::string file, size, output;
+    int jobs = 0;
+    bool report_only = false;
+  };
+  auto o = std::make_shared<Options>();
+  sub->add_option("file", o->file, "The experiment (configs/experiments/*.yaml)")->required()->check(CLI::ExistingFile);
+  sub->add_option("size", o->size, "size=NAME: a smaller variant the file defines (e.g. size=ci)");
+  sub->add_option("-o,--output", o->output, "The experiment's folder (default: runs/experiments/NAME[-SIZE])");
+  sub->add_option("--jobs", o->jobs, "Runs at a time on this machine (default: one per core)")->check(CLI::PositiveNumber);
+  sub->add_flag("--report-only", o->report_only, "Write REPORT.md from the runs already finished; run nothing");
+  auto* g = &global;
+  return {sub, [o, g] {
+            std::string size = o->size;
+            if (!size.empty()) {
+              if (size.rfind("size=", 0) != 0) throw CLI::ValidationError("size", "expected size=NAME, not '" + size + "'");
+              size = size.substr(5);
+            }
+            const std::filesystem::path file = o->file;
+            std::filesystem::path output = o->output;
+            if (output.empty())
+              output = std::filesystem::path("runs") / "experiments" / (file.stem().string() + (size.empty() || size == "full" ? "" : "-" + size));
+            const ExperimentPlan plan = plan_experiment(file, size, output);
+            std::string command = "athletes experiment " + file.string() + (o->size.empty() ? "" : " " + o->size);
+            if (!o->report_only) {
+              // Every distinct config loaded before any run starts: a bad one stops everything here.
+              std::set<std::pair<std::string, std::vector<std::string>>> checked;
+              for (const auto& run : plan.runs) {
+                std::vector<std::string> overrides(run.overrides.begin(), run.overrides.end() - 1);  // the seed aside
+                if (checked.insert({run.recipe, overrides}).second) {
+                  try {
+                    load_run(run.recipe, run.overrides, g->plugins);
+                  } catch (const config::ConfigErrors& all) {
+                    std::string problems;
+                    for (const auto& e : all.errors()) problems += std::string(problems.empty() ? "" : "; ") + e.what();
+                    throw config::ConfigError(run.origin, run.origin_path, "arm " + run.arm + " on " + run.environment + ": " + problems);
+                  } catch (const config::ConfigError& e) {
+                    throw config::ConfigError(run.origin, run.origin_path, "arm " + run.arm + " on " + run.environment + ": " + e.what());
+                  } catch (const UnknownComponent& e) {
+                    throw config::ConfigError(run.origin, run.origin_path, "arm " + run.arm + " on " + run.environment + ": " + e.what());
+                  }
+                }
+              }
+            }
+            auto finish = [&](int failures) {
+              write_experiment_report(plan, command);
+              std::cout << "wrote " << (plan.output / "REPORT.md").string() << (failures ? " (" + std::to_string(failures) + " runs failed)" : "")
+                        << "\n";
+              if (g_experiment_stop.load()) return int(kInterrupted);
+              return failures ? int(kFailure) : int(kOk);
+            };
+            if (o->report_only) return finish(0);
+            std::filesystem::create_directories(plan.output);
+            g_experiment_stop.store(false);
+            std::signal(SIGINT, on_experiment_signal);
+            std::signal(SIGTERM, on_experiment_signal);
+            RunLauncher launcher{g->plugins, &g_experiment_stop};
+            if (under_mpi()) return run_with_mpi(plan, launcher, finish);
+            const int jobs = o->jobs > 0 ? o->jobs : static_cast<int>(std::max(1L, sysconf(_SC_NPROCESSORS_ONLN)));
+            const int failures = run_locally(plan, launcher, jobs);
+            return finish(failures);
+          }};
+}
+
+}  // namespace athletes::cli

@@ -1,0 +1,36 @@
+#pragma once
+// Running an experiment's runs as child processes of this program (`athletes train`): locally at
+// most `jobs` at a time, or, under mpirun, one per MPI rank from a queue rank 0 hands out.
+#include <atomic>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "athletes/experiment.hpp"
+
+namespace athletes::cli {
+
+struct RunLauncher {
+  std::vector<std::string> plugins;
+  std::atomic<bool>* stop = nullptr;  // set by SIGINT/SIGTERM: no new runs, running ones are interrupted
+  /// Starts run i (fresh, or resumed from its checkpoint) and returns the child's pid.
+  int start(const PlannedRun& run) const;
+  /// The exit code of a finished child (128 + signal if killed), or -1 while it runs.
+  int poll(int pid) const;
+  /// Waits for `pid`, forwarding a stop to it. Returns its exit code.
+  int wait(int pid) const;
+};
+
+/// The runs of `plan` not yet finished, in plan order.
+std::vector<std::size_t> unfinished_runs(const ExperimentPlan& plan);
+
+/// Runs the unfinished runs, at most `jobs` at a time. Returns how many failed.
+int run_locally(const ExperimentPlan& plan, const RunLauncher& launcher, int jobs);
+
+/// True when this process was started by mpirun with more than one rank (and MPI is built in).
+bool under_mpi();
+/// Runs the plan across the MPI ranks (rank 0 also writes the report through `finish`).
+/// Returns this rank's exit code.
+int run_with_mpi(const ExperimentPlan& plan, const RunLauncher& launcher, const std::function<int(int failures)>& finish);
+
+}  // namespace athletes::cli

@@ -1,0 +1,199 @@
+// athletes experiment: a 2 × 2 × 2 grid run, interrupted and resumed (the report then equals an
+// uninterrupted run's), its summary equal to numbers recomputed here from the run directories,
+// the same report under MPI with 2 and 3 ranks (every run started once), and bad files refused
+// before anything runs.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <regex>
+#include <sstream>
+
+#include "athletes/csv.hpp"
+#include "support/helpers.hpp"
+
+using namespace athletes::testing;
+
+namespace {
+
+const char* kGrid = R"(title: A CI grid
+description: Two PPO variants on two environments, two seeds.
+environments:
+  - {name: pendulum, threshold: -1100}
+  - {name: cartpole, threshold: 150}
+arms:
+  - {name: PPO, recipe: "ppo/{env}"}
+  - {name: PPO-lr3e-3, recipe: "ppo/{env}", overrides: [agent.lr_actor=3.0e-3]}
+seeds: [0, 1]
+overrides: [runner.report_every=2048, runner.eval_episodes=2, runner.checkpoint_every=4096]
+sizes:
+  - {name: ci, overrides: [runner.total_steps=81920, runner.report_every=8192]}
+claims:
+  - {id: "T", statement: "A larger actor learning rate learns faster", arm: PPO-lr3e-3, against: [PPO]}
+)";
+
+std::string read_file(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// The report without its cost section (seconds differ from one execution to the next).
+std::string comparable_report(const std::filesystem::path& dir) {
+  const std::string text = read_file(dir / "REPORT.md");
+  return text.substr(0, text.find("## Cost"));
+}
+
+std::string comparable_summary(const std::filesystem::path& dir) {  // the CSV without its two time columns
+  std::stringstream in(read_file(dir / "summary.csv")), out;
+  for (std::string line; std::getline(in, line);) {
+    auto cells = athletes::split_csv_line(line);
+    cells.resize(cells.size() - 2);
+    for (const auto& c : cells) out << c << ",";
+    out << "\n";
+  }
+  return out.str();
+}
+
+struct Recomputed {
+  int reached = 0, seeds = 0;
+  std::string median;
+  double mean_final = 0;
+};
+
+// Steps to threshold and final return of every seed, straight from metrics.csv.
+Recomputed recompute(const std::filesystem::path& runs, double threshold) {
+  std::vector<double> steps, finals;
+  for (const auto& seed : std::filesystem::directory_iterator(runs)) {
+    if (!seed.is_directory()) continue;
+    std::ifstream csv(seed.path() / "metrics.csv");
+    std::string line;
+    std::getline(csv, line);
+    const auto header = athletes::split_csv_line(line);
+    const auto s = std::find(header.begin(), header.end(), "env_steps") - header.begin();
+    const auto e = std::find(header.begin(), header.end(), "eval_return_mean") - header.begin();
+    double first = std::numeric_limits<double>::infinity(), last = NAN;
+    while (std::getline(csv, line)) {
+      const auto cells = athletes::split_csv_line(line);
+      if (cells[e].empty()) continue;
+      last = std::stod(cells[e]);
+      if (std::isinf(first) && last >= threshold) first = std::stod(cells[s]);
+    }
+    steps.push_back(first);
+    finals.push_back(last);
+  }
+  Recomputed r;
+  r.seeds = static_cast<int>(steps.size());
+  for (double x : steps) r.reached += !std::isinf(x);
+  std::sort(steps.begin(), steps.end());
+  const std::size_t n = steps.size();
+  const double m = n % 2 ? steps[n / 2] : (std::isinf(steps[n / 2]) ? steps[n / 2] : 0.5 * (steps[n / 2 - 1] + steps[n / 2]));
+  r.median = std::isinf(m) ? "never" : std::to_string(static_cast<long long>(std::llround(m)));
+  for (double f : finals) r.mean_final += f / static_cast<double>(n);
+  return r;
+}
+
+int count(const std::string& text, const std::string& what) {
+  int n = 0;
+  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
+}  // namespace
+
+TEST_CASE("an experiment runs its grid, resumes after an interrupt and reports what its runs measured", "[experiment][cli]") {
+  const auto dir = scratch_dir("experiment");
+  write_text(dir / "grid.yaml", kGrid);
+  const std::string experiment = cli() + " experiment " + (dir / "grid.yaml").string() + " size=ci --jobs 2 -o ";
+
+  // Uninterrupted.
+  auto whole = run_command(experiment + (dir / "whole").string());
+  INFO(whole.output);
+  REQUIRE(whole.exit_code == 0);
+  CHECK(count(whole.output, "starting ") == 8);
+  const std::string summary = read_file(dir / "whole" / "summary.csv");
+  for (const std::string env : {"pendulum", "cartpole"})
+    for (const std::string arm : {"PPO", "PPO-lr3e-3"}) {
+      CAPTURE(env, arm);
+      const Recomputed r = recompute(dir / "whole" / "runs" / arm / env, env == "pendulum" ? -1100 : 150);
+      CHECK(r.seeds == 2);
+      // The row of summary.csv: environment,arm,seeds,reached,median_steps,...,mean_final,...
+      const std::regex row(env + "," + arm + ",(\\d+),(\\d+),([^,]*),[^,]*,[^,]*,[^,]*,([^,]*),");
+      std::smatch m;
+      REQUIRE(std::regex_search(summary, m, row));
+      CHECK(std::stoi(m[1]) == r.seeds);
+      CHECK(std::stoi(m[2]) == r.reached);
+      CHECK(m[3].str() == r.median);
+      CHECK(std::stod(m[4]) == Approx(r.mean_final).epsilon(1e-8));
+    }
+  const std::string report = read_file(dir / "whole" / "REPORT.md");
+  CHECK_THAT(report, Catch::Matchers::Contains("## pendulum (threshold -1100)"));
+  CHECK_THAT(report, Catch::Matchers::Contains("**Verdict: "));
+  CHECK(std::filesystem::exists(dir / "whole" / "cartpole.png"));
+
+  // Interrupted once its first run has finished (one run at a time: the second is mid-way).
+  const auto part = dir / "part";
+  auto interrupted = run_command("sh -c '" + cli() + " experiment " + (dir / "grid.yaml").string() + " size=ci --jobs 1 -o " +
+                                 part.string() + " > " + (dir / "part.log").string() + " 2>&1 & pid=$!; " +
+                                 "while ! grep -q \"^finished\" " + (dir / "part.log").string() + "; do sleep 0.05; done; sleep 0.8; " +
+                                 "kill -TERM $pid; wait $pid; echo exit=$?'");
+  INFO(read_file(dir / "part.log"));
+  CHECK_THAT(interrupted.output, Catch::Matchers::Contains("exit=130"));
+  // Running the same command again continues it: finished runs are kept, the interrupted one resumes.
+  auto resumed = run_command(experiment + part.string());
+  INFO(resumed.output);
+  REQUIRE(resumed.exit_code == 0);
+  CHECK(count(resumed.output, "starting ") + count(resumed.output, "resuming ") <= 7);
+  CHECK(count(resumed.output, "resuming ") >= 1);
+  // Resumed runs continue exactly: the same numbers as the uninterrupted experiment.
+  CHECK(comparable_summary(part) == comparable_summary(dir / "whole"));
+  CHECK(comparable_report(part) == comparable_report(dir / "whole"));
+  // A third time: nothing left to run.
+  auto again = run_command(experiment + part.string());
+  CHECK(count(again.output, "starting ") + count(again.output, "resuming ") == 0);
+}
+
+TEST_CASE("an experiment under MPI runs every run exactly once and reports as the local run", "[experiment][cli][mpi]") {
+  const auto dir = scratch_dir("experiment-mpi");
+  write_text(dir / "grid.yaml", kGrid);
+  auto local = run_command(cli() + " experiment " + (dir / "grid.yaml").string() + " size=ci -o " + (dir / "local").string());
+  REQUIRE(local.exit_code == 0);
+  for (const int ranks : {2, 3}) {
+    CAPTURE(ranks);
+    const auto out = dir / ("mpi" + std::to_string(ranks));
+    auto r = run_command("OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_plm_rsh_agent= mpirun --oversubscribe -np " +
+                         std::to_string(ranks) + " " + cli() + " experiment " + (dir / "grid.yaml").string() + " size=ci -o " + out.string());
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+    CHECK(count(r.output, "starting ") == 8);  // all eight, once each, across the ranks
+    for (int k = 1; k < ranks; ++k) CHECK(count(r.output, "on rank " + std::to_string(k)) >= 1);  // every rank took work
+    CHECK(comparable_summary(out) == comparable_summary(dir / "local"));
+    CHECK(comparable_report(out) == comparable_report(dir / "local"));
+  }
+}
+
+TEST_CASE("a bad experiment file is refused with file, line and key before anything runs", "[experiment][cli]") {
+  const auto dir = scratch_dir("experiment-bad");
+  struct Case {
+    std::string text, expected;
+  };
+  const std::string base = std::string(kGrid);
+  for (const Case& c : {Case{base + "seeds_typo: [1]\n", "seeds_typo"},
+                        Case{std::regex_replace(base, std::regex("against: \\[PPO\\]"), "against: [PPX]"), "no arm named 'PPX'"},
+                        Case{std::regex_replace(base, std::regex("agent.lr_actor=3.0e-3"), "agent.lr_actr=3.0e-3"), "lr_actr"},
+                        Case{base, "no size named 'huge'"}}) {
+    CAPTURE(c.expected);
+    write_text(dir / "bad.yaml", c.text);
+    const std::string size = c.expected.find("huge") != std::string::npos ? " size=huge" : " size=ci";
+    auto r = run_command(cli() + " experiment " + (dir / "bad.yaml").string() + size + " -o " + (dir / "out").string());
+    INFO(r.output);
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.output, Catch::Matchers::Contains(c.expected));
+    CHECK_THAT(r.output, Catch::Matchers::Contains("bad.yaml"));
+    CHECK_FALSE(std::filesystem::exists(dir / "out" / "runs"));
+  }
+}
