@@ -27,10 +27,14 @@ class Proximal final : public ActorCriticUpdater {
     std::optional<double> target_kl;  // stop the iterations once the KL exceeds it
     config::Bounded<double, 0.0, 1000.0> max_grad_norm = 0.5;  // 0: no clipping
     bool update_critic = true;
+    // false: the critic's step only -- the actor then learns from another updater alone (Fig. 4.1's
+    // dreaming-only arm: the proximal actor step off, the critic still fitted to the returns).
+    bool update_actor = true;
     std::string metrics_prefix = "";  // its metrics unprefixed: actor_loss, critic_loss, ...
 
     std::optional<config::Invalid> invalid() const {
       if (num_minibatches && batch_size.value != 0) return config::Invalid{"num_minibatches", "give batch_size or num_minibatches, not both"};
+      if (!update_actor && !update_critic) return config::Invalid{"update_actor", "an updater that updates neither the actor nor the critic"};
       return std::nullopt;
     }
   };
@@ -74,12 +78,13 @@ class Proximal final : public ActorCriticUpdater {
       for (std::int64_t start = 0; start + M <= N; start += M) {
         steps.select(whole_batch ? at::Tensor() : order.narrow(0, start, M));
         if (config_.update_critic) critic_loss += steps.critic(config_.max_grad_norm);
+        ++count;
+        if (!config_.update_actor) continue;
         const Surrogate s = steps.actor(config_.clip_eps, config_.entropy_coef, config_.kl_coef, config_.max_grad_norm);
         actor_loss += s.loss;
         entropy += s.entropy;
         kl += s.kl;
         clip_fraction += s.clip_fraction;
-        ++count;
         if (config_.target_kl && s.kl > *config_.target_kl) {
           stop = true;
           break;

@@ -188,3 +188,30 @@ TEST_CASE("a report row averages every update since the last report, and sums th
   }
   CHECK(rows == 3);
 }
+
+TEST_CASE("Proximal with update_actor false fits the critic and leaves the actor to other updaters", "[ppo][proximal]") {
+  auto run = load_run(config_path("ppo/cartpole.yaml"), {"runner.total_steps=512", "runner.eval_episodes=0", "runner.progress_bar=false",
+                                                          "agent.updaters.0.update_actor=false"});
+  Session session(run);
+  TensorMap before, after;
+  session.agent().save(before, "");
+  train_updates(session, run, 2);
+  session.agent().save(after, "");
+  int actor = 0, critic = 0;
+  for (const auto& [key, value] : before) {
+    if (!value.is_floating_point() || !after.count(key) || key.find("optimizer") != std::string::npos) continue;
+    if (key.find("actor") != std::string::npos) {
+      CHECK(after.at(key).equal(value));  // untouched
+      ++actor;
+    } else if (key.find("critic") != std::string::npos) {
+      critic += !after.at(key).equal(value);
+    }
+  }
+  CHECK(actor > 0);
+  CHECK(critic > 0);  // the critic did learn
+  auto neither = run_command(cli() + " train " + config_path("ppo/cartpole.yaml") +
+                             " agent.updaters.0.update_actor=false agent.updaters.0.update_critic=false --run-dir " +
+                             (scratch_dir("neither") / "run").string());
+  CHECK(neither.exit_code == 2);
+  CHECK_THAT(neither.output, Contains("updates neither"));
+}

@@ -139,7 +139,10 @@ TEST_CASE("an experiment runs its grid, resumes after an interrupt and reports w
   const auto part = dir / "part";
   auto interrupted = run_command("sh -c '" + cli() + " experiment " + (dir / "grid.yaml").string() + " size=ci --jobs 1 -o " +
                                  part.string() + " > " + (dir / "part.log").string() + " 2>&1 & pid=$!; " +
-                                 "while ! grep -q \"^finished\" " + (dir / "part.log").string() + "; do sleep 0.05; done; sleep 0.8; " +
+                                 "for i in $(seq 1200); do " +  // until a run that has not finished has a checkpoint (at most 60 s)
+                                 "found=; for d in " + part.string() + "/runs/*/*/seed-*/; do " +
+                                 "[ -f $d/summary.json ] || { ls $d/checkpoints/*.ckpt >/dev/null 2>&1 && found=1; }; done; " +
+                                 "[ -n \"$found\" ] && break; sleep 0.05; done; " +
                                  "kill -TERM $pid; wait $pid; echo exit=$?'");
   INFO(read_file(dir / "part.log"));
   CHECK_THAT(interrupted.output, Catch::Matchers::Contains("exit=130"));
@@ -147,7 +150,7 @@ TEST_CASE("an experiment runs its grid, resumes after an interrupt and reports w
   auto resumed = run_command(experiment + part.string());
   INFO(resumed.output);
   REQUIRE(resumed.exit_code == 0);
-  CHECK(count(resumed.output, "starting ") + count(resumed.output, "resuming ") <= 7);
+  CHECK(count(resumed.output, "starting ") + count(resumed.output, "resuming ") <= 8);
   CHECK(count(resumed.output, "resuming ") >= 1);
   // Resumed runs continue exactly: the same numbers as the uninterrupted experiment.
   CHECK(comparable_summary(part) == comparable_summary(dir / "whole"));
@@ -196,4 +199,28 @@ TEST_CASE("a bad experiment file is refused with file, line and key before anyth
     CHECK_THAT(r.output, Catch::Matchers::Contains("bad.yaml"));
     CHECK_FALSE(std::filesystem::exists(dir / "out" / "runs"));
   }
+}
+
+TEST_CASE("every shipped experiment file loads every config at full and CI size, and fig4_1 runs at CI size", "[experiment][cli]") {
+  const std::filesystem::path folder = std::filesystem::path(ATHLETES_SOURCE_DIR) / "configs" / "experiments";
+  const auto dir = scratch_dir("experiment-files");
+  int files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(folder)) {
+    if (e.path().extension() != ".yaml") continue;
+    ++files;
+    for (const std::string size : {"", " size=ci"}) {
+      CAPTURE(e.path().filename().string(), size);
+      auto r = run_command(cli() + " experiment " + e.path().string() + size + " --dry-run -o " + (dir / "dry").string());
+      INFO(r.output);
+      CHECK(r.exit_code == 0);
+      CHECK_THAT(r.output, Catch::Matchers::Contains("every config loads"));
+    }
+  }
+  CHECK(files >= 5);
+  auto r = run_command(cli() + " experiment " + (folder / "fig4_1.yaml").string() + " size=ci -o " + (dir / "fig4_1").string());
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const std::string report = comparable_report(dir / "fig4_1");
+  CHECK_THAT(report, Catch::Matchers::Contains("### 4.1"));
+  CHECK(count(report, "| proximal |") == 2);  // a row on each environment
 }

@@ -40,12 +40,19 @@ struct ExperimentClaim {
   ClaimMetric metric = ClaimMetric::steps_to_threshold;
 };
 
+/// Overrides a size adds to one arm only (keys only that arm's config has).
+struct ExperimentArmOverrides {
+  std::string name;
+  std::vector<std::string> overrides;
+};
+
 /// A named variant of the grid (`size=ci`): fewer seeds or environments, shorter runs.
 struct ExperimentSize {
   std::string name;
   std::optional<std::vector<std::int64_t>> seeds;
   std::optional<std::vector<std::string>> environments;
   std::vector<std::string> overrides;  // after every other override
+  std::vector<ExperimentArmOverrides> arms;  // then these, for the named arms
 };
 
 struct ExperimentConfig {

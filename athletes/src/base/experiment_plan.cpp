@@ -87,6 +87,8 @@ ExperimentPlan plan_experiment(const std::filesystem::path& file, const std::str
     if (c.sizes[i].name == size) chosen = &c.sizes[i];
     for (const auto& e : c.sizes[i].environments.value_or(std::vector<std::string>{}))
       if (!environments.count(e)) fail("sizes", i, "environments", "no environment named '" + e + "'");
+    for (const auto& a : c.sizes[i].arms)
+      if (!arms.count(a.name)) fail("sizes", i, "arms", "no arm named '" + a.name + "'");
   }
   if (!size.empty() && size != "full" && !chosen) {
     std::string known = "full";
@@ -112,8 +114,12 @@ ExperimentPlan plan_experiment(const std::filesystem::path& file, const std::str
         run.recipe = resolve_recipe(substitute(arm.recipe, env.name), file);
         for (const auto* list : {&c.overrides, &env.overrides, &arm.overrides})
           for (const auto& o : *list) run.overrides.push_back(substitute(o, env.name));
-        if (chosen)
+        if (chosen) {
           for (const auto& o : chosen->overrides) run.overrides.push_back(substitute(o, env.name));
+          for (const auto& extra : chosen->arms)
+            if (extra.name == arm.name)
+              for (const auto& o : extra.overrides) run.overrides.push_back(substitute(o, env.name));
+        }
         run.overrides.push_back("seed=" + std::to_string(seed));
         run.dir = output / "runs" / arm.name / env.name / ("seed-" + std::to_string(seed));
         plan.runs.push_back(std::move(run));

@@ -208,7 +208,7 @@ void write_experiment_report(const ExperimentPlan& plan, const std::string& comm
   if (!c.claims.empty()) md << "## Claims\n\n";
   for (const auto& claim : c.claims) {
     md << "### " << claim.id << " — " << claim.statement << "\n\n";
-    int comparisons = 0, wins = 0;
+    int comparisons = 0, wins = 0, undecided = 0;  // comparisons: the decided ones
     std::vector<std::string> lines, losses;
     const std::vector<std::string>& envs = claim.environments.empty() ? environments : claim.environments;
     for (const auto& env_name : envs) {
@@ -236,10 +236,9 @@ void write_experiment_report(const ExperimentPlan& plan, const std::string& comm
                   std::to_string(mine->runs.size()) + " seeds) vs " + (rival->median_final ? format_number(*rival->median_final) : "–") +
                   " (" + std::to_string(rival->runs.size()) + ")";
         }
-        if (!decided) {
-          lines.push_back(line + ": neither reached it");
-          ++comparisons;
-          losses.push_back(env_name + " vs " + rival_name + " (neither reached the threshold)");
+        if (!decided) {  // no evidence either way
+          lines.push_back(line + ": undecided (neither reached it)");
+          ++undecided;
           continue;
         }
         ++comparisons;
@@ -250,19 +249,23 @@ void write_experiment_report(const ExperimentPlan& plan, const std::string& comm
     }
     for (const auto& l : lines) md << l << "\n";
     std::string verdict, why;
+    const std::string open = undecided ? " (" + std::to_string(undecided) + " more undecided: neither arm reached the threshold)" : "";
     if (comparisons == 0) {
       verdict = "not measured";
-      why = "no finished runs to compare";
-    } else if (wins == comparisons) {
+      why = undecided ? "no comparison is decided: neither arm reached the threshold" : "no finished runs to compare";
+    } else if (wins == comparisons && undecided == 0) {
       verdict = "reproduced";
       why = claim.arm + " is better in all " + std::to_string(comparisons) + " comparisons";
     } else if (wins == 0) {
       verdict = "refuted";
-      why = claim.arm + " is better in none of the " + std::to_string(comparisons) + " comparisons";
+      why = claim.arm + " is better in none of the " + std::to_string(comparisons) + " decided comparisons" + open;
     } else {
       verdict = "partly";
-      why = claim.arm + " is better in " + std::to_string(wins) + " of " + std::to_string(comparisons) + "; not in: ";
-      for (std::size_t k = 0; k < losses.size(); ++k) why += (k ? ", " : "") + losses[k];
+      why = claim.arm + " is better in " + std::to_string(wins) + " of " + std::to_string(comparisons) + " decided comparisons" + open;
+      if (!losses.empty()) {
+        why += "; not in: ";
+        for (std::size_t k = 0; k < losses.size(); ++k) why += (k ? ", " : "") + losses[k];
+      }
     }
     md << "\n**Verdict: " << verdict << "** — " << why << ".";
     if (!plan.size.empty()) md << " (A size-" << plan.size << " run: too small to support a claim.)";

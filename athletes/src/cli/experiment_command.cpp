@@ -29,7 +29,7 @@ Command add_experiment(CLI::App& app, GlobalOptions& global) {
   struct Options {
     std::string file, size, output;
     int jobs = 0;
-    bool report_only = false;
+    bool report_only = false, dry_run = false;
   };
   auto o = std::make_shared<Options>();
   sub->add_option("file", o->file, "The experiment (configs/experiments/*.yaml)")->required()->check(CLI::ExistingFile);
@@ -37,6 +37,7 @@ Command add_experiment(CLI::App& app, GlobalOptions& global) {
   sub->add_option("-o,--output", o->output, "The experiment's folder (default: runs/experiments/NAME[-SIZE])");
   sub->add_option("--jobs", o->jobs, "Runs at a time on this machine (default: one per core)")->check(CLI::PositiveNumber);
   sub->add_flag("--report-only", o->report_only, "Write REPORT.md from the runs already finished; run nothing");
+  sub->add_flag("--dry-run", o->dry_run, "Check every config and list the runs; run nothing");
   auto* g = &global;
   return {sub, [o, g] {
             std::string size = o->size;
@@ -77,6 +78,13 @@ Command add_experiment(CLI::App& app, GlobalOptions& global) {
               if (g_experiment_stop.load()) return int(kInterrupted);
               return failures ? int(kFailure) : int(kOk);
             };
+            if (o->dry_run) {
+              for (const auto& run : plan.runs)
+                std::cout << (run_state(run.dir) == RunState::finished ? "finished  " : "to run    ") << run.arm << " " << run.environment
+                          << " seed " << run.seed << ": athletes train " << run.recipe << " ... (" << run.overrides.size() << " overrides)\n";
+              std::cout << plan.runs.size() << " runs; every config loads\n";
+              return int(kOk);
+            }
             if (o->report_only) return finish(0);
             std::filesystem::create_directories(plan.output);
             g_experiment_stop.store(false);
