@@ -12,6 +12,7 @@
 #include "athletes/transition_buffer.hpp"
 #include "athletes/world_model.hpp"
 #include "support/environments.hpp"
+#include "support/world_models.hpp"
 #include "support/helpers.hpp"
 #include "worlds/sindy/sindy_library.hpp"
 #include "worlds/sindy/stlsq.hpp"
@@ -20,15 +21,6 @@ using namespace athletes;
 using namespace athletes::testing;
 
 namespace {
-
-std::unique_ptr<WorldModel> make_model(const std::string& yaml, const Environment& env, std::uint64_t seed) {
-  BuildContext ctx;
-  ctx.logger = logger();
-  ctx.seed = seed;
-  ctx.env = std::make_shared<EnvironmentSpec>(env.spec());
-  ctx.physics = physics_of(env);
-  return Spec<WorldModel>::from_node(config::parse_yaml(yaml, "<test>"), "world_model").build(ctx);
-}
 
 // Transitions of the pendulum's own equations from states and torques drawn uniformly, kept where
 // the step stays inside the velocity clip (|θ̇'| < 8), where the update is exactly

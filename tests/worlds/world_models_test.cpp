@@ -11,6 +11,7 @@
 #include "athletes/transition_buffer.hpp"
 #include "athletes/world_model.hpp"
 #include "support/environments.hpp"
+#include "support/world_models.hpp"
 #include "worlds/common/learned_world.hpp"
 #include "worlds/common/random_transitions.hpp"
 
@@ -18,15 +19,6 @@ using namespace athletes;
 using namespace athletes::testing;
 
 namespace {
-
-std::unique_ptr<WorldModel> make_model(const std::string& yaml, const Environment& env, std::uint64_t seed = 0) {
-  BuildContext ctx;
-  ctx.logger = logger();
-  ctx.seed = seed;
-  ctx.env = std::make_shared<EnvironmentSpec>(env.spec());
-  ctx.physics = physics_of(env);
-  return Spec<WorldModel>::from_node(config::parse_yaml(yaml, "<test>"), "world_model").build(ctx);
-}
 
 // A smooth state feedback u = tanh(0.3 Σ x) for full-mode models, which need an acting policy.
 struct FeedbackActor final : Actor {

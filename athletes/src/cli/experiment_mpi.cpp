@@ -46,16 +46,16 @@ int run_with_mpi(const ExperimentPlan& plan, const RunLauncher& launcher, const 
   MPI_Comm_size(MPI_COMM_WORLD, &size);
   int failures = 0;
   if (rank == 0) {
-    const auto todo = unfinished_runs(plan);
-    std::cout << plan.runs.size() - todo.size() << " of " << plan.runs.size() << " runs already finished; " << todo.size()
+    const auto pending = unfinished_runs(plan);
+    std::cout << plan.runs.size() - pending.size() << " of " << plan.runs.size() << " runs already finished; " << pending.size()
               << " to run on " << size << " MPI ranks\n" << std::flush;
     std::size_t next = 0;
     int workers = size - 1, own = -1;  // own: the pid of rank 0's run
     std::size_t own_run = 0;
-    while (workers > 0 || own >= 0 || (next < todo.size() && !launcher.stop->load())) {
+    while (workers > 0 || own >= 0 || (next < pending.size() && !launcher.stop->load())) {
       bool busy = false;
-      if (own < 0 && next < todo.size() && !launcher.stop->load()) {
-        own_run = todo[next++];
+      if (own < 0 && next < pending.size() && !launcher.stop->load()) {
+        own_run = pending[next++];
         own = launcher.start(plan.runs[own_run]);
         busy = true;
       }
@@ -67,7 +67,7 @@ int run_with_mpi(const ExperimentPlan& plan, const RunLauncher& launcher, const 
         MPI_Recv(&result, 1, MPI_INT, status.MPI_SOURCE, kRequest, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
         if (result > 0 && result != 130) ++failures;
         int assignment = kNoMoreWork;
-        if (next < todo.size() && !launcher.stop->load()) assignment = static_cast<int>(todo[next++]);
+        if (next < pending.size() && !launcher.stop->load()) assignment = static_cast<int>(pending[next++]);
         else --workers;
         MPI_Send(&assignment, 1, MPI_INT, status.MPI_SOURCE, kAssign, MPI_COMM_WORLD);
         busy = true;

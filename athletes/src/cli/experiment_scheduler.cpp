@@ -99,21 +99,21 @@ std::vector<std::size_t> unfinished_runs(const ExperimentPlan& plan) {
 }
 
 int run_locally(const ExperimentPlan& plan, const RunLauncher& launcher, int jobs) {
-  const auto todo = unfinished_runs(plan);
-  std::cout << plan.runs.size() - todo.size() << " of " << plan.runs.size() << " runs already finished; " << todo.size()
+  const auto pending = unfinished_runs(plan);
+  std::cout << plan.runs.size() - pending.size() << " of " << plan.runs.size() << " runs already finished; " << pending.size()
             << " to run, " << jobs << " at a time\n";
   std::map<int, std::size_t> running;  // pid -> run
   std::size_t next = 0;
   int failures = 0;
   bool stopping = false;
-  while (next < todo.size() || !running.empty()) {
-    while (running.size() < static_cast<std::size_t>(jobs) && next < todo.size() && !launcher.stop->load()) {
-      const std::size_t i = todo[next++];
+  while (next < pending.size() || !running.empty()) {
+    while (running.size() < static_cast<std::size_t>(jobs) && next < pending.size() && !launcher.stop->load()) {
+      const std::size_t i = pending[next++];
       running[launcher.start(plan.runs[i])] = i;
     }
     if (launcher.stop->load() && !stopping) {
       stopping = true;
-      next = todo.size();
+      next = pending.size();
       for (const auto& [pid, i] : running) kill(pid, SIGINT);  // each writes a checkpoint and stops
     }
     bool any = false;
