@@ -16,11 +16,16 @@ namespace athletes {
 
 ATHLETES_ENUM(ClaimMetric, steps_to_threshold, final_return)
 
-/// One algorithm of the comparison: a recipe ("{env}" stands for the environment's name).
+/// One algorithm of the comparison: a recipe ("{env}" stands for the environment's name), or a
+/// measuring program built beside `athletes` (bench/: world_accuracy, derivatives), run once per
+/// environment with `args` ("{env}", "{seeds}" -- the seeds comma-separated -- and "{dir}", its
+/// output folder, substituted); its printout and pictures go into the report.
 struct ExperimentArm {
   std::string name;    // the label in tables and plots, and the run folder's name
   std::string recipe;  // a config file or name, e.g. "lbpo/{env}" (configs/lbpo/pendulum.yaml)
   std::vector<std::string> overrides;
+  std::string program;  // instead of a recipe
+  std::vector<std::string> args;
 };
 
 struct ExperimentEnvironment {
@@ -72,6 +77,7 @@ struct PlannedRun {
   std::string recipe;                  // resolved: a file path where one was found
   std::vector<std::string> overrides;  // all of them, in order, the seed last
   std::filesystem::path dir;           // output/runs/ARM/ENV/seed-S
+  std::string program;                 // a program arm's (then `overrides` are its arguments)
   config::Mark origin;                 // where the file defines the arm (for errors in its config)
   std::string origin_path;             // "arms.1"
 };
@@ -88,8 +94,11 @@ struct ExperimentPlan {
 ExperimentPlan plan_experiment(const std::filesystem::path& file, const std::string& size, const std::filesystem::path& output);
 
 enum class RunState { fresh, resumable, finished };
-/// finished: summary.json says it ran to its end; resumable: it has a checkpoint; else fresh.
+/// finished: summary.json says it ran to its end (a program's run: its `finished` marker);
+/// resumable: it has a checkpoint; else fresh.
 RunState run_state(const std::filesystem::path& dir);
+/// Marks a program's run as done (it exited 0).
+void mark_program_finished(const std::filesystem::path& dir);
 
 /// What a finished run measured.
 struct RunResult {

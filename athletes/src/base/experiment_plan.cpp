@@ -65,7 +65,10 @@ ExperimentPlan plan_experiment(const std::filesystem::path& file, const std::str
   for (std::size_t i = 0; i < c.arms.size(); ++i) {
     if (!is_folder_name(c.arms[i].name)) fail("arms", i, "name", "expected a name of letters, digits and - _ . +");
     if (!arms.insert(c.arms[i].name).second) fail("arms", i, "name", "a second arm named '" + c.arms[i].name + "'");
-    if (c.arms[i].recipe.empty()) fail("arms", i, "recipe", "expected the arm's config (e.g. ppo/{env})");
+    if (c.arms[i].recipe.empty() == c.arms[i].program.empty())
+      fail("arms", i, c.arms[i].recipe.empty() ? "recipe" : "program", "expected either a recipe (e.g. ppo/{env}) or a program, not both");
+    if (!c.arms[i].program.empty() && !c.arms[i].overrides.empty()) fail("arms", i, "overrides", "a program takes args, not overrides");
+    if (!c.arms[i].program.empty() && !is_folder_name(c.arms[i].program)) fail("arms", i, "program", "expected a program's file name");
   }
   for (std::size_t i = 0; i < c.environments.size(); ++i) {
     if (!is_folder_name(c.environments[i].name)) fail("environments", i, "name", "expected a name of letters, digits and - _ . +");
@@ -98,19 +101,40 @@ ExperimentPlan plan_experiment(const std::filesystem::path& file, const std::str
   if (size == "full") plan.size.clear();
 
   const std::vector<std::int64_t> seeds = chosen && chosen->seeds ? *chosen->seeds : c.seeds;
-  for (const std::int64_t seed : seeds)
+  std::string seed_list;
+  for (const auto s : seeds) seed_list += (seed_list.empty() ? "" : ",") + std::to_string(s);
+  for (std::size_t si = 0; si < seeds.size(); ++si) {
+    const std::int64_t seed = seeds[si];
     for (const auto& env : c.environments) {
       if (chosen && chosen->environments &&
           std::find(chosen->environments->begin(), chosen->environments->end(), env.name) == chosen->environments->end())
         continue;
       for (std::size_t a = 0; a < c.arms.size(); ++a) {
         const ExperimentArm& arm = c.arms[a];
+        if (!arm.program.empty() && si > 0) continue;  // a program runs once, over all the seeds
         PlannedRun run;
         run.origin = item_of(root, "arms", a).mark();
         run.origin_path = "arms." + std::to_string(a);
         run.arm = arm.name;
         run.environment = env.name;
         run.seed = seed;
+        if (!arm.program.empty()) {
+          run.program = arm.program;
+          run.seed = seeds.front();
+          run.dir = output / "runs" / arm.name / env.name;
+          for (const auto& a : arm.args) {
+            std::string arg = substitute(a, env.name);
+            for (std::size_t at = arg.find("{seeds}"); at != std::string::npos; at = arg.find("{seeds}")) arg.replace(at, 7, seed_list);
+            for (std::size_t at = arg.find("{dir}"); at != std::string::npos; at = arg.find("{dir}")) arg.replace(at, 5, run.dir.string());
+            run.overrides.push_back(arg);
+          }
+          if (chosen)  // a size's extras for this arm are more arguments
+            for (const auto& extra : chosen->arms)
+              if (extra.name == arm.name)
+                for (const auto& o : extra.overrides) run.overrides.push_back(substitute(o, env.name));
+          plan.runs.push_back(std::move(run));
+          continue;
+        }
         run.recipe = resolve_recipe(substitute(arm.recipe, env.name), file);
         for (const auto* list : {&c.overrides, &env.overrides, &arm.overrides})
           for (const auto& o : *list) run.overrides.push_back(substitute(o, env.name));
@@ -125,10 +149,16 @@ ExperimentPlan plan_experiment(const std::filesystem::path& file, const std::str
         plan.runs.push_back(std::move(run));
       }
     }
+  }
   return plan;
 }
 
+void mark_program_finished(const std::filesystem::path& dir) {
+  std::ofstream(dir / "finished") << "0\n";
+}
+
 RunState run_state(const std::filesystem::path& dir) {
+  if (std::filesystem::is_regular_file(dir / "finished")) return RunState::finished;
   std::ifstream summary(dir / "summary.json");
   if (summary) {
     std::stringstream text;

@@ -51,6 +51,13 @@ const ArmSummary* find_summary(const std::vector<ArmSummary>& all, const std::st
   return nullptr;
 }
 
+std::string read_text(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
 }  // namespace
 
 RunResult read_run_result(const std::filesystem::path& dir, std::optional<double> threshold) {
@@ -86,6 +93,7 @@ std::vector<ArmSummary> summarize_experiment(const ExperimentPlan& plan) {
   std::vector<ArmSummary> out;
   for (const auto& env : plan.config.environments)
     for (const auto& arm : plan.config.arms) {
+      if (!arm.program.empty()) continue;  // measurements, not training runs
       ArmSummary s;
       s.arm = arm.name;
       s.environment = env.name;
@@ -158,14 +166,15 @@ void write_experiment_report(const ExperimentPlan& plan, const std::string& comm
      << "\n\n";
   if (!c.description.empty()) md << c.description << "\n\n";
   std::size_t finished = 0;
-  for (const auto& s : summaries) finished += s.runs.size();
+  for (const auto& run : plan.runs) finished += run_state(run.dir) == RunState::finished;
   md << "Made by `" << command << "` from `" << plan.file.filename().string() << "`: " << plan.runs.size() << " runs planned ("
-     << c.arms.size() << " arms × environments × seeds), " << finished << " finished. Each run's directory is under `runs/ARM/ENV/seed-S/`; "
+     << c.arms.size() << " arms × environments × seeds; a measuring program runs once per environment), " << finished << " finished. Each run's directory is under `runs/ARM/ENV/seed-S/`; "
      << "the numbers below are also in `summary.csv`.\n\n";
 
-  std::vector<std::string> environments;
+  std::vector<std::string> environments;  // those with training runs
   for (const auto& run : plan.runs)
-    if (std::find(environments.begin(), environments.end(), run.environment) == environments.end()) environments.push_back(run.environment);
+    if (run.program.empty() && std::find(environments.begin(), environments.end(), run.environment) == environments.end())
+      environments.push_back(run.environment);
   for (const auto& env_name : environments) {
     const ExperimentEnvironment& env = *environment_of(plan, env_name);
     md << "## " << env_name;
@@ -174,6 +183,7 @@ void write_experiment_report(const ExperimentPlan& plan, const std::string& comm
        << "|---|---|---|---|---|---|---|\n";
     std::vector<CurveGroup> groups;
     for (const auto& arm : c.arms) {
+      if (!arm.program.empty()) continue;
       const ArmSummary* s = find_summary(summaries, arm.name, env_name);
       if (!s) {
         md << "| " << arm.name << " | 0 | – | not run yet | | | |\n";
@@ -202,6 +212,27 @@ void write_experiment_report(const ExperimentPlan& plan, const std::string& comm
         logger()->warn("no curves drawn for {}: {}", env_name, e.what());
         md << "(no curves drawn: " << e.what() << ")\n\n";
       }
+    }
+  }
+
+  // Measuring programs: what they printed and drew.
+  for (const auto& run : plan.runs) {
+    if (run.program.empty()) continue;
+    md << "## " << run.arm << " on " << run.environment << "\n\n`" << run.program;
+    for (const auto& a : run.overrides) md << " " << a;
+    md << "`";
+    if (run_state(run.dir) != RunState::finished) {
+      md << ": not run yet.\n\n";
+      continue;
+    }
+    md << "\n\n```\n" << read_text(run.dir.string() + ".out") << "```\n\n";
+    std::vector<std::filesystem::path> pictures;
+    for (const auto& e : std::filesystem::directory_iterator(run.dir))
+      if (e.path().extension() == ".png") pictures.push_back(e.path());
+    std::sort(pictures.begin(), pictures.end());
+    for (const auto& p : pictures) {
+      const auto relative = std::filesystem::relative(p, plan.output).generic_string();
+      md << "![" << p.stem().string() << "](" << relative << ")\n\n";
     }
   }
 

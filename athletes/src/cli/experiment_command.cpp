@@ -55,6 +55,10 @@ Command add_experiment(CLI::App& app, GlobalOptions& global) {
               // Every distinct config loaded before any run starts: a bad one stops everything here.
               std::set<std::pair<std::string, std::vector<std::string>>> checked;
               for (const auto& run : plan.runs) {
+                if (!run.program.empty()) {
+                  RunLauncher::program_path(run.program);  // there, or an error before anything runs
+                  continue;
+                }
                 std::vector<std::string> overrides(run.overrides.begin(), run.overrides.end() - 1);  // the seed aside
                 if (checked.insert({run.recipe, overrides}).second) {
                   try {

@@ -76,6 +76,7 @@ int run_with_mpi(const ExperimentPlan& plan, const RunLauncher& launcher, const 
         if (launcher.stop->load()) kill(own, SIGINT);
         const int code = launcher.poll(own);
         if (code >= 0) {
+          launcher.record(plan.runs[own_run], code);
           std::cout << (code == 0 ? "finished " : "stopped ") << plan.runs[own_run].dir.string() << " on rank 0\n" << std::flush;
           if (code != 0 && code != 130) ++failures;
           own = -1;
@@ -93,6 +94,7 @@ int run_with_mpi(const ExperimentPlan& plan, const RunLauncher& launcher, const 
       if (assignment == kNoMoreWork) break;
       const PlannedRun& run = plan.runs[static_cast<std::size_t>(assignment)];
       result = launcher.wait(launcher.start(run));
+      launcher.record(run, result);
       std::cout << (result == 0 ? "finished " : "stopped ") << run.dir.string() << " on rank " << rank << "\n" << std::flush;
     }
   }

@@ -27,11 +27,26 @@ std::string self_executable() {
   return p.string();
 }
 
-std::string describe(const PlannedRun& r) { return r.arm + " on " + r.environment + ", seed " + std::to_string(r.seed); }
+std::string describe(const PlannedRun& r) {
+  return r.arm + " on " + r.environment + (r.program.empty() ? ", seed " + std::to_string(r.seed) : "");
+}
 
 }  // namespace
 
+std::string RunLauncher::program_path(const std::string& program) {
+  const auto path = std::filesystem::path(self_executable()).parent_path() / program;
+  if (!std::filesystem::is_regular_file(path))
+    throw std::invalid_argument("no program " + program + " beside " + self_executable() +
+                                " (the measuring programs are built into build/bin with ATHLETES_BUILD_BENCH)");
+  return path.string();
+}
+
+void RunLauncher::record(const PlannedRun& run, int code) const {
+  if (!run.program.empty() && code == 0) mark_program_finished(run.dir);
+}
+
 int RunLauncher::start(const PlannedRun& run) const {
+  if (!run.program.empty()) return start_program(run);
   std::vector<std::string> args{self_executable()};
   for (const auto& p : plugins) {
     args.push_back("--plugin");
@@ -50,8 +65,24 @@ int RunLauncher::start(const PlannedRun& run) const {
     args.push_back("--run-dir");
     args.push_back(run.dir.string());
   }
-  // The run's console output beside its directory (the directory itself is train's).
-  const std::string log = run.dir.string() + ".out";
+  const int pid = spawn(args, run.dir.string() + ".out", run);
+  std::cout << (state == RunState::resumable ? "resuming " : "starting ") << describe(run) << " (" << run.dir.string() << ")\n"
+            << std::flush;
+  return pid;
+}
+
+int RunLauncher::start_program(const PlannedRun& run) const {
+  std::vector<std::string> args{program_path(run.program)};
+  args.insert(args.end(), run.overrides.begin(), run.overrides.end());
+  std::filesystem::remove_all(run.dir);
+  std::filesystem::create_directories(run.dir);
+  const int pid = spawn(args, run.dir.string() + ".out", run);
+  std::cout << "starting " << describe(run) << " (" << run.program << ", " << run.dir.string() << ")\n" << std::flush;
+  return pid;
+}
+
+int RunLauncher::spawn(std::vector<std::string> args, const std::string& log, const PlannedRun& run) {
+  // The run's console output beside its directory (the directory itself is the run's).
   posix_spawn_file_actions_t files;
   posix_spawn_file_actions_init(&files);
   posix_spawn_file_actions_addopen(&files, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
@@ -63,8 +94,6 @@ int RunLauncher::start(const PlannedRun& run) const {
   const int error = posix_spawn(&pid, argv[0], &files, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&files);
   if (error != 0) throw std::system_error(error, std::generic_category(), "cannot start " + describe(run));
-  std::cout << (state == RunState::resumable ? "resuming " : "starting ") << describe(run) << " (" << run.dir.string() << ")\n"
-            << std::flush;
   return pid;
 }
 
@@ -125,6 +154,7 @@ int run_locally(const ExperimentPlan& plan, const RunLauncher& launcher, int job
       }
       any = true;
       const PlannedRun& r = plan.runs[it->second];
+      launcher.record(r, code);
       std::cout << (code == 0 ? "finished " : "stopped ") << describe(r) << (code == 0 ? "" : " (exit code " + std::to_string(code) + ", see " + r.dir.string() + ".out)")
                 << "\n" << std::flush;
       if (code != 0 && code != 130) ++failures;

@@ -15,10 +15,18 @@ struct RunLauncher {
   std::atomic<bool>* stop = nullptr;  // set by SIGINT/SIGTERM: no new runs, running ones are interrupted
   /// Starts run i (fresh, or resumed from its checkpoint) and returns the child's pid.
   int start(const PlannedRun& run) const;
+  /// Called once a run's child has ended with `code`: a program's run that succeeded is marked finished.
+  void record(const PlannedRun& run, int code) const;
+  /// The executable of a program arm (beside this program); throws if it is not there.
+  static std::string program_path(const std::string& program);
   /// The exit code of a finished child (128 + signal if killed), or -1 while it runs.
   int poll(int pid) const;
   /// Waits for `pid`, forwarding a stop to it. Returns its exit code.
   int wait(int pid) const;
+
+ private:
+  int start_program(const PlannedRun& run) const;
+  static int spawn(std::vector<std::string> args, const std::string& log, const PlannedRun& run);
 };
 
 /// The runs of `plan` not yet finished, in plan order.
