@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "athletes/cairo_image.hpp"
+
 namespace athletes::classic {
 
 CairoRenderer::CairoRenderer(RenderSize native, RenderSize size) : native_(native), size_(size) {
@@ -31,20 +33,7 @@ void CairoRenderer::draw(std::span<const double> state, std::span<const double> 
   cairo_scale(cr, 1, -1);
   paint(cr, state, input);
   cairo_destroy(cr);
-  cairo_surface_flush(surface);
-
-  out.resize(size_.width, size_.height);
-  const int stride = cairo_image_surface_get_stride(surface);
-  const unsigned char* data = cairo_image_surface_get_data(surface);
-  for (int y = 0; y < size_.height; ++y) {
-    const auto* row = reinterpret_cast<const std::uint32_t*>(data + y * stride);
-    std::uint8_t* p = &out.pixels[static_cast<std::size_t>(y) * size_.width * 3];
-    for (int x = 0; x < size_.width; ++x, p += 3) {
-      p[0] = static_cast<std::uint8_t>(row[x] >> 16);
-      p[1] = static_cast<std::uint8_t>(row[x] >> 8);
-      p[2] = static_cast<std::uint8_t>(row[x]);
-    }
-  }
+  surface_to_image(surface, out);
 }
 
 Point rotate(Point p, double angle) {

@@ -1,28 +1,47 @@
-// draw_caption (render.hpp): text over a picture with cairo's toy font API -- a sans-serif face
-// from fontconfig, enough for a few lines of numbers.
+// draw_caption (render.hpp) with cairo's toy font API -- a sans-serif face from fontconfig, enough
+// for a few lines of numbers -- and the copies between RgbImage and cairo surfaces.
 #include <cairo.h>
 
 #include <algorithm>
 #include <cmath>
 
+#include "athletes/cairo_image.hpp"
 #include "athletes/render.hpp"
 
 namespace athletes {
 
+void image_to_surface(const RgbImage& image, _cairo_surface* surface) {
+  cairo_surface_flush(surface);
+  const int stride = cairo_image_surface_get_stride(surface);
+  unsigned char* data = cairo_image_surface_get_data(surface);
+  for (int y = 0; y < image.height; ++y) {
+    auto* row = reinterpret_cast<std::uint32_t*>(data + y * stride);
+    const std::uint8_t* p = &image.pixels[static_cast<std::size_t>(y) * image.width * 3];
+    for (int x = 0; x < image.width; ++x, p += 3) row[x] = (std::uint32_t{p[0]} << 16) | (std::uint32_t{p[1]} << 8) | p[2];
+  }
+  cairo_surface_mark_dirty(surface);
+}
+
+void surface_to_image(_cairo_surface* surface, RgbImage& image) {
+  cairo_surface_flush(surface);
+  image.resize(cairo_image_surface_get_width(surface), cairo_image_surface_get_height(surface));
+  const int stride = cairo_image_surface_get_stride(surface);
+  const unsigned char* data = cairo_image_surface_get_data(surface);
+  for (int y = 0; y < image.height; ++y) {
+    const auto* row = reinterpret_cast<const std::uint32_t*>(data + y * stride);
+    std::uint8_t* p = &image.pixels[static_cast<std::size_t>(y) * image.width * 3];
+    for (int x = 0; x < image.width; ++x, p += 3) {
+      p[0] = static_cast<std::uint8_t>(row[x] >> 16);
+      p[1] = static_cast<std::uint8_t>(row[x] >> 8);
+      p[2] = static_cast<std::uint8_t>(row[x]);
+    }
+  }
+}
+
 void draw_caption(RgbImage& image, const std::vector<std::string>& lines) {
   if (lines.empty() || image.width <= 0 || image.height <= 0) return;
   cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, image.width, image.height);
-  const int stride = cairo_image_surface_get_stride(surface);
-  unsigned char* data = cairo_image_surface_get_data(surface);
-  auto pixel = [&](int x, int y) { return reinterpret_cast<std::uint32_t*>(data + y * stride) + x; };
-  cairo_surface_flush(surface);
-  for (int y = 0; y < image.height; ++y)
-    for (int x = 0; x < image.width; ++x) {
-      const std::uint8_t* p = &image.pixels[(static_cast<std::size_t>(y) * image.width + x) * 3];
-      *pixel(x, y) = (std::uint32_t{p[0]} << 16) | (std::uint32_t{p[1]} << 8) | p[2];
-    }
-  cairo_surface_mark_dirty(surface);
-
+  image_to_surface(image, surface);
   cairo_t* cr = cairo_create(surface);
   const double font = std::clamp(image.height / 28.0, 10.0, 28.0), pad = font / 2, line = font * 1.25;
   cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
@@ -42,16 +61,7 @@ void draw_caption(RgbImage& image, const std::vector<std::string>& lines) {
     cairo_show_text(cr, lines[i].c_str());
   }
   cairo_destroy(cr);
-
-  cairo_surface_flush(surface);
-  for (int y = 0; y < image.height; ++y)
-    for (int x = 0; x < image.width; ++x) {
-      const std::uint32_t v = *pixel(x, y);
-      std::uint8_t* p = &image.pixels[(static_cast<std::size_t>(y) * image.width + x) * 3];
-      p[0] = static_cast<std::uint8_t>(v >> 16);
-      p[1] = static_cast<std::uint8_t>(v >> 8);
-      p[2] = static_cast<std::uint8_t>(v);
-    }
+  surface_to_image(surface, image);
   cairo_surface_destroy(surface);
 }
 
