@@ -36,6 +36,25 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// Steps per second: the median of 5 runs of at least `seconds` each, `batch(run)` doing
+// `steps_per_batch` steps at a time.
+template <class Batch>
+double median_rate(double seconds, std::int64_t steps_per_batch, Batch&& batch) {
+  std::vector<double> rates;
+  for (int run = 0; run < 5; ++run) {
+    std::int64_t steps = 0;
+    const auto start = Clock::now();
+    double elapsed = 0;
+    while (elapsed < seconds) {
+      batch(run);
+      steps += steps_per_batch;
+      elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+    }
+    rates.push_back(static_cast<double>(steps) / elapsed);
+  }
+  return median(rates);
+}
+
 std::vector<at::Tensor> action_pool(const EnvironmentSpec& spec, std::int64_t B) {
   // Pre-drawn actions: the loop measures the environment, not the action sampler.
   auto g = at::make_generator<at::CPUGeneratorImpl>(0);
@@ -63,27 +82,18 @@ EnvRate measure_env(const std::string& yaml, std::int64_t B, double seconds) {
   auto env = spec.build(ctx);
   env->reset(0);
   const auto pool = action_pool(env->spec(), B);
-  std::vector<double> rates;
   std::int64_t episodes = 0, episode_steps = 0;
-  for (int run = 0; run < 5; ++run) {
-    std::int64_t steps = 0;
-    const auto start = Clock::now();
-    double elapsed = 0;
-    while (elapsed < seconds) {
-      for (int k = 0; k < 64; ++k) {
-        StepResult r = env->step(pool[k]);
-        if (run == 0) {
-          const at::Tensor done = at::logical_or(r.terminated, r.truncated);
-          episodes += done.sum().item<std::int64_t>();
-          episode_steps += r.episode_length.sum().item<std::int64_t>();
-        }
+  const double rate = median_rate(seconds, 64 * B, [&](int run) {
+    for (int k = 0; k < 64; ++k) {
+      StepResult r = env->step(pool[k]);
+      if (run == 0) {
+        const at::Tensor done = at::logical_or(r.terminated, r.truncated);
+        episodes += done.sum().item<std::int64_t>();
+        episode_steps += r.episode_length.sum().item<std::int64_t>();
       }
-      steps += 64 * B;
-      elapsed = std::chrono::duration<double>(Clock::now() - start).count();
     }
-    rates.push_back(static_cast<double>(steps) / elapsed);
-  }
-  return {median(rates), episodes > 0 ? static_cast<double>(episode_steps) / episodes : 1000.0};
+  });
+  return {rate, episodes > 0 ? static_cast<double>(episode_steps) / episodes : 1000.0};
 }
 
 /// The bare loop: B mjData, ctrl from the same action pool, frame_skip × mj_step, each data reset
@@ -106,33 +116,23 @@ double measure_bare(const std::string& asset, int frame_skip, std::int64_t B, in
   std::vector<std::int64_t> age(B);
   for (std::int64_t i = 0; i < B; ++i) age[i] = i % period;
   WorkerPool workers(threads);
-  std::vector<double> rates;
-  for (int run = 0; run < 5; ++run) {
-    std::int64_t steps = 0;
-    const auto start = Clock::now();
-    double elapsed = 0;
-    while (elapsed < seconds) {
-      for (int k = 0; k < 64; ++k) {
-        const float* a = pool[k].data_ptr<float>();
-        workers.parallel_for(B, [&](std::int64_t begin, std::int64_t end) {
-          for (std::int64_t i = begin; i < end; ++i) {
-            mjData* d = data[i].get();
-            for (int u = 0; u < m->nu; ++u) d->ctrl[u] = a[i * m->nu + u];
-            for (int s = 0; s < frame_skip; ++s) mj_step(m, d);
-            if (++age[i] >= period) {
-              age[i] = 0;
-              mj_resetData(m, d);
-              mj_forward(m, d);
-            }
+  return median_rate(seconds, 64 * B, [&](int) {
+    for (int k = 0; k < 64; ++k) {
+      const float* a = pool[k].data_ptr<float>();
+      workers.parallel_for(B, [&](std::int64_t begin, std::int64_t end) {
+        for (std::int64_t i = begin; i < end; ++i) {
+          mjData* d = data[i].get();
+          for (int u = 0; u < m->nu; ++u) d->ctrl[u] = a[i * m->nu + u];
+          for (int s = 0; s < frame_skip; ++s) mj_step(m, d);
+          if (++age[i] >= period) {
+            age[i] = 0;
+            mj_resetData(m, d);
+            mj_forward(m, d);
           }
-        });
-      }
-      steps += 64 * B;
-      elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+        }
+      });
     }
-    rates.push_back(static_cast<double>(steps) / elapsed);
-  }
-  return median(rates);
+  });
 }
 
 }  // namespace
