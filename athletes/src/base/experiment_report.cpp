@@ -142,12 +142,11 @@ std::vector<ArmSummary> summarize_experiment(const ExperimentPlan& plan) {
   return out;
 }
 
-void write_experiment_report(const ExperimentPlan& plan, const std::string& command) {
-  const auto summaries = summarize_experiment(plan);
-  std::filesystem::create_directories(plan.output);
-  const ExperimentConfig& c = plan.config;
+namespace {
 
-  {  // summary.csv: the tables' numbers, for scripts (and the tests that recompute them)
+// summary.csv: the tables' numbers, for scripts (and the tests that recompute them).
+void write_summary_csv(const ExperimentPlan& plan, const std::vector<ArmSummary>& summaries) {
+  {
     std::ofstream csv(plan.output / "summary.csv.partial");
     csv << "environment,arm,seeds,reached,median_steps,min_steps,max_steps,median_final,mean_final,std_final,median_cpu_seconds,median_wall_seconds\n";
     csv.precision(10);
@@ -160,6 +159,86 @@ void write_experiment_report(const ExperimentPlan& plan, const std::string& comm
     }
   }
   std::filesystem::rename(plan.output / "summary.csv.partial", plan.output / "summary.csv");
+}
+
+// A claim's comparisons on each environment and its verdict.
+std::string claim_section(const ExperimentPlan& plan, const ExperimentClaim& claim, const std::vector<ArmSummary>& summaries,
+                          const std::vector<std::string>& environments) {
+  std::ostringstream md;
+  md << "### " << claim.id << " — " << claim.statement << "\n\n";
+  int comparisons = 0, wins = 0, undecided = 0;  // comparisons: the decided ones
+  std::vector<std::string> lines, losses;
+  const std::vector<std::string>& envs = claim.environments.empty() ? environments : claim.environments;
+  for (const auto& env_name : envs) {
+    const ArmSummary* mine = find_summary(summaries, claim.arm, env_name);
+    for (const auto& rival_name : claim.against) {
+      const ArmSummary* rival = find_summary(summaries, rival_name, env_name);
+      if (!mine || !rival) {
+        lines.push_back("- " + env_name + ": " + claim.arm + " vs " + rival_name + ": not measured yet");
+        continue;
+      }
+      std::string line = "- " + env_name + ": " + claim.arm + " vs " + rival_name + ": ";
+      bool win = false, decided = true;
+      if (claim.metric == ClaimMetric::steps_to_threshold) {
+        const double inf = std::numeric_limits<double>::infinity();
+        const double a = mine->median_steps.value_or(inf), b = rival->median_steps.value_or(inf);
+        decided = !(std::isinf(a) && std::isinf(b));
+        win = a < b;
+        line += "median steps to threshold " + format_steps(mine->median_steps) + " (" + std::to_string(mine->reached) + "/" +
+                std::to_string(mine->runs.size()) + " reached) vs " + format_steps(rival->median_steps) + " (" +
+                std::to_string(rival->reached) + "/" + std::to_string(rival->runs.size()) + ")";
+      } else {
+        decided = mine->median_final && rival->median_final;
+        win = decided && *mine->median_final > *rival->median_final;
+        line += "median final return " + (mine->median_final ? format_number(*mine->median_final) : "–") + " (" +
+                std::to_string(mine->runs.size()) + " seeds) vs " + (rival->median_final ? format_number(*rival->median_final) : "–") +
+                " (" + std::to_string(rival->runs.size()) + ")";
+      }
+      if (!decided) {  // no evidence either way
+        lines.push_back(line + ": undecided (neither reached it)");
+        ++undecided;
+        continue;
+      }
+      ++comparisons;
+      wins += win;
+      if (!win) losses.push_back(env_name + " vs " + rival_name);
+      lines.push_back(line + (win ? ": better" : ": not better"));
+    }
+  }
+  for (const auto& l : lines) md << l << "\n";
+  std::string verdict, why;
+  const std::string open = undecided ? " (" + std::to_string(undecided) + " more undecided: neither arm reached the threshold)" : "";
+  if (comparisons == 0) {
+    verdict = "not measured";
+    why = undecided ? "no comparison is decided: neither arm reached the threshold" : "no finished runs to compare";
+  } else if (wins == comparisons && undecided == 0) {
+    verdict = "reproduced";
+    why = claim.arm + " is better in all " + std::to_string(comparisons) + " comparisons";
+  } else if (wins == 0) {
+    verdict = "refuted";
+    why = claim.arm + " is better in none of the " + std::to_string(comparisons) + " decided comparisons" + open;
+  } else {
+    verdict = "partly";
+    why = claim.arm + " is better in " + std::to_string(wins) + " of " + std::to_string(comparisons) + " decided comparisons" + open;
+    if (!losses.empty()) {
+      why += "; not in: ";
+      for (std::size_t k = 0; k < losses.size(); ++k) why += (k ? ", " : "") + losses[k];
+    }
+  }
+  md << "\n**Verdict: " << verdict << "** — " << why << ".";
+  if (!plan.size.empty()) md << " (A size-" << plan.size << " run: too small to support a claim.)";
+  md << "\n\n";
+    return md.str();
+}
+
+}  // namespace
+
+void write_experiment_report(const ExperimentPlan& plan, const std::string& command) {
+  const auto summaries = summarize_experiment(plan);
+  std::filesystem::create_directories(plan.output);
+  const ExperimentConfig& c = plan.config;
+
+  write_summary_csv(plan, summaries);
 
   std::ostringstream md;
   md << "# " << (c.title.empty() ? plan.file.stem().string() : c.title) << (plan.size.empty() ? "" : " (size " + plan.size + ")")
@@ -237,71 +316,8 @@ void write_experiment_report(const ExperimentPlan& plan, const std::string& comm
   }
 
   if (!c.claims.empty()) md << "## Claims\n\n";
-  for (const auto& claim : c.claims) {
-    md << "### " << claim.id << " — " << claim.statement << "\n\n";
-    int comparisons = 0, wins = 0, undecided = 0;  // comparisons: the decided ones
-    std::vector<std::string> lines, losses;
-    const std::vector<std::string>& envs = claim.environments.empty() ? environments : claim.environments;
-    for (const auto& env_name : envs) {
-      const ArmSummary* mine = find_summary(summaries, claim.arm, env_name);
-      for (const auto& rival_name : claim.against) {
-        const ArmSummary* rival = find_summary(summaries, rival_name, env_name);
-        if (!mine || !rival) {
-          lines.push_back("- " + env_name + ": " + claim.arm + " vs " + rival_name + ": not measured yet");
-          continue;
-        }
-        std::string line = "- " + env_name + ": " + claim.arm + " vs " + rival_name + ": ";
-        bool win = false, decided = true;
-        if (claim.metric == ClaimMetric::steps_to_threshold) {
-          const double inf = std::numeric_limits<double>::infinity();
-          const double a = mine->median_steps.value_or(inf), b = rival->median_steps.value_or(inf);
-          decided = !(std::isinf(a) && std::isinf(b));
-          win = a < b;
-          line += "median steps to threshold " + format_steps(mine->median_steps) + " (" + std::to_string(mine->reached) + "/" +
-                  std::to_string(mine->runs.size()) + " reached) vs " + format_steps(rival->median_steps) + " (" +
-                  std::to_string(rival->reached) + "/" + std::to_string(rival->runs.size()) + ")";
-        } else {
-          decided = mine->median_final && rival->median_final;
-          win = decided && *mine->median_final > *rival->median_final;
-          line += "median final return " + (mine->median_final ? format_number(*mine->median_final) : "–") + " (" +
-                  std::to_string(mine->runs.size()) + " seeds) vs " + (rival->median_final ? format_number(*rival->median_final) : "–") +
-                  " (" + std::to_string(rival->runs.size()) + ")";
-        }
-        if (!decided) {  // no evidence either way
-          lines.push_back(line + ": undecided (neither reached it)");
-          ++undecided;
-          continue;
-        }
-        ++comparisons;
-        wins += win;
-        if (!win) losses.push_back(env_name + " vs " + rival_name);
-        lines.push_back(line + (win ? ": better" : ": not better"));
-      }
-    }
-    for (const auto& l : lines) md << l << "\n";
-    std::string verdict, why;
-    const std::string open = undecided ? " (" + std::to_string(undecided) + " more undecided: neither arm reached the threshold)" : "";
-    if (comparisons == 0) {
-      verdict = "not measured";
-      why = undecided ? "no comparison is decided: neither arm reached the threshold" : "no finished runs to compare";
-    } else if (wins == comparisons && undecided == 0) {
-      verdict = "reproduced";
-      why = claim.arm + " is better in all " + std::to_string(comparisons) + " comparisons";
-    } else if (wins == 0) {
-      verdict = "refuted";
-      why = claim.arm + " is better in none of the " + std::to_string(comparisons) + " decided comparisons" + open;
-    } else {
-      verdict = "partly";
-      why = claim.arm + " is better in " + std::to_string(wins) + " of " + std::to_string(comparisons) + " decided comparisons" + open;
-      if (!losses.empty()) {
-        why += "; not in: ";
-        for (std::size_t k = 0; k < losses.size(); ++k) why += (k ? ", " : "") + losses[k];
-      }
-    }
-    md << "\n**Verdict: " << verdict << "** — " << why << ".";
-    if (!plan.size.empty()) md << " (A size-" << plan.size << " run: too small to support a claim.)";
-    md << "\n\n";
-  }
+  for (const auto& claim : c.claims) md << claim_section(plan, claim, summaries, environments);
+
   // Last, as it differs from one execution of the same experiment to the next.
   md << "## Cost\n\nMedian seconds per finished run (they depend on the machine and its load; not part of any comparison):\n\n"
      << "| environment | arm | CPU s | wall s |\n|---|---|---|---|\n";
