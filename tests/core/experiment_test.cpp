@@ -179,6 +179,29 @@ TEST_CASE("an experiment under MPI runs every run exactly once and reports as th
   }
 }
 
+TEST_CASE("a selected slice of an experiment runs alone and the full command then runs only the rest", "[experiment][cli]") {
+  const auto dir = scratch_dir("experiment-slice");
+  write_text(dir / "grid.yaml", kGrid);
+  const std::string experiment = cli() + " experiment " + (dir / "grid.yaml").string() + " size=ci -o " + (dir / "out").string();
+  auto slice = run_command(experiment + " --arms PPO --environments cartpole --seeds 1");
+  INFO(slice.output);
+  REQUIRE(slice.exit_code == 0);
+  CHECK(count(slice.output, "starting ") == 1);
+  CHECK(std::filesystem::exists(dir / "out" / "runs" / "PPO" / "cartpole" / "seed-1" / "summary.json"));
+  CHECK_FALSE(std::filesystem::exists(dir / "out" / "runs" / "PPO" / "cartpole" / "seed-0"));
+  CHECK(std::filesystem::exists(dir / "out" / "REPORT.md"));  // over what has finished
+  // The whole grid afterwards: the finished run is kept, the seven others are listed to run.
+  auto listing = run_command(experiment + " --dry-run");
+  CHECK(count(listing.output, "finished  ") == 1);
+  CHECK(count(listing.output, "to run    ") == 7);
+  for (const std::string bad : {" --arms PPX", " --environments hopper", " --seeds 7"}) {
+    auto r = run_command(experiment + bad);
+    CAPTURE(bad);
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.output, Catch::Matchers::Contains("the experiment has no"));
+  }
+}
+
 TEST_CASE("a bad experiment file is refused with file, line and key before anything runs", "[experiment][cli]") {
   const auto dir = scratch_dir("experiment-bad");
   struct Case {

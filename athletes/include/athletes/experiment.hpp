@@ -93,6 +93,16 @@ struct ExperimentPlan {
 /// and an unknown size are errors naming file, line and key) and lays out its runs under `output`.
 ExperimentPlan plan_experiment(const std::filesystem::path& file, const std::string& size, const std::filesystem::path& output);
 
+/// A slice of the grid to run now (`--arms`, `--environments`, `--seeds`): empty lists select
+/// all. The report is still written over the whole plan, with what has finished.
+struct RunSelection {
+  std::vector<std::string> arms, environments;
+  std::vector<std::int64_t> seeds;
+};
+/// The plan's runs in the selection, in the plan's order; a name or seed the plan does not have
+/// is an error (std::invalid_argument) naming what it has.
+ExperimentPlan select_runs(const ExperimentPlan& plan, const RunSelection& selection);
+
 enum class RunState { fresh, resumable, finished };
 /// finished: summary.json says it ran to its end (a program's run: its `finished` marker);
 /// resumable: it has a checkpoint; else fresh.

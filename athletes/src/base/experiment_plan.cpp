@@ -157,6 +157,36 @@ void mark_program_finished(const std::filesystem::path& dir) {
   std::ofstream(dir / "finished") << "0\n";
 }
 
+ExperimentPlan select_runs(const ExperimentPlan& plan, const RunSelection& selection) {
+  auto check = [](const auto& wanted, const auto& known, const char* what) {
+    for (const auto& w : wanted)
+      if (std::find(known.begin(), known.end(), w) == known.end()) {
+        std::ostringstream names;
+        for (const auto& k : known) names << (names.tellp() > 0 ? ", " : "") << k;
+        std::ostringstream name;
+        name << w;
+        throw std::invalid_argument(std::string("the experiment has no ") + what + " '" + name.str() + "' (it has " + names.str() + ")");
+      }
+  };
+  std::vector<std::string> arms, environments;
+  std::vector<std::int64_t> seeds;
+  for (const auto& run : plan.runs) {
+    if (std::find(arms.begin(), arms.end(), run.arm) == arms.end()) arms.push_back(run.arm);
+    if (std::find(environments.begin(), environments.end(), run.environment) == environments.end()) environments.push_back(run.environment);
+    if (std::find(seeds.begin(), seeds.end(), run.seed) == seeds.end()) seeds.push_back(run.seed);
+  }
+  check(selection.arms, arms, "arm");
+  check(selection.environments, environments, "environment");
+  check(selection.seeds, seeds, "seed");
+  auto selected = [](const auto& list, const auto& value) { return list.empty() || std::find(list.begin(), list.end(), value) != list.end(); };
+  ExperimentPlan slice = plan;
+  slice.runs.clear();
+  for (const auto& run : plan.runs)
+    if (selected(selection.arms, run.arm) && selected(selection.environments, run.environment) && selected(selection.seeds, run.seed))
+      slice.runs.push_back(run);
+  return slice;
+}
+
 RunState run_state(const std::filesystem::path& dir) {
   if (std::filesystem::is_regular_file(dir / "finished")) return RunState::finished;
   std::ifstream summary(dir / "summary.json");

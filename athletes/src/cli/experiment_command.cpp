@@ -1,5 +1,6 @@
-// athletes experiment FILE.yaml [size=NAME] [-o DIR] [--jobs N] [--report-only]: every run of an
-// experiment's grid, then its REPORT.md. Every distinct config is loaded (and so checked) before
+// athletes experiment FILE.yaml [size=NAME] [-o DIR] [--jobs N] [--arms A,B] [--environments E]
+// [--seeds 0,1] [--report-only]: every run of an experiment's grid (or the selected slice of it),
+// then its REPORT.md over all runs that have finished. Every distinct config is loaded (and so checked) before
 // anything runs; finished runs are skipped and interrupted ones resume from their checkpoints,
 // so the same command continues an experiment. Under `mpirun -np N` the ranks share the runs.
 #include <unistd.h>
@@ -30,12 +31,16 @@ Command add_experiment(CLI::App& app, GlobalOptions& global) {
     std::string file, size, output;
     int jobs = 0;
     bool report_only = false, dry_run = false;
+    RunSelection selection;
   };
   auto o = std::make_shared<Options>();
   sub->add_option("file", o->file, "The experiment (configs/experiments/*.yaml)")->required()->check(CLI::ExistingFile);
   sub->add_option("size", o->size, "size=NAME: a smaller variant the file defines (e.g. size=ci)");
   sub->add_option("-o,--output", o->output, "The experiment's folder (default: runs/experiments/NAME[-SIZE])");
   sub->add_option("--jobs", o->jobs, "Runs at a time on this machine (default: one per core)")->check(CLI::PositiveNumber);
+  sub->add_option("--arms", o->selection.arms, "Run only these arms (comma-separated names)")->delimiter(',');
+  sub->add_option("--environments", o->selection.environments, "Run only on these environments")->delimiter(',');
+  sub->add_option("--seeds", o->selection.seeds, "Run only these seeds")->delimiter(',');
   sub->add_flag("--report-only", o->report_only, "Write REPORT.md from the runs already finished; run nothing");
   sub->add_flag("--dry-run", o->dry_run, "Check every config and list the runs; run nothing");
   auto* g = &global;
@@ -50,11 +55,17 @@ Command add_experiment(CLI::App& app, GlobalOptions& global) {
             if (output.empty())
               output = std::filesystem::path("runs") / "experiments" / (file.stem().string() + (size.empty() || size == "full" ? "" : "-" + size));
             const ExperimentPlan plan = plan_experiment(file, size, output);
+            ExperimentPlan slice;
+            try {
+              slice = select_runs(plan, o->selection);
+            } catch (const std::invalid_argument& e) {
+              throw CLI::ValidationError("selection", e.what());
+            }
             std::string command = "athletes experiment " + file.string() + (o->size.empty() ? "" : " " + o->size);
             if (!o->report_only) {
               // Every distinct config loaded before any run starts: a bad one stops everything here.
               std::set<std::pair<std::string, std::vector<std::string>>> checked;
-              for (const auto& run : plan.runs) {
+              for (const auto& run : slice.runs) {
                 if (!run.program.empty()) {
                   RunLauncher::program_path(run.program);  // there, or an error before anything runs
                   continue;
@@ -83,10 +94,10 @@ Command add_experiment(CLI::App& app, GlobalOptions& global) {
               return failures ? int(kFailure) : int(kOk);
             };
             if (o->dry_run) {
-              for (const auto& run : plan.runs)
+              for (const auto& run : slice.runs)
                 std::cout << (run_state(run.dir) == RunState::finished ? "finished  " : "to run    ") << run.arm << " " << run.environment
                           << " seed " << run.seed << ": athletes train " << run.recipe << " ... (" << run.overrides.size() << " overrides)\n";
-              std::cout << plan.runs.size() << " runs; every config loads\n";
+              std::cout << slice.runs.size() << " runs; every config loads\n";
               return int(kOk);
             }
             if (o->report_only) return finish(0);
@@ -95,9 +106,9 @@ Command add_experiment(CLI::App& app, GlobalOptions& global) {
             std::signal(SIGINT, on_experiment_signal);
             std::signal(SIGTERM, on_experiment_signal);
             RunLauncher launcher{g->plugins, &g_experiment_stop};
-            if (under_mpi()) return run_with_mpi(plan, launcher, finish);
+            if (under_mpi()) return run_with_mpi(slice, launcher, finish);
             const int jobs = o->jobs > 0 ? o->jobs : static_cast<int>(std::max(1L, sysconf(_SC_NPROCESSORS_ONLN)));
-            const int failures = run_locally(plan, launcher, jobs);
+            const int failures = run_locally(slice, launcher, jobs);
             return finish(failures);
           }};
 }
