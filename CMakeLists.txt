@@ -127,7 +127,9 @@ athletes_layer(athletes_core SOURCES ${ATHLETES_CORE_SOURCES} DEPENDS athletes_c
 athletes_layer(athletes_environments SOURCES ${ATHLETES_ENVIRONMENT_SOURCES} DEPENDS athletes_core_headers VIEW environments PCH shared)
 # The MuJoCo models are compiled in (environments/mujoco/assets/*.xml as string constants), so a
 # run never depends on where the files were installed; they are installed as well, for viewers.
-target_link_libraries(athletes_environments PRIVATE athletes_mujoco PkgConfig::CAIRO PkgConfig::OSMESA)
+target_link_libraries(athletes_environments PRIVATE athletes_mujoco PkgConfig::CAIRO)
+# OSMesa's header only: the library is opened at the first MuJoCo picture (mujoco_renderer.cpp).
+target_include_directories(athletes_environments PRIVATE ${OSMESA_INCLUDE_DIRS})
 file(GLOB ATHLETES_MUJOCO_ASSETS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/environments/mujoco/assets/*.xml)
 set(ATHLETES_MUJOCO_ASSET_TABLE "")
 foreach(asset ${ATHLETES_MUJOCO_ASSETS})
@@ -176,7 +178,7 @@ target_include_directories(athletes PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/athletes/components>)
 target_link_libraries(athletes PUBLIC torch yaml-cpp spdlog::spdlog Boost::headers PRIVATE BLAS::BLAS $<BUILD_INTERFACE:athletes_mujoco>
-  $<BUILD_INTERFACE:PkgConfig::CAIRO> $<BUILD_INTERFACE:PkgConfig::OSMESA> $<BUILD_INTERFACE:GIF::GIF> ${CMAKE_DL_LIBS})
+  $<BUILD_INTERFACE:PkgConfig::CAIRO> $<BUILD_INTERFACE:GIF::GIF> ${CMAKE_DL_LIBS})
 set_target_properties(athletes PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 # Executables that share the core's precompiled header.
 function(athletes_share_pch target)

@@ -2,6 +2,7 @@
 // offscreen buffer of a software OSMesa context -- no display, no GPU. As Gymnasium's
 // MujocoRenderer: the model's camera named "track" if it has one, else the task's default camera.
 #include <GL/osmesa.h>
+#include <dlfcn.h>
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
@@ -14,6 +15,38 @@
 namespace athletes::mujoco {
 namespace {
 
+// OSMesa is opened when the first MuJoCo picture is made, not linked: with its LLVM rasteriser it
+// is ~20 libraries that every `athletes` process (and every experiment's child) loaded at start
+// for nothing (measured: ~0.1 s of a 1 s start-up). MuJoCo's own GL loader then finds it by
+// OSMesaGetProcAddress in the global namespace.
+struct OsMesa {
+  decltype(&OSMesaCreateContextAttribs) create_context = nullptr;
+  decltype(&OSMesaMakeCurrent) make_current = nullptr;
+  decltype(&OSMesaDestroyContext) destroy_context = nullptr;
+
+  static const OsMesa& get() {
+    static const OsMesa library = open();
+    return library;
+  }
+
+ private:
+  static OsMesa open() {
+    void* handle = nullptr;
+    for (const char* name : {"libOSMesa.so.8", "libOSMesa.so"})
+      if ((handle = dlopen(name, RTLD_NOW | RTLD_GLOBAL))) break;
+    if (!handle)
+      throw std::runtime_error(std::string("drawing a MuJoCo environment needs OSMesa (Debian: libosmesa6), which cannot be loaded: ") +
+                               dlerror());
+    OsMesa m;
+    m.create_context = reinterpret_cast<decltype(m.create_context)>(dlsym(handle, "OSMesaCreateContextAttribs"));
+    m.make_current = reinterpret_cast<decltype(m.make_current)>(dlsym(handle, "OSMesaMakeCurrent"));
+    m.destroy_context = reinterpret_cast<decltype(m.destroy_context)>(dlsym(handle, "OSMesaDestroyContext"));
+    if (!m.create_context || !m.make_current || !m.destroy_context)
+      throw std::runtime_error("the OSMesa library loaded lacks OSMesaCreateContextAttribs, OSMesaMakeCurrent or OSMesaDestroyContext");
+    return m;
+  }
+};
+
 class MujocoRenderer final : public StateRenderer {
  public:
   MujocoRenderer(const mjModel& model, const CameraConfig& camera, RenderSize size) : size_(size) {
@@ -22,7 +55,7 @@ class MujocoRenderer final : public StateRenderer {
                                   std::to_string(size_.height));
     const int attributes[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 24, OSMESA_STENCIL_BITS, 8,
                               OSMESA_PROFILE, OSMESA_COMPAT_PROFILE, 0};
-    context_ = OSMesaCreateContextAttribs(attributes, nullptr);
+    context_ = gl_library_.create_context(attributes, nullptr);
     if (!context_) throw std::runtime_error("OSMesa cannot make an offscreen OpenGL context");
     window_.resize(static_cast<std::size_t>(size_.width) * size_.height * 4);
     make_current();
@@ -60,7 +93,7 @@ class MujocoRenderer final : public StateRenderer {
     mjv_freeScene(&scene_);
     mj_deleteData(data_);
     mj_deleteModel(model_);
-    OSMesaDestroyContext(context_);
+    gl_library_.destroy_context(context_);
   }
 
   RenderSize size() const override { return size_; }
@@ -88,10 +121,11 @@ class MujocoRenderer final : public StateRenderer {
 
  private:
   void make_current() {
-    if (!OSMesaMakeCurrent(context_, window_.data(), GL_UNSIGNED_BYTE, size_.width, size_.height))
+    if (!gl_library_.make_current(context_, window_.data(), GL_UNSIGNED_BYTE, size_.width, size_.height))
       throw std::runtime_error("OSMesa cannot make its context current");
   }
 
+  const OsMesa& gl_library_ = OsMesa::get();
   RenderSize size_;
   OSMesaContext context_ = nullptr;
   std::vector<unsigned char> window_, rgb_;

@@ -12,6 +12,7 @@
 
 #include "athletes/allocator.hpp"
 #include "athletes/blas.hpp"
+#include "support/helpers.hpp"
 
 namespace {
 
@@ -72,4 +73,14 @@ TEST_CASE("free memory goes back to the kernel between iterations", "[runtime][a
   const long after = resident_bytes();
   INFO("resident MB: before " << before / 1e6 << ", after freeing " << kept / 1e6 << ", after release " << after / 1e6);
   CHECK(kept - after > (200l << 20));
+}
+
+TEST_CASE("OSMesa is loaded only when a MuJoCo picture is drawn, not by every process", "[runtime][render]") {
+  // The loader's own account of what `athletes --help` maps: OSMesa (and its LLVM) must not be
+  // among them — they cost every process ~0.1 s of start-up.
+  auto r = athletes::testing::run_command("LD_DEBUG=libs " + athletes::testing::cli() + " --help");
+  REQUIRE(r.exit_code == 0);
+  REQUIRE(r.output.find("libtorch_cpu") != std::string::npos);  // the loader did report
+  CHECK(r.output.find("libOSMesa") == std::string::npos);
+  CHECK(r.output.find("libLLVM") == std::string::npos);
 }
