@@ -1,6 +1,8 @@
 // The thesis's Table 4.1: the batched Hessian and Jacobian of f(x) = Σ 2x³ − x² for B = 256,
-// D = 1000, through the generic dense B×D×D paths (nothing exploits that this Hessian is
-// diagonal). Prints the median of several runs of each method.
+// D = 1000: through the generic dense B×D×D paths (one product per dimension, nothing exploits
+// that this Hessian is diagonal), and from its declared sparsity pattern (hessian_sparse: the
+// identity, one Hessian-vector product, the dense result written once). Prints the median of
+// several runs of each method, and beside them the memory bound: writing the 1 GB result once.
 #include <torch/torch.h>
 
 #include <algorithm>
@@ -45,6 +47,14 @@ int main(int argc, char** argv) {
   std::printf("%-34s %12s %16s\n", "method", "median", "Python 1.13 here");
   const double hess = median_seconds(5, [&] { hessian_autograd(f, x); });
   std::printf("%-34s %10.3f s %16s\n", "Hessian, batched autograd", hess, "0.79 s");
+  const at::Tensor identity = torch::eye(D, torch::kBool);
+  const double sparse_err = (hessian_sparse(f, x, identity).hessian - torch::diag_embed(12 * x - 2)).abs().max().item<double>();
+  const double sparse = median_seconds(5, [&] { hessian_sparse(f, x, identity); });
+  std::printf("%-34s %10.3f s %16s   (max |H - exact| = %.2e)\n", "Hessian, sparse (pattern: diagonal)", sparse, "-", sparse_err);
+  // The floor of any method that returns the dense B×D×D result: allocating and writing it once.
+  const double write = median_seconds(5, [&] { at::zeros({B, D, D}); });
+  std::printf("%-34s %10.3f s %16s   (%.2f GB/s)\n", "memory bound: write B*D*D once", write, "-",
+              4.0 * B * D * D / write / 1e9);
   const double jac = median_seconds(21, [&] { jacobian_autograd(f, x); });
   std::printf("%-34s %9.3f ms %16s\n", "Jacobian, batched autograd", 1e3 * jac, "0.5 ms");
   if (!quick) {

@@ -2,12 +2,16 @@
 // 2-layer softplus Lagrangian L(q, q̇) at the issue's three sizes: closed form in the N + 1
 // directions the equation needs (what LNNc runs), closed form in all 2N input directions, and
 // batched autograd (double backward); plus the default LNNc world model's fitting step.
+// Beside each timing: the step's matrix-product FLOPs (counted below for the N + 1-direction
+// path), the time they take at the sgemm rate measured in this run on the step's dominant product
+// shape (the FLOP bound), and PyTorch 1.13's batched double-backward measured on this machine.
 #include <torch/torch.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 
+#include "athletes/agent.hpp"
 #include "athletes/build_context.hpp"
 #include "athletes/config/yaml.hpp"
 #include "athletes/derivatives.hpp"
@@ -39,6 +43,33 @@ double median_ms(int runs, F&& f) {
   return t[t.size() / 2];
 }
 
+// Multiply-adds of the matrix products in one N + 1-direction step of a 2-layer Lagrangian
+// (mlp_lagrangian.cpp's `contract`, then the backward pass). Forward: each hidden layer maps the
+// value and the K = N + 1 directions stacked, B(1 + K) rows; the two J diag Jᵀ Hessian terms
+// (B·K²·W each); the adjoint sweep back through both weights. Backward: a product whose operands
+// both need gradients costs two more of its size; the first layer's input needs none (one).
+// The N × N solve and the elementwise passes are not counted (they are O(B·W), not O(B·W²)).
+double step_multiply_adds(double N, double W, double B) {
+  const double K = N + 1, D = 2 * N;
+  const double layer1 = B * (1 + K) * D * W, layer2 = B * (1 + K) * W * W;
+  const double hessian = 2 * B * K * K * W, sweep = B * W * W + B * W * D, gradient = B * D * D;
+  const double forward = layer1 + layer2 + hessian + sweep + gradient;
+  const double backward = layer1 + 2 * (layer2 + hessian + sweep + gradient);
+  return forward + backward;
+}
+
+// GFLOP/s of at::mm on [rows, inner] × [inner, cols], float32, one thread: the rate the FLOP
+// bound divides by (measured here, so the bound moves with the machine's load like the timings).
+double sgemm_gflops(std::int64_t rows, std::int64_t inner, std::int64_t cols) {
+  auto a = torch::randn({rows, inner}), b = torch::randn({inner, cols});
+  at::Tensor c = at::mm(a, b);
+  const int reps = std::max<int>(3, static_cast<int>(2e9 / (2.0 * rows * inner * cols)));
+  const double ms = median_ms(5, [&] {
+    for (int r = 0; r < reps; ++r) at::mm_out(c, a, b);
+  });
+  return 2.0 * rows * inner * cols * reps / (ms * 1e-3) / 1e9;
+}
+
 }  // namespace
 
 int main() {
@@ -49,12 +80,15 @@ int main() {
     const char* python;
     const char* target;
   };
-  const Size sizes[] = {{"Pendulum", 1, 64, 256, "2.2-2.4 ms", "0.6 ms"},
-                        {"CartPole", 2, 256, 4096, "211 ms", "140 ms"},
-                        {"Hopper", 6, 256, 4096, "493 ms", "300 ms"}};
+  // "Python here": PyTorch 1.13 (Debian's python3-torch), the same step by batched double
+  // backward, measured back to back with this bench on this machine when issue #16 was filed.
+  // Targets (#16): ≤ 0.6 ms at Pendulum size, ≤ 1.5× the FLOP bound at CartPole and Hopper sizes.
+  const Size sizes[] = {{"Pendulum", 1, 64, 256, "2.39 ms", "0.6 ms"},
+                        {"CartPole", 2, 256, 4096, "304 ms", "1.5x bound"},
+                        {"Hopper", 6, 256, 4096, "674 ms", "1.5x bound"}};
   std::printf("LNN training step (2-layer softplus Lagrangian, forward + q̈ + MSE + backward), float32, one thread\n");
-  std::printf("%-9s %3s %6s %5s %14s %14s %14s %14s %10s\n", "size", "N", "width", "B", "N+1 dirs", "2N dirs", "autograd",
-              "Python here", "target");
+  std::printf("%-9s %3s %6s %5s %14s %14s %14s %14s %10s %8s %9s %11s %8s\n", "size", "N", "width", "B", "N+1 dirs", "2N dirs",
+              "autograd", "Python here", "target", "GFLOP", "sgemm/s", "FLOP bound", "x bound");
   for (const auto& s : sizes) {
     ParameterTree owner("test");
     auto gen = at::make_generator<at::CPUGeneratorImpl>(0);
@@ -79,8 +113,12 @@ int main() {
     const double directional = median_ms(runs, [&] { step(Path::directional); });
     const double closed = median_ms(runs, [&] { step(Path::closed); });
     const double autograd = median_ms(runs, [&] { step(Path::autograd); });
-    std::printf("%-9s %3lld %6lld %5lld %11.3f ms %11.3f ms %11.3f ms %14s %10s\n", s.name, static_cast<long long>(s.N),
-                static_cast<long long>(s.width), static_cast<long long>(s.B), directional, closed, autograd, s.python, s.target);
+    const double gflop = 2 * step_multiply_adds(s.N, s.width, s.B) / 1e9;
+    const double rate = sgemm_gflops(s.B * (s.N + 2), s.width, s.width);  // the second layer's stacked product
+    const double bound = gflop / rate * 1e3;
+    std::printf("%-9s %3lld %6lld %5lld %11.3f ms %11.3f ms %11.3f ms %14s %10s %8.3f %9.1f %8.3f ms %7.2fx\n", s.name,
+                static_cast<long long>(s.N), static_cast<long long>(s.width), static_cast<long long>(s.B), directional, closed,
+                autograd, s.python, s.target, gflop, rate, bound, directional / bound);
   }
   // The registered LNNc's fitting step at Pendulum size (B = 256), reward and continue heads included.
   BuildContext ctx;
@@ -90,11 +128,13 @@ int main() {
   buffer.append(random_transitions(*env, 64, 1));
   ctx.env = std::make_shared<EnvironmentSpec>(env->spec());
   ctx.physics = physics_of(*env);
-  std::printf("\nLNNc world model, Pendulum, B = 256, one SGD step of dynamics + reward + continue heads\n");
+  // Full mode differentiates through the acting policy: a PPO agent's (untrained) actor.
+  auto agent = Spec<Agent>::from_node(config::parse_yaml("{type: PPO}", "<bench>"), "agent").build(ctx);
+  std::printf("\nLNNc world model, Pendulum, B = 256, one SGD step of dynamics + reward + continue heads (PPO actor inside L)\n");
   for (const char* yaml : {"{type: LNNc, mode: full, training: {num_sgd_iters: 20}}",
                            "{type: LNNc, mode: full, architecture: mlp, training: {num_sgd_iters: 20}}"}) {
     auto model = Spec<WorldModel>::from_node(config::parse_yaml(yaml, "<bench>"), "world_model").build(ctx);
-    const double ms = median_ms(3, [&] { model->update(buffer, nullptr); }) / 20.0;
+    const double ms = median_ms(3, [&] { model->update(buffer, agent->actor()); }) / 20.0;
     std::printf("  %-70s %8.2f ms\n", yaml, ms);
   }
   return 0;

@@ -1,8 +1,12 @@
 // PPO training speed: env steps per wall second and per CPU second for the three PPO configs,
 // with PPO's host kernels and through libtorch's autograd (agent.host_kernels=false), medians of
 // `runs` runs each, one thread, no evaluation. Usage: ppo_sps [total_steps=40960] [runs=5]
-// Reference (this machine, issue 4): Stable-Baselines3 with rl-zoo's CartPole settings
-// (8 envs, n_steps 32, batch 256, 20 epochs) ran 1.7k env steps per CPU second, CleanRL 4.2k.
+// The "vs SB3" column divides by Stable-Baselines3 2.4.1 with rl-zoo's CartPole settings (8 envs,
+// n_steps 32, batch 256, 20 epochs, one BLAS thread), measured on this machine back to back with
+// this bench on a quiet machine when issue #16 was filed (2026-12): 4.1–4.7k env steps per CPU
+// second, median 4.4k. (The 1.7k of issue 4 was measured under heavy load; CleanRL then: 4.2k.)
+// Beside it, for CartPole: the matrix-product FLOPs per env step and the rate they would allow at
+// the sgemm rate measured in this run on the networks' shape — the FLOP bound.
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -11,10 +15,14 @@
 #include <string>
 #include <vector>
 
+#include <torch/torch.h>
+
 #include "athletes/run_config.hpp"
 #include "athletes/training.hpp"
 
 using namespace athletes;
+
+constexpr double kStableBaselines3 = 4400;  // env steps per CPU second: see the header
 
 namespace {
 double cpu_now() {
@@ -23,6 +31,33 @@ double cpu_now() {
   return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
          1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
+// Multiply-adds per env step of PPO with 2 × 64 actor and critic at rl-zoo's CartPole settings:
+// every rollout row is a sample in each of the 20 epochs (forward, then the backward's two
+// products per layer, one for the first layer whose input needs no gradient), plus the acting
+// forward pass of both networks.
+double cartpole_multiply_adds_per_step() {
+  const double actor = 4 * 64 + 64 * 64 + 64 * 2, critic = 4 * 64 + 64 * 64 + 64 * 1;
+  const double first = 4 * 64 * 2;  // the first layers' products, skipped in the input gradient
+  const double per_sample = 3 * (actor + critic) - first;
+  return 20 * per_sample + (actor + critic);
+}
+
+// GFLOP/s of at::mm on an [m, k] × [k, n] product, float32, one thread (median of 5).
+double sgemm_gflops(std::int64_t m, std::int64_t k, std::int64_t n) {
+  auto a = torch::randn({m, k}), b = torch::randn({k, n});
+  at::Tensor c = at::mm(a, b);
+  std::vector<double> rates;
+  for (int run = 0; run < 5; ++run) {
+    const int reps = std::max<int>(2, static_cast<int>(1e9 / (2.0 * m * k * n)));
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int r = 0; r < reps; ++r) at::mm_out(c, a, b);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    rates.push_back(2.0 * m * k * n * reps / s / 1e9);
+  }
+  std::sort(rates.begin(), rates.end());
+  return rates[2];
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -57,9 +92,17 @@ int main(int argc, char** argv) {
       const double cpu = path == 0 ? host_cpu : autograd_cpu;
       // SB3's 1.7k steps per CPU second was measured with the CartPole (rl-zoo) settings only.
       char vs_sb3[32] = "-";
-      if (name == "ppo/cartpole") std::snprintf(vs_sb3, sizeof vs_sb3, "%.1fx", cpu / 1700.0);
+      if (name == "ppo/cartpole") std::snprintf(vs_sb3, sizeof vs_sb3, "%.1fx", cpu / kStableBaselines3);
       std::printf("%-14s %-10s %10s %8.2f %13.0f %12.0f %11.2fx %8s\n", name.c_str(), path == 0 ? "host" : "autograd",
                   steps.c_str(), std::stod(steps) / cpu, median(wall_rates[path]), cpu, cpu / autograd_cpu, vs_sb3);
+    }
+    if (name == "ppo/cartpole") {
+      const double flop = 2 * cartpole_multiply_adds_per_step(), rate = sgemm_gflops(256, 64, 64), large = sgemm_gflops(1024, 1024, 1024);
+      std::printf("  CartPole: %.2f MFLOP of products per env step; at the sgemm rate measured now on [256,64]x[64,64] (%.1f GFLOP/s)\n"
+                  "  the FLOP bound is %.0f env steps per CPU second (host kernels reach %.0f%% of it; 20x SB3 = %.0f);\n"
+                  "  at the rate of a large product (1024^3: %.1f GFLOP/s) it would be %.0f\n",
+                  flop / 1e6, rate, rate * 1e9 / flop, 100 * host_cpu / (rate * 1e9 / flop), 20 * kStableBaselines3, large,
+                  large * 1e9 / flop);
     }
   }
 }

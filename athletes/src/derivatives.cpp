@@ -3,6 +3,10 @@
 #include <torch/csrc/autograd/autograd.h>
 #include <ATen/ATen.h>
 
+#include <stdexcept>
+#include <string>
+#include <vector>
+
 namespace athletes {
 namespace {
 
@@ -78,6 +82,51 @@ Derivatives hessian_autograd(const ScalarFunction& f, const at::Tensor& x, bool 
     column.zero_();
   }
   d.gradient = g.detach();
+  return d;
+}
+
+Derivatives hessian_sparse(const ScalarFunction& f, const at::Tensor& x, const at::Tensor& pattern, std::int64_t* colours) {
+  const std::int64_t B = x.size(0), D = x.size(1);
+  if (pattern.dim() != 2 || pattern.size(0) != D || pattern.size(1) != D)
+    throw std::invalid_argument("hessian_sparse: the pattern must be [D, D] for inputs of D = " + std::to_string(D));
+  const at::Tensor p = pattern.to(at::kCPU).to(at::kBool).contiguous();
+  if (!p.equal(p.t())) throw std::invalid_argument("hessian_sparse: a Hessian's pattern is symmetric");
+  const bool* P = p.data_ptr<bool>();
+  // Greedy colouring: column j joins the first colour none of whose columns has a nonzero in a
+  // row where j has one; owner[c][i] is then the one column of colour c nonzero in row i.
+  std::vector<std::vector<std::int64_t>> owner;
+  for (std::int64_t j = 0; j < D; ++j) {
+    std::size_t c = 0;
+    for (; c < owner.size(); ++c) {
+      bool clash = false;
+      for (std::int64_t i = 0; i < D && !clash; ++i) clash = P[i * D + j] && owner[c][i] >= 0;
+      if (!clash) break;
+    }
+    if (c == owner.size()) owner.emplace_back(D, -1);
+    for (std::int64_t i = 0; i < D; ++i)
+      if (P[i * D + j]) owner[c][i] = j;
+  }
+  if (colours) *colours = static_cast<std::int64_t>(owner.size());
+
+  at::AutoGradMode grad_mode(true);
+  auto xi = x.detach().requires_grad_(true);
+  auto g = torch::autograd::grad({f(xi).sum()}, {xi}, {}, true, true)[0];
+  Derivatives d{g.detach(), at::zeros({B, D * D}, x.options())};  // the dense result, written once
+  for (std::size_t c = 0; c < owner.size(); ++c) {
+    std::vector<std::int64_t> rows, flat;
+    at::Tensor seed = at::zeros({D}, x.options().dtype(at::kFloat).device(at::kCPU));
+    for (std::int64_t i = 0; i < D; ++i)
+      if (owner[c][i] >= 0) {
+        rows.push_back(i);
+        flat.push_back(i * D + owner[c][i]);
+        seed[owner[c][i]] = 1;
+      }
+    const at::Tensor v = seed.to(x.options()).expand({B, D});
+    const at::Tensor hv = torch::autograd::grad({g}, {xi}, {v}, /*retain_graph=*/c + 1 < owner.size())[0];
+    const at::Tensor r = at::tensor(rows, at::kLong).to(x.device()), at_flat = at::tensor(flat, at::kLong).to(x.device());
+    d.hessian.index_copy_(1, at_flat, hv.index_select(1, r));
+  }
+  d.hessian = d.hessian.view({B, D, D});
   return d;
 }
 

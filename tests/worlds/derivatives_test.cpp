@@ -117,6 +117,35 @@ TEST_CASE("the Table 4.1 function's batched Hessian is exact", "[derivatives]") 
   CHECK(max_rel(d.gradient, 6 * x * x - 2 * x) <= 1e-14);
 }
 
+TEST_CASE("a Hessian from its sparsity pattern equals the dense one in one product per colour", "[derivatives]") {
+  auto x = at::randn({8, 30}, at::kDouble);
+  const std::int64_t D = x.size(1);
+  std::int64_t colours = 0;
+  // Separable (Table 4.1's function): the identity pattern, one colour.
+  auto separable = [](const at::Tensor& z) { return (2 * z.pow(3) - z.pow(2)).sum(1); };
+  auto d = hessian_sparse(separable, x, at::eye(D, at::kBool), &colours);
+  CHECK(colours == 1);
+  CHECK(max_rel(d.hessian, at::diag_embed(12 * x - 2)) <= 1e-14);
+  CHECK(max_rel(d.gradient, 6 * x * x - 2 * x) <= 1e-14);
+  // A chain Σ sin(x_i x_{i+1}) + x_i³: tridiagonal, three colours, equal to the dense autograd Hessian.
+  auto chain = [](const at::Tensor& z) {
+    const auto n = z.size(1);
+    return (z.narrow(1, 0, n - 1) * z.narrow(1, 1, n - 1)).sin().sum(1) + z.pow(3).sum(1);
+  };
+  const at::Tensor band = (at::arange(D).unsqueeze(1) - at::arange(D).unsqueeze(0)).abs() <= 1;
+  auto banded = hessian_sparse(chain, x, band, &colours);
+  CHECK(colours == 3);
+  auto dense = hessian_autograd(chain, x);
+  CHECK(max_rel(banded.hessian, dense.hessian) <= 1e-13);
+  CHECK(max_rel(banded.gradient, dense.gradient) <= 1e-14);
+  // The full pattern is the dense method: D colours.
+  hessian_sparse(chain, x, at::ones({D, D}, at::kBool), &colours);
+  CHECK(colours == D);
+  // A pattern that is not symmetric, or of the wrong size, is refused.
+  CHECK_THROWS_WITH(hessian_sparse(chain, x, at::triu(at::ones({D, D}, at::kBool))), Catch::Contains("symmetric"));
+  CHECK_THROWS_WITH(hessian_sparse(chain, x, at::eye(D + 1, at::kBool)), Catch::Contains("[D, D]"));
+}
+
 TEST_CASE("FlatAdamW refuses a non-finite gradient and leaves the parameters as they were", "[derivatives][optimizer]") {
   auto p = torch::ones({3}, torch::requires_grad());
   FlatAdamW opt({p}, 0.1, 0.0);

@@ -32,4 +32,13 @@ Derivatives hessian_autograd(const ScalarFunction& f, const at::Tensor& x, bool 
 
 Derivatives hessian_closed_form(const JetFunction& f, const at::Tensor& x);
 
+/// The Hessian of a function whose sparsity pattern is known (`pattern`: [D, D] bool, symmetric;
+/// a separable f = Σ_i g(x_i) has the identity, a chain Σ_i g(x_i, x_{i+1}) a band). Columns that
+/// share no nonzero row are seeded together (greedy colouring, Curtis–Powell–Reid / Coleman–Moré),
+/// so it takes one Hessian-vector product per colour instead of one per dimension, and the dense
+/// result is written once. Entries outside the pattern are taken to be zero: a wrong pattern
+/// gives a wrong Hessian (tests compare with hessian_autograd). `colours`, if given, receives
+/// how many products it took.
+Derivatives hessian_sparse(const ScalarFunction& f, const at::Tensor& x, const at::Tensor& pattern, std::int64_t* colours = nullptr);
+
 }  // namespace athletes
