@@ -156,16 +156,35 @@ int main(int argc, char** argv) {
   std::vector<std::uint64_t> seeds{0, 1, 2};
   std::int64_t iters = 3000, train_steps = 100000, horizon = 100, trajectories = 64;
   std::string out_dir = "runs/world_accuracy";  // runs/ is ignored by git
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string a = argv[i], v = argv[i + 1];
-    if (a == "--env") envs.push_back(v);
-    else if (a == "--model") models.emplace_back(v.substr(0, v.find('=')), v.substr(v.find('=') + 1));
-    else if (a == "--iters") iters = std::stoll(v);
-    else if (a == "--train-steps") train_steps = std::stoll(v);
-    else if (a == "--out") out_dir = v;
-    else if (a == "--seeds") {
-      seeds.clear();
-      for (const auto& s : split(v, ',')) seeds.push_back(std::stoull(s));
+  const char* usage =
+      "usage: world_accuracy [--env ID]... [--model LABEL=YAML]... [--seeds 0,1,2] [--iters N] [--train-steps N] [--out DIR]\n";
+  for (int i = 1; i < argc; i += 2) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") {
+      std::printf("%s", usage);
+      return 0;
+    }
+    if (i + 1 >= argc) {
+      std::fprintf(stderr, "world_accuracy: %s needs a value\n%s", a.c_str(), usage);
+      return 2;
+    }
+    const std::string v = argv[i + 1];
+    try {
+      if (a == "--env") envs.push_back(v);
+      else if (a == "--model" && v.find('=') != std::string::npos) models.emplace_back(v.substr(0, v.find('=')), v.substr(v.find('=') + 1));
+      else if (a == "--iters") iters = std::stoll(v);
+      else if (a == "--train-steps") train_steps = std::stoll(v);
+      else if (a == "--out") out_dir = v;
+      else if (a == "--seeds") {
+        seeds.clear();
+        for (const auto& s : split(v, ',')) seeds.push_back(std::stoull(s));
+      } else {
+        std::fprintf(stderr, "world_accuracy: unknown option or bad value: %s %s\n%s", a.c_str(), v.c_str(), usage);
+        return 2;
+      }
+    } catch (const std::logic_error&) {  // std::stoll's invalid_argument / out_of_range
+      std::fprintf(stderr, "world_accuracy: %s expects a number, not '%s'\n%s", a.c_str(), v.c_str(), usage);
+      return 2;
     }
   }
   if (envs.empty()) envs = {"Pendulum-v1", "CartPole-v1", "Acrobot-v1"};
