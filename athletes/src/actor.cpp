@@ -1,6 +1,7 @@
 #include <ATen/ATen.h>
 #include <torch/csrc/autograd/autograd.h>
 
+#include "athletes/batched_matmul.hpp"
 #include "athletes/world_model.hpp"
 
 namespace athletes {
@@ -28,13 +29,13 @@ Jet Actor::physical_input_jet(const Jet& x) const {
   const at::Tensor Hu = at::stack(hessians, 1);    // [B, U, D, D]
   Jet y;
   y.value = u;
-  y.jacobian = at::matmul(G, x.jacobian);          // [B, U, K]
+  y.jacobian = batched_matmul(G, x.jacobian);          // [B, U, K]
   const std::int64_t K = x.inputs();
   // J_xᵀ Hu J_x per output: [B, U, K, K].
   const auto Jx = x.jacobian.unsqueeze(1);         // [B, 1, D, K]
-  y.hessian = at::matmul(at::matmul(Jx.transpose(2, 3), Hu), Jx);
+  y.hessian = batched_matmul(batched_matmul(Jx.transpose(2, 3), Hu), Jx);
   if (x.hessian.defined())
-    y.hessian = y.hessian + at::matmul(G, x.hessian.reshape({B, D, K * K})).reshape({B, U, K, K});
+    y.hessian = y.hessian + batched_matmul(G, x.hessian.reshape({B, D, K * K})).reshape({B, U, K, K});
   return y;
 }
 

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "athletes/batched_matmul.hpp"
+
 namespace athletes {
 namespace {
 
@@ -59,10 +61,10 @@ at::Tensor linear(const at::Tensor& x, const at::Tensor& W, const at::Tensor& b)
 Jet linear(const Jet& x, const at::Tensor& W, const at::Tensor& b) {
   Jet y;
   y.value = linear(x.value, W, b);
-  y.jacobian = at::matmul(W, x.jacobian);  // [O, H] @ [B, H, D]
+  y.jacobian = batched_matmul(W, x.jacobian);  // [O, H] @ [B, H, D]
   if (x.hessian.defined()) {
     const auto B = x.value.size(0), H = x.value.size(1), D = x.inputs();
-    y.hessian = at::matmul(W, x.hessian.reshape({B, H, D * D})).reshape({B, W.size(0), D, D});
+    y.hessian = batched_matmul(W, x.hessian.reshape({B, H, D * D})).reshape({B, W.size(0), D, D});
   }
   return y;
 }

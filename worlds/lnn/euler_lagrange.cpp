@@ -2,6 +2,8 @@
 
 #include <ATen/ATen.h>
 
+#include "athletes/batched_matmul.hpp"
+
 namespace athletes {
 
 LagrangianTerms lagrangian_terms(const Derivatives& d, std::int64_t N) {
@@ -34,7 +36,7 @@ at::Tensor euler_lagrange_accelerations(const LagrangianTerms& t, const at::Tens
                                         double mass_regularizer) {
   const std::int64_t N = qdot.size(1);
   const at::Tensor coupling_velocity =
-      t.coupling.defined() ? at::matmul(t.coupling, qdot.unsqueeze(2)).squeeze(2) : t.coupling_velocity;
+      t.coupling.defined() ? batched_matmul(t.coupling, qdot.unsqueeze(2)).squeeze(2) : t.coupling_velocity;
   at::Tensor rhs = t.grad_q - coupling_velocity;
   if (force.defined()) rhs = rhs + force;
   at::Tensor M = t.mass;

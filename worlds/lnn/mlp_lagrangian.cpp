@@ -2,6 +2,8 @@
 
 #include <ATen/ATen.h>
 
+#include "athletes/batched_matmul.hpp"
+
 namespace athletes {
 namespace {
 
@@ -56,7 +58,7 @@ Derivatives contract(const Mlp& net, const Dense& head, const at::Tensor& value,
   for (std::size_t l = hidden; l-- > 0;) {
     if (g2[l].defined()) {
       const at::Tensor weights = (delta * g2[l]).unsqueeze(1);  // [B, 1, H]
-      const at::Tensor term = at::bmm(J[l] * weights, J[l].transpose(1, 2));  // J_lᵀ diag(·) J_l, [B, D, D]
+      const at::Tensor term = batched_matmul(J[l] * weights, J[l].transpose(1, 2));  // J_lᵀ diag(·) J_l, [B, D, D]
       hessian = hessian.defined() ? hessian + term : term;
     }
     const at::Tensor da = delta * g1[l];  // ∂L/∂a_l
@@ -65,10 +67,10 @@ Derivatives contract(const Mlp& net, const Dense& head, const at::Tensor& value,
   if (!hessian.defined()) hessian = at::zeros({B, D, D}, value.options());
   const at::Tensor dz = delta;  // ∂L/∂z [B, F]
   Derivatives d;
-  d.gradient = at::bmm(dz.unsqueeze(1), full_jacobian).squeeze(1);
+  d.gradient = batched_matmul(dz.unsqueeze(1), full_jacobian).squeeze(1);
   if (hessian_z.defined()) {
     const std::int64_t F = dz.size(1);
-    hessian = hessian + at::bmm(dz.unsqueeze(1), hessian_z.reshape({B, F, D * D})).reshape({B, D, D});
+    hessian = hessian + batched_matmul(dz.unsqueeze(1), hessian_z.reshape({B, F, D * D})).reshape({B, D, D});
   }
   d.hessian = hessian;
   return d;
@@ -81,11 +83,11 @@ Derivatives mlp_scalar_derivatives(const Mlp& net, const Dense& head, const Jet&
 }
 
 Derivatives mlp_scalar_directional(const Mlp& net, const Dense& head, const Jet& z, const at::Tensor& directions) {
-  const at::Tensor J = at::bmm(z.jacobian, directions);  // [B, F, K]
+  const at::Tensor J = batched_matmul(z.jacobian, directions);  // [B, F, K]
   at::Tensor H;
   if (z.hessian.defined()) {  // Uᵀ H_f U for every feature f: [B, F, K, K]
-    const at::Tensor HU = at::matmul(z.hessian, directions.unsqueeze(1));
-    H = at::matmul(directions.transpose(1, 2).unsqueeze(1), HU);
+    const at::Tensor HU = batched_matmul(z.hessian, directions.unsqueeze(1));
+    H = batched_matmul(directions.transpose(1, 2).unsqueeze(1), HU);
   }
   return contract(net, head, z.value, J, H, z.jacobian);
 }
