@@ -285,7 +285,7 @@ int main(int argc, char** argv) {
     try {
       plot_csv_columns(state_csv, out_dir + "/" + id + "_rollout_error.png",
                        id + ": open-loop state error, trained agent (64 trajectories, median of seeds)", "step",
-                       "mean |x_model - x_sim|", true);
+                       "mean |model state − simulator state|", true);
       if (has_energy)
         plot_csv_columns(energy_csv, out_dir + "/" + id + "_energy_error.png",
                          id + ": energy error, trained agent (64 trajectories, median of seeds)", "step",
