@@ -194,6 +194,16 @@ TEST_CASE("a selected slice of an experiment runs alone and the full command the
   auto listing = run_command(experiment + " --dry-run");
   CHECK(count(listing.output, "finished  ") == 1);
   CHECK(count(listing.output, "to run    ") == 7);
+  CHECK(count(listing.output, "finished  ") + count(listing.output, "to run    ") == 8);
+  // The claim's rival with two seeds: compared on the one seed both arms have finished.
+  auto rival = run_command(experiment + " --arms PPO-lr3e-3 --environments cartpole");
+  REQUIRE(rival.exit_code == 0);
+  CHECK(count(rival.output, "starting ") == 2);
+  const std::string report = read_file(dir / "out" / "REPORT.md");
+  CHECK_THAT(report, Catch::Matchers::Contains("cartpole: PPO-lr3e-3 vs PPO: "));
+  CHECK_THAT(report, Catch::Matchers::Contains("/1 reached) vs "));
+  CHECK_THAT(report, Catch::Matchers::Contains("on the seeds both finished (1)"));
+  CHECK_THAT(report, Catch::Matchers::Contains("pendulum: PPO-lr3e-3 vs PPO: not measured yet"));
   for (const std::string bad : {" --arms PPX", " --environments hopper", " --seeds 7"}) {
     auto r = run_command(experiment + bad);
     CAPTURE(bad);

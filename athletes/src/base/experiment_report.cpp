@@ -58,6 +58,55 @@ std::string read_text(const std::filesystem::path& p) {
   return s.str();
 }
 
+
+// Like for like: a claim compares two arms on the seeds both have finished (an experiment run in
+// slices may have more seeds of the cheap arms). The medians of each arm over those seeds.
+struct PairedSummary {
+  std::vector<std::int64_t> seeds;
+  int reached_a = 0, reached_b = 0;
+  std::optional<double> steps_a, steps_b, final_a, final_b;  // steps: nullopt is "never"
+};
+
+double median_value(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : (std::isinf(v[n / 2]) ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]));
+}
+
+PairedSummary pair_up(const ArmSummary& a, const ArmSummary& b) {
+  PairedSummary p;
+  std::vector<double> steps_a, steps_b, finals_a, finals_b;
+  const double never = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < a.seeds.size(); ++i)
+    for (std::size_t j = 0; j < b.seeds.size(); ++j) {
+      if (a.seeds[i] != b.seeds[j]) continue;
+      p.seeds.push_back(a.seeds[i]);
+      const RunResult &ra = a.runs[i], &rb = b.runs[j];
+      steps_a.push_back(ra.steps_to_threshold ? static_cast<double>(*ra.steps_to_threshold) : never);
+      steps_b.push_back(rb.steps_to_threshold ? static_cast<double>(*rb.steps_to_threshold) : never);
+      p.reached_a += ra.steps_to_threshold.has_value();
+      p.reached_b += rb.steps_to_threshold.has_value();
+      if (ra.final_return && rb.final_return) {
+        finals_a.push_back(*ra.final_return);
+        finals_b.push_back(*rb.final_return);
+      }
+    }
+  if (p.seeds.empty()) return p;
+  if (const double m = median_value(steps_a); !std::isinf(m)) p.steps_a = m;
+  if (const double m = median_value(steps_b); !std::isinf(m)) p.steps_b = m;
+  if (!finals_a.empty()) {
+    p.final_a = median_value(finals_a);
+    p.final_b = median_value(finals_b);
+  }
+  return p;
+}
+
+std::string seed_list(const std::vector<std::int64_t>& seeds) {
+  std::string out;
+  for (auto s : seeds) out += (out.empty() ? "" : ", ") + std::to_string(s);
+  return out;
+}
+
 }  // namespace
 
 RunResult read_run_result(const std::filesystem::path& dir, std::optional<double> threshold) {
@@ -118,11 +167,7 @@ std::vector<ArmSummary> summarize_experiment(const ExperimentPlan& plan) {
         cpu.push_back(r.cpu_seconds);
         wall.push_back(r.wall_seconds);
       }
-      auto median = [](std::vector<double> v) {
-        std::sort(v.begin(), v.end());
-        const std::size_t n = v.size();
-        return n % 2 ? v[n / 2] : (std::isinf(v[n / 2]) ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]));
-      };
+      const auto median = median_value;
       if (env.threshold) {
         const double m = median(steps);
         if (!std::isinf(m)) s.median_steps = m;
@@ -177,23 +222,29 @@ std::string claim_section(const ExperimentPlan& plan, const ExperimentClaim& cla
         lines.push_back("- " + env_name + ": " + claim.arm + " vs " + rival_name + ": not measured yet");
         continue;
       }
+      const PairedSummary p = pair_up(*mine, *rival);
+      if (p.seeds.empty()) {
+        lines.push_back("- " + env_name + ": " + claim.arm + " vs " + rival_name + ": no seed finished by both yet");
+        continue;
+      }
+      const bool all_seeds = p.seeds.size() == mine->runs.size() && p.seeds.size() == rival->runs.size();
+      const std::string n = std::to_string(p.seeds.size());
       std::string line = "- " + env_name + ": " + claim.arm + " vs " + rival_name + ": ";
       bool win = false, decided = true;
       if (claim.metric == ClaimMetric::steps_to_threshold) {
         const double inf = std::numeric_limits<double>::infinity();
-        const double a = mine->median_steps.value_or(inf), b = rival->median_steps.value_or(inf);
+        const double a = p.steps_a.value_or(inf), b = p.steps_b.value_or(inf);
         decided = !(std::isinf(a) && std::isinf(b));
         win = a < b;
-        line += "median steps to threshold " + format_steps(mine->median_steps) + " (" + std::to_string(mine->reached) + "/" +
-                std::to_string(mine->runs.size()) + " reached) vs " + format_steps(rival->median_steps) + " (" +
-                std::to_string(rival->reached) + "/" + std::to_string(rival->runs.size()) + ")";
+        line += "median steps to threshold " + format_steps(p.steps_a) + " (" + std::to_string(p.reached_a) + "/" + n +
+                " reached) vs " + format_steps(p.steps_b) + " (" + std::to_string(p.reached_b) + "/" + n + ")";
       } else {
-        decided = mine->median_final && rival->median_final;
-        win = decided && *mine->median_final > *rival->median_final;
-        line += "median final return " + (mine->median_final ? format_number(*mine->median_final) : "–") + " (" +
-                std::to_string(mine->runs.size()) + " seeds) vs " + (rival->median_final ? format_number(*rival->median_final) : "–") +
-                " (" + std::to_string(rival->runs.size()) + ")";
+        decided = p.final_a && p.final_b;
+        win = decided && *p.final_a > *p.final_b;
+        line += "median final return " + (p.final_a ? format_number(*p.final_a) : "–") + " vs " +
+                (p.final_b ? format_number(*p.final_b) : "–") + " (" + n + " seeds)";
       }
+      if (!all_seeds) line += " on the seeds both finished (" + seed_list(p.seeds) + ")";
       if (!decided) {  // no evidence either way
         lines.push_back(line + ": undecided (neither reached it)");
         ++undecided;
