@@ -9,6 +9,7 @@
 #include <csignal>
 #include <iostream>
 #include <set>
+#include <sstream>
 
 #include "athletes/config/error.hpp"
 #include "athletes/experiment.hpp"
@@ -62,6 +63,18 @@ Command add_experiment(CLI::App& app, GlobalOptions& global) {
               throw CLI::ValidationError("selection", e.what());
             }
             std::string command = "athletes experiment " + file.string() + (o->size.empty() ? "" : " " + o->size);
+            auto add_selection = [&command](const char* flag, const auto& values) {
+              if (values.empty()) return;
+              command += std::string(" ") + flag + " ";
+              for (std::size_t k = 0; k < values.size(); ++k) {
+                std::ostringstream v;
+                v << values[k];
+                command += (k ? "," : "") + v.str();
+              }
+            };
+            add_selection("--arms", o->selection.arms);
+            add_selection("--environments", o->selection.environments);
+            add_selection("--seeds", o->selection.seeds);
             if (!o->report_only) {
               // Every distinct config loaded before any run starts: a bad one stops everything here.
               std::set<std::pair<std::string, std::vector<std::string>>> checked;
