@@ -1,0 +1,68 @@
+// CPU time of one world-model SGD step (dynamics, reward and continue heads) as a Dyna agent
+// runs it, for any environment and world-model config: a PPO agent's actor is handed over (full
+// mode differentiates through it), the data is 64 × 32 random transitions. CPU seconds
+// (getrusage) are printed, not wall time, so a loaded machine changes the figures less; medians
+// of 3 updates of 20 steps each (the config's training.num_sgd_iters is set to 20). Usage: world_model_step ENV YAML [YAML...]
+//   world_model_step Acrobot-v1 "{type: LNNc, mode: full, architecture: mlp, hidden: [256, 256]}"
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "athletes/agent.hpp"
+#include "athletes/build_context.hpp"
+#include "athletes/config/compose.hpp"
+#include "athletes/config/yaml.hpp"
+#include "athletes/environment.hpp"
+#include "athletes/log.hpp"
+#include "athletes/run_config.hpp"
+#include "athletes/spec.hpp"
+#include "athletes/transition_buffer.hpp"
+#include "athletes/world_model.hpp"
+#include "worlds/common/random_transitions.hpp"
+
+using namespace athletes;
+
+namespace {
+double cpu_ms() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return 1e3 * static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-3 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 3) {
+    std::fprintf(stderr, "usage: world_model_step ENV YAML [YAML...]\n");
+    return 2;
+  }
+  apply_thread_count(1);
+  BuildContext ctx;
+  ctx.logger = logger();
+  auto env = Spec<Environment>::from_node(config::parse_yaml(std::string("{type: ") + argv[1] + ", num_envs: 32}", "<bench>"), "env").build(ctx);
+  TransitionBuffer buffer;
+  buffer.append(random_transitions(*env, 64, 1));
+  ctx.env = std::make_shared<EnvironmentSpec>(env->spec());
+  ctx.physics = physics_of(*env);
+  auto agent = Spec<Agent>::from_node(config::parse_yaml("{type: PPO}", "<bench>"), "agent").build(ctx);
+  const int steps = 20;
+  for (int i = 2; i < argc; ++i) {
+    auto node = config::parse_yaml(argv[i], "<argument>");
+    config::apply_override(node, "++training.num_sgd_iters=" + std::to_string(steps));  // what is divided by
+    auto model = Spec<WorldModel>::from_node(node, "world_model").build(ctx);
+    // The first update fits the normalisation and orients the Lagrangian: not timed.
+    model->update(buffer, agent->actor());
+    std::vector<double> per_step;
+    for (int r = 0; r < 3; ++r) {
+      const double c0 = cpu_ms();
+      model->update(buffer, agent->actor());
+      per_step.push_back((cpu_ms() - c0) / steps);
+    }
+    std::sort(per_step.begin(), per_step.end());
+    std::printf("%8.2f CPU-ms per SGD step  %s\n", per_step[1], argv[i]);
+  }
+  return 0;
+}
