@@ -24,8 +24,8 @@ at::Tensor batched_matmul(const at::Tensor& a, const at::Tensor& b) {
   const bool small_outer = M * N <= 64 || M <= 4 || N <= 4;
   if (!small_outer || batch * M * K * N > kMaxElementwise) return at::matmul(a, b);
   // The inner index K innermost and contiguous in both factors, so the product and the sum
-  // over K run as vectorised passes (with K or N innermost instead, libtorch's broadcast loop
-  // took ~30 ns an element: slower than bmm's loop).
+  // over K run as vectorised passes (with a size-1 or size-N dimension innermost, libtorch's
+  // broadcast loop cannot vectorise).
   const at::Tensor left = a.unsqueeze(-2).contiguous();                     // [..., M, 1, K]
   const at::Tensor right = b.transpose(-1, -2).contiguous().unsqueeze(-3);  // [..., 1, N, K]
   return (left * right).sum(-1);
