@@ -203,6 +203,7 @@ TEST_CASE("a selected slice of an experiment runs alone and the full command the
   CHECK_THAT(report, Catch::Matchers::Contains("cartpole: PPO-lr3e-3 vs PPO: "));
   CHECK_THAT(report, Catch::Matchers::Contains("/1 reached) vs "));
   CHECK_THAT(report, Catch::Matchers::Contains("on the seeds both finished (1)"));
+  CHECK_THAT(report, Catch::Matchers::Contains("as few as 1 seed: fewer than 5, not a claim"));
   CHECK_THAT(report, Catch::Matchers::Contains("size=ci --arms PPO-lr3e-3 --environments cartpole`"));  // how it was made
   CHECK_THAT(report, Catch::Matchers::Contains("pendulum: PPO-lr3e-3 vs PPO: not measured yet"));
   for (const std::string bad : {" --arms PPX", " --environments hopper", " --seeds 7"}) {

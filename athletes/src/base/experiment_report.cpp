@@ -212,6 +212,7 @@ std::string claim_section(const ExperimentPlan& plan, const ExperimentClaim& cla
   std::ostringstream md;
   md << "### " << claim.id << " — " << claim.statement << "\n\n";
   int comparisons = 0, wins = 0, undecided = 0;  // comparisons: the decided ones
+  std::size_t fewest_seeds = std::numeric_limits<std::size_t>::max();  // over the comparisons made
   std::vector<std::string> lines, losses;
   const std::vector<std::string>& envs = claim.environments.empty() ? environments : claim.environments;
   for (const auto& env_name : envs) {
@@ -227,6 +228,7 @@ std::string claim_section(const ExperimentPlan& plan, const ExperimentClaim& cla
         lines.push_back("- " + env_name + ": " + claim.arm + " vs " + rival_name + ": no seed finished by both yet");
         continue;
       }
+      fewest_seeds = std::min(fewest_seeds, p.seeds.size());
       const bool all_seeds = p.seeds.size() == mine->runs.size() && p.seeds.size() == rival->runs.size();
       const std::string n = std::to_string(p.seeds.size());
       std::string line = "- " + env_name + ": " + claim.arm + " vs " + rival_name + ": ";
@@ -277,6 +279,9 @@ std::string claim_section(const ExperimentPlan& plan, const ExperimentClaim& cla
     }
   }
   md << "\n**Verdict: " << verdict << "** — " << why << ".";
+  // The project's rule: a claim rests on at least 5 seeds.
+  if (comparisons > 0 && fewest_seeds < 5)
+    md << " (Compared on as few as " << fewest_seeds << " seed" << (fewest_seeds == 1 ? "" : "s") << ": fewer than 5, not a claim.)";
   if (!plan.size.empty()) md << " (A size-" << plan.size << " run: too small to support a claim.)";
   md << "\n\n";
     return md.str();
