@@ -114,14 +114,14 @@ Derivatives hessian_sparse(const ScalarFunction& f, const at::Tensor& x, const a
   Derivatives d{g.detach(), at::zeros({B, D * D}, x.options())};  // the dense result, written once
   for (std::size_t c = 0; c < owner.size(); ++c) {
     std::vector<std::int64_t> rows, flat;
-    at::Tensor seed = at::zeros({D}, x.options().dtype(at::kFloat).device(at::kCPU));
+    std::vector<double> seed(static_cast<std::size_t>(D), 0.0);  // Σ of the colour's basis vectors
     for (std::int64_t i = 0; i < D; ++i)
       if (owner[c][i] >= 0) {
         rows.push_back(i);
         flat.push_back(i * D + owner[c][i]);
-        seed[owner[c][i]] = 1;
+        seed[static_cast<std::size_t>(owner[c][i])] = 1;
       }
-    const at::Tensor v = seed.to(x.options()).expand({B, D});
+    const at::Tensor v = at::tensor(seed, at::kDouble).to(x.options()).expand({B, D});
     const at::Tensor hv = torch::autograd::grad({g}, {xi}, {v}, /*retain_graph=*/c + 1 < owner.size())[0];
     const at::Tensor r = at::tensor(rows, at::kLong).to(x.device()), at_flat = at::tensor(flat, at::kLong).to(x.device());
     d.hessian.index_copy_(1, at_flat, hv.index_select(1, r));

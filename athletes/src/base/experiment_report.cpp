@@ -167,21 +167,20 @@ std::vector<ArmSummary> summarize_experiment(const ExperimentPlan& plan) {
         cpu.push_back(r.cpu_seconds);
         wall.push_back(r.wall_seconds);
       }
-      const auto median = median_value;
       if (env.threshold) {
-        const double m = median(steps);
+        const double m = median_value(steps);
         if (!std::isinf(m)) s.median_steps = m;
       }
       if (!finals.empty()) {
-        s.median_final = median(finals);
+        s.median_final = median_value(finals);
         double sum = 0, sq = 0;
         for (double f : finals) sum += f;
         s.mean_final = sum / static_cast<double>(finals.size());
         for (double f : finals) sq += (f - *s.mean_final) * (f - *s.mean_final);
         s.std_final = std::sqrt(sq / static_cast<double>(finals.size()));
       }
-      s.median_cpu_seconds = median(cpu);
-      s.median_wall_seconds = median(wall);
+      s.median_cpu_seconds = median_value(cpu);
+      s.median_wall_seconds = median_value(wall);
       out.push_back(std::move(s));
     }
   return out;
