@@ -8,6 +8,12 @@
 // the mean over trajectories of the wrapped state error ‖x̂_t − x_t‖ per step, and the energy
 // error Σ_t |ΔE − W| with the true energy functions (steps where the simulator clipped a
 // velocity are left out: clipping injects energy), beside the simulator's own; medians over seeds.
+// The partial LNNc uses the base features (polynomial_degree 1, as configs/agent/world_model/
+// lnnc_partial.yaml): with their degree-2 products (ẋ², x·θ̇, …) CartPole's fitted partial LNNc
+// left the data open-loop on seeds 1, 2 and 4 of 0–4 (state error after 100 steps 6e6, 274, 35),
+// with the base features on none. The full LNNc keeps LBPO's degree 2 (configs/agent/world_model/
+// lnnc.yaml): with the base features its Pendulum error doubled (7.4 against 3.6 after 100 steps)
+// and CartPole's full-mode divergence stayed. Measured on 2026-12-17 (docs/results/README.md).
 //   world_accuracy [--env ID]... [--model LABEL=YAML]... [--seeds 0,1,2] [--iters N]
 //                  [--train-steps N] [--out DIR]        (DIR defaults to runs/world_accuracy)
 #include <torch/torch.h>
@@ -191,8 +197,8 @@ int main(int argc, char** argv) {
   if (models.empty())
     models = {{"MLP", "{type: MLP, hidden: [128, 128], activation: relu, predicts: next_state}"},
               {"BlockNet", "{type: BlockNet, hidden: [128, 128], dropout: 0.1}"},
-              {"LNNc-partial", "{type: LNNc, mode: partial, architecture: mlp, hidden: [128, 128], mass_penalty: 10.0, training: {huber_delta: 1.0}}"},
-              {"LNNc-full", "{type: LNNc, mode: full, architecture: mlp, hidden: [128, 128], mass_penalty: 10.0, training: {huber_delta: 1.0}}"}};
+              {"LNNc-partial", "{type: LNNc, mode: partial, architecture: mlp, hidden: [128, 128], polynomial_degree: 1, mass_penalty: 10.0, training: {huber_delta: 1.0}}"},
+              {"LNNc-full", "{type: LNNc, mode: full, architecture: mlp, hidden: [128, 128], polynomial_degree: 2, mass_penalty: 10.0, training: {huber_delta: 1.0}}"}};
   std::filesystem::create_directories(out_dir);
   for (const auto& id : envs) {
     // state_error[model][seed][t], energy_error[model][seed][t]
