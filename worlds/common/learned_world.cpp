@@ -92,6 +92,65 @@ at::Tensor LearnedWorld::one_step_error(const Transitions& data, const Actor* ac
   return state_difference(predict(d.x, d.u.reshape({d.size(), u_dim_}), actor, ForwardMode{}), d.x_next).pow(2).mean(0);
 }
 
+at::Tensor LearnedWorld::autograd_dynamics_loss(Transitions& batch, const Actor* actor, TrainingDiagnostics& diagnostics,
+                                                Metrics& extra, std::int64_t& non_finite_rows) const {
+  const ForwardMode mode{true, &generator_, &diagnostics};
+  at::Tensor pred = predict(batch.x, batch.u, actor, mode);
+  at::Tensor error = state_difference(pred, batch.x_next) / delta_scale_;
+  // Non-finite predictions (a singular mass matrix, an overflow) are counted and left out: the
+  // step is recomputed on the finite rows, so no NaN reaches the gradient.
+  const at::Tensor finite = error.detach().isfinite().all(1);
+  const std::int64_t good = finite.sum().item<std::int64_t>();
+  if (good < batch.size()) {
+    non_finite_rows += batch.size() - good;
+    if (good == 0) return {};
+    batch = batch.rows(finite.nonzero().squeeze(1));
+    pred = predict(batch.x, batch.u, actor, mode);
+    error = state_difference(pred, batch.x_next) / delta_scale_;
+  }
+  at::Tensor loss = training_.huber_delta ? at::huber_loss(error, at::zeros_like(error), at::Reduction::Mean, *training_.huber_delta)
+                                          : error.pow(2).mean();
+  at::Tensor more = extra_loss(batch, diagnostics, extra);
+  return more.defined() ? loss + more : loss;
+}
+
+std::int64_t LearnedWorld::flat_offset(const at::Tensor& parameter) const {
+  std::int64_t offset = 0;
+  for (const auto& p : net_->in_order()) {
+    if (p.unsafeGetTensorImpl() == parameter.unsafeGetTensorImpl()) return offset;
+    offset += p.numel();
+  }
+  throw std::logic_error(spec_.id + ": a parameter that is not among the world model's dynamics parameters");
+}
+
+std::optional<std::pair<double, at::Tensor>> LearnedWorld::dynamics_gradient(const Transitions& data, const Actor* actor,
+                                                                             bool on_host) {
+  if (!fitted_ && training_.normalize) {
+    fit_normalization(data.to(options_));
+    fitted_ = true;
+  }
+  Transitions batch = data.to(options_);
+  batch.u = batch.u.reshape({batch.size(), u_dim_});
+  if (on_host) {
+    if (!fits_on_host() || !options_.device().is_cpu()) return std::nullopt;
+    at::Tensor gradient = at::zeros({optimizer_->size()}, options_);
+    const auto step = host_dynamics_step(batch, actor, gradient);
+    if (!step) return std::nullopt;
+    return std::make_pair(step->loss, gradient);
+  }
+  TrainingDiagnostics diagnostics;
+  Metrics extra;
+  std::int64_t non_finite = 0;
+  const at::Tensor loss = autograd_dynamics_loss(batch, actor, diagnostics, extra, non_finite);
+  if (!loss.defined()) return std::nullopt;
+  optimizer_->zero_grad();
+  loss.backward();
+  std::vector<at::Tensor> grads;
+  for (const auto& p : net_->in_order())
+    grads.push_back(p.grad().defined() ? p.grad().reshape({-1}) : at::zeros({p.numel()}, p.options()));
+  return std::make_pair(loss.item<double>(), at::cat(grads));
+}
+
 Metrics LearnedWorld::update(const TransitionBuffer& data, const Actor* actor) {
   if (data.size() == 0) return {};
   if (!fitted_ && training_.normalize) {
@@ -105,34 +164,37 @@ Metrics LearnedWorld::update(const TransitionBuffer& data, const Actor* actor) {
   Metrics extra_sum;
   // Kept across a skipped step: what its forward passes reported joins the next step's.
   TrainingDiagnostics diagnostics;
+  // The host kernels take the step where the model has them (CPU float32 parameters).
+  at::Tensor host_gradient;
+  if (!closed_form && training_.host_kernels && optimizer_->on_host() && fits_on_host()) host_gradient = at::zeros({optimizer_->size()}, at::kFloat);
   for (std::int64_t it = 0; it < training_.num_sgd_iters; ++it) {
     throw_if_interrupted();
     Transitions batch = data.sample(training_.batch_size, generator_).to(options_);
     batch.u = batch.u.reshape({batch.size(), u_dim_});
-    if (!closed_form) {
-      const ForwardMode mode{true, &generator_, &diagnostics};
-      at::Tensor pred = predict(batch.x, batch.u, actor, mode);
-      at::Tensor error = state_difference(pred, batch.x_next) / delta_scale_;
-      // Non-finite predictions (a singular mass matrix, an overflow) are counted and left out: the
-      // step is recomputed on the finite rows, so no NaN reaches the gradient.
-      const at::Tensor finite = error.detach().isfinite().all(1);
-      const std::int64_t good = finite.sum().item<std::int64_t>();
-      if (good < batch.size()) {
-        non_finite_rows += batch.size() - good;
-        if (good == 0) {
-          ++skipped;
-          continue;
-        }
-        batch = batch.rows(finite.nonzero().squeeze(1));
-        pred = predict(batch.x, batch.u, actor, mode);
-        error = state_difference(pred, batch.x_next) / delta_scale_;
+    std::optional<HostStep> host;
+    if (host_gradient.defined()) {
+      host_gradient.zero_();
+      host = host_dynamics_step(batch, actor, host_gradient);
+    }
+    if (host) {
+      const double norm = host_gradient.norm().item<double>();
+      if (std::isfinite(norm)) {
+        optimizer_->step_host(host_gradient.data_ptr<float>(), training_.max_grad_norm);
+        grad_norm += norm;
+        dynamics_loss += host->loss;
+        ++steps;
+        for (const auto& [k, v] : host->metrics) extra_sum[k] += v;
+      } else {
+        ++skipped;
       }
-      at::Tensor loss = training_.huber_delta ? at::huber_loss(error, at::zeros_like(error), at::Reduction::Mean, *training_.huber_delta)
-                                              : error.pow(2).mean();
+    } else if (!closed_form) {
       Metrics extra;
-      at::Tensor more = extra_loss(batch, diagnostics, extra);
+      at::Tensor loss = autograd_dynamics_loss(batch, actor, diagnostics, extra, non_finite_rows);
+      if (!loss.defined()) {
+        ++skipped;
+        continue;
+      }
       diagnostics = {};
-      if (more.defined()) loss = loss + more;
       for (const auto& [k, v] : extra) extra_sum[k] += v;
       optimizer_->zero_grad();
       loss.backward();

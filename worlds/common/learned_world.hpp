@@ -37,6 +37,9 @@ struct WorldTraining {
   bool learn_continue = true;
   std::vector<std::int64_t> reward_hidden{64, 64};
   bool normalize = true;
+  // CPU float32: fit the dynamics with the model's hand-written host kernels where it has them
+  // (LNNc: a plain-MLP Lagrangian with a one-stage integrator); autograd otherwise.
+  bool host_kernels = true;
   // true: sin q, cos q and their products standardised by the data's spread too (measured on
   // CartPole: open-loop rollouts of every model then diverged, LNNc's state error 3.7e4 at step 100).
   bool standardize_bounded_features = false;
@@ -68,6 +71,12 @@ class LearnedWorld : public WorldModel {
   void save(TensorMap& out, const std::string& prefix) const override;
   void load(const TensorMap& in, const std::string& prefix) override;
 
+  /// The dynamics loss of one batch (with the model's extra terms) and its gradient, flat in
+  /// the optimizer's layout, as one SGD step of update() computes them: by the autograd
+  /// reference, or by the model's host kernels (`on_host`; nullopt where it has none for its
+  /// configuration or the batch). For tests of the two paths against each other.
+  std::optional<std::pair<double, at::Tensor>> dynamics_gradient(const Transitions& batch, const Actor* actor, bool on_host);
+
   /// Mean squared one-step error per state dimension on `data`, angles wrapped (no gradient).
   at::Tensor one_step_error(const Transitions& data, const Actor* actor = nullptr) const;
   const StateEncoding& encoding() const { return encoding_; }
@@ -84,6 +93,23 @@ class LearnedWorld : public WorldModel {
   virtual at::Tensor extra_loss(const Transitions& batch, const TrainingDiagnostics& diagnostics, Metrics& metrics) const {
     return {};
   }
+  /// What host_dynamics_step() returns: the loss (as the autograd path's, extra terms included)
+  /// and the metrics extra_loss() would report.
+  struct HostStep {
+    double loss = 0;
+    Metrics metrics;
+  };
+  /// Whether host_dynamics_step() serves this model's configuration: one SGD step's dynamics
+  /// loss on `batch` with its gradient added to `gradient` (flat, the optimizer's layout and the
+  /// parameters' dtype, on the host) by hand-written kernels, without an autograd graph. nullopt:
+  /// a non-finite number in this batch (or no host path); the autograd path then takes the step.
+  virtual bool fits_on_host() const { return false; }
+  virtual std::optional<HostStep> host_dynamics_step(const Transitions& batch, const Actor* actor, at::Tensor& gradient) const {
+    return std::nullopt;
+  }
+  /// Where each of the dynamics parameters starts in the flat layout (the order of net_->in_order()).
+  std::int64_t flat_offset(const at::Tensor& parameter) const;
+
   /// A model fitted in closed form (SINDy's regression) rather than by SGD fits itself to all the
   /// data here, once per update, and returns its metrics; the SGD loop then trains only the
   /// reward and continue heads. nullopt (the default): the dynamics are fitted by SGD.
@@ -113,6 +139,10 @@ class LearnedWorld : public WorldModel {
 
  private:
   at::Tensor head_input(const at::Tensor& x, const at::Tensor& u, const at::Tensor& x_next) const;
+  /// The autograd loss of `batch` (its non-finite rows dropped from it and counted); undefined
+  /// when no row is finite.
+  at::Tensor autograd_dynamics_loss(Transitions& batch, const Actor* actor, TrainingDiagnostics& diagnostics, Metrics& extra,
+                                    std::int64_t& non_finite_rows) const;
   Mlp reward_head_, continue_head_;
   std::unique_ptr<FlatAdamW> optimizer_, head_optimizer_;
   std::int64_t updates_ = 0;

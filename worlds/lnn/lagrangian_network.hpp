@@ -56,6 +56,10 @@ class LagrangianNetwork {
   /// −L: the same motion; LNNc starts from the sign under which M is positive definite.
   void negate();
 
+  const Shape& shape() const { return shape_; }
+  /// The members of the `mlp` architecture (empty for `blocks`).
+  const std::vector<Mlp>& mlps() const { return mlps_; }
+
  private:
   std::size_t members() const { return static_cast<std::size_t>(shape_.ensemble); }
   // One member's K Lagrangians summed. Summing K linear heads is one head with summed weights,

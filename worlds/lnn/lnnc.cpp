@@ -20,7 +20,9 @@
 #include "athletes/transition_buffer.hpp"
 #include "worlds/common/integrate.hpp"
 #include "worlds/common/learned_world.hpp"
+#include "athletes/batched_matmul.hpp"
 #include "worlds/lnn/euler_lagrange.hpp"
+#include "worlds/lnn/host_lagrangian_fit.hpp"
 #include "worlds/lnn/lagrangian_network.hpp"
 
 namespace athletes {
@@ -161,6 +163,76 @@ class LNNc final : public LearnedWorld {
     if (full_mode() && !actor)
       throw std::invalid_argument(spec_.id + ": LNNc in full mode needs the acting policy (the actor is inside its Lagrangian), and none was handed to it");
     return integrate(x, dt_, integrator_, [&](const at::Tensor& s) { return accelerations(s, u, actor, mode); });
+  }
+
+  // The host kernels (host_lagrangian_fit.hpp) serve one plain-MLP member with the action
+  // inside L only, closed-form derivatives and a one-stage integrator.
+  bool fits_on_host() const override {
+    const auto& shape = lagrangian_.shape();
+    return shape.architecture == LagrangianArchitecture::mlp && shape.ensemble == 1 && shape.dropout == 0 &&
+           config_.action_input == ActionInput::lagrangian && !config_.generalized &&
+           config_.derivatives == DerivativePath::closed_form && HostLagrangianProblem::supported(shape.activation, integrator_);
+  }
+
+  std::optional<HostStep> host_dynamics_step(const Transitions& batch, const Actor* actor, at::Tensor& gradient) const override {
+    if (full_mode() && !actor)
+      throw std::invalid_argument(spec_.id + ": LNNc in full mode needs the acting policy (the actor is inside its Lagrangian), and none was handed to it");
+    torch::NoGradGuard no_grad;
+    // What the parameters do not change: the network input's jet (features, the actor's action
+    // in full mode) in the N + 1 directions.
+    const at::Tensor& x = batch.x;
+    const Jet X = Jet::variable(x);
+    Jet A = Jet::constant(batch.u, 2 * n_);
+    if (full_mode()) {
+      A = actor->physical_input_jet(X);
+      if (config_.world_action == WorldAction::taken) A = A.with_value(batch.u);
+    }
+    const Jet z = lagrangian_input(X, &A);
+    const at::Tensor V = euler_lagrange_directions(x);
+    const at::Tensor tangents = batched_matmul(z.jacobian, V).transpose(1, 2).contiguous();  // [B, K, F]
+    at::Tensor curvatures;  // [B, F, K, K]
+    if (z.hessian.defined())
+      curvatures = batched_matmul(V.transpose(1, 2).unsqueeze(1), batched_matmul(z.hessian, V.unsqueeze(1))).contiguous();
+    const at::Tensor values = z.value.contiguous(), jacobian_q = z.jacobian.narrow(2, 0, n_).contiguous();
+    const at::Tensor x_next = batch.x_next.contiguous(), xs = x.contiguous(), scale = delta_scale_.contiguous();
+    const at::Tensor angles = angle_mask_.cpu().contiguous();
+    const Mlp& net = lagrangian_.mlps().front();
+    const Dense& out = net.layers.back();
+    const at::Tensor head = out.W.sum(0).contiguous(), grad_head = at::zeros_like(head);
+
+    HostLagrangianProblem problem;
+    problem.rows = x.size(0);
+    problem.features = values.size(1);
+    problem.coordinates = n_;
+    problem.activation = net.activation;
+    problem.integrator = integrator_;
+    problem.dt = dt_;
+    problem.mass_regularizer = config_.mass_regularizer;
+    problem.velocity_regularizer = config_.velocity_regularizer;
+    problem.mass_penalty = config_.mass_penalty;
+    problem.huber_delta = training_.huber_delta;
+    auto run = [&](auto zero) -> HostLagrangianResult {
+      using T = decltype(zero);
+      std::vector<HostLagrangianLayer<T>> hidden;
+      for (std::size_t l = 0; l + 1 < net.layers.size(); ++l) {
+        const Dense& d = net.layers[l];
+        hidden.push_back({d.W.data_ptr<T>(), d.b.data_ptr<T>(), d.W.size(0), d.W.size(1),
+                          gradient.data_ptr<T>() + flat_offset(d.W), gradient.data_ptr<T>() + flat_offset(d.b)});
+      }
+      const HostLagrangianInputs<T> in{values.data_ptr<T>(), tangents.data_ptr<T>(),
+                                       curvatures.defined() ? curvatures.data_ptr<T>() : nullptr,
+                                       jacobian_q.data_ptr<T>(), xs.data_ptr<T>(), x_next.data_ptr<T>(),
+                                       scale.data_ptr<T>(), angles.data_ptr<bool>()};
+      return host_lagrangian_fit<T>(problem, in, hidden, head.data_ptr<T>(), grad_head.data_ptr<T>());
+    };
+    const HostLagrangianResult r = gradient.scalar_type() == at::kDouble ? run(0.0) : run(0.0f);
+    if (!r.finite) return std::nullopt;
+    // L sums the heads: each head's weights get the summed weights' gradient (its bias none).
+    const std::int64_t heads = out.W.size(0), width = out.W.size(1);
+    gradient.narrow(0, flat_offset(out.W), heads * width).view({heads, width}).add_(grad_head.unsqueeze(0));
+    HostStep step{r.loss, {{"mass_not_pd_fraction", static_cast<double>(r.indefinite) / static_cast<double>(problem.rows)}}};
+    if (config_.mass_penalty > 0) step.metrics["mass_penalty"] = r.penalty;
+    return step;
   }
 
   void fit_normalization(const Transitions& all) override {

@@ -1,0 +1,136 @@
+// LNNc's fit step on host kernels (worlds/lnn/host_lagrangian_fit.hpp) against the autograd
+// reference: the same loss and the same gradient for every mode (partial; full with PPO's actor),
+// activation, one-stage integrator and loss, on N = 1 and N = 2, with the mass penalty active on
+// some rows — in float64 to rounding, in float32 within the 1e-5 (loss) and 1e-4
+// (gradient, relative to its norm).
+#include <catch2/catch.hpp>
+#include <torch/torch.h>
+
+#include "algorithms/ppo/actor_critic.hpp"
+#include "athletes/agent.hpp"
+#include "athletes/transition_buffer.hpp"
+#include "support/environments.hpp"
+#include "support/world_models.hpp"
+#include "worlds/common/learned_world.hpp"
+#include "worlds/common/random_transitions.hpp"
+
+using namespace athletes;
+using namespace athletes::testing;
+
+namespace {
+
+struct Comparison {
+  double loss_error = 0, gradient_error = 0, gradient_norm = 0;  // host against autograd, same precision
+  // Against the float64 autograd truth (float32 only): each float32 path's distance.
+  double autograd_gradient_error = 0, host_gradient_error = 0, autograd_loss_error = 0, host_loss_error = 0;
+};
+
+double relative(const at::Tensor& a, const at::Tensor& b) { return ((a - b).norm() / b.norm()).item<double>(); }
+
+// `truth_yaml`: the same model in float64 (the same parameters: they are drawn in float32).
+Comparison compare(const std::string& yaml, const Environment& env, const Transitions& batch, const Actor* actor,
+                   const std::string& truth_yaml = "", const Actor* truth_actor = nullptr) {
+  auto model = make_model(yaml, env, 3);
+  auto& world = dynamic_cast<LearnedWorld&>(*model);
+  const auto reference = world.dynamics_gradient(batch, actor, /*on_host=*/false);
+  const auto host = world.dynamics_gradient(batch, actor, /*on_host=*/true);
+  REQUIRE(reference);
+  REQUIRE(host);
+  const at::Tensor g = reference->second.to(at::kDouble), h = host->second.to(at::kDouble);
+  Comparison c{std::abs(host->first - reference->first) / std::abs(reference->first), relative(h, g), g.norm().item<double>()};
+  if (!truth_yaml.empty()) {
+    auto exact = make_model(truth_yaml, env, 3);
+    const auto truth = dynamic_cast<LearnedWorld&>(*exact).dynamics_gradient(batch, truth_actor, false);
+    REQUIRE(truth);
+    c.autograd_gradient_error = relative(g, truth->second);
+    c.host_gradient_error = relative(h, truth->second);
+    c.autograd_loss_error = std::abs(reference->first - truth->first) / truth->first;
+    c.host_loss_error = std::abs(host->first - truth->first) / truth->first;
+  }
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("LNNc's host fit step gives the autograd step's loss and gradient", "[worlds][lnnc][host]") {
+  for (const std::string id : {"Pendulum-v1", "CartPole-v1", "Acrobot-v1"}) {
+    auto env = make_env("{type: " + id + ", num_envs: 16}");
+    const Transitions batch = random_transitions(*env, 4, 11);  // 64 rows
+    // The same policy in both precisions, with weights large enough that its derivatives matter.
+    PPO::Config ppo;
+    torch::manual_seed(5);
+    ActorCritic nets32(ppo, env->spec(), at::kCPU, physics_of(*env));
+    torch::manual_seed(5);
+    ActorCritic nets64(ppo, env->spec(), at::kCPU, physics_of(*env));
+    nets64.actor->to(at::kDouble);
+    {
+      torch::NoGradGuard no_grad;
+      for (auto* nets : {&nets32, &nets64})
+        for (auto& p : nets->actor->parameters()) p.mul_(3.0);
+    }
+    const PolicyActor actor32(nets32), actor64(nets64);
+    for (const std::string precision : {"float64", "float32"}) {
+      const PolicyActor& actor = precision == "float64" ? actor64 : actor32;
+      for (const std::string mode : {"partial", "full"})
+        for (const std::string activation : {"softplus", "tanh"})
+          for (const std::string integrator : {"semi_implicit_euler", "euler"})
+            for (const std::string loss : {"huber_delta: 0.5", "huber_delta: 100.0", "normalize: true"}) {
+              const std::string yaml = "{type: LNNc, mode: " + mode + ", architecture: mlp, hidden: [32, 24], activation: " +
+                                       activation + ", integrator: " + integrator +
+                                       ", mass_penalty: 10.0, velocity_regularizer: 0.05, training: {precision: " + precision +
+                                       ", " + loss + "}}";
+              INFO(id << ": " << yaml);
+              std::string truth = yaml;
+              if (precision == "float32") truth.replace(truth.find("float32"), 7, "float64");
+              const Comparison c = compare(yaml, *env, batch, &actor, precision == "float32" ? truth : "", &actor64);
+              INFO("loss " << c.loss_error << ", gradient " << c.gradient_error << " of " << c.gradient_norm);
+              CHECK(c.gradient_norm > 0);
+              if (precision == "float64") {
+                CHECK(c.loss_error <= 1e-10);
+                CHECK(c.gradient_error <= 1e-8);
+              } else {
+                // Two float32 computations of third derivatives differ by their rounding: here the
+                // float32 autograd reference is itself up to ~1e-3 from the float64 truth (measured),
+                // so the host path must be as close to the truth as it is.
+                INFO("against float64: autograd " << c.autograd_gradient_error << " host " << c.host_gradient_error << "; loss "
+                                                  << c.autograd_loss_error << " / " << c.host_loss_error);
+                CHECK(c.host_gradient_error <= 4 * c.autograd_gradient_error + 1e-4);
+                CHECK(c.host_loss_error <= 4 * c.autograd_loss_error + 1e-5);
+              }
+            }
+    }
+  }
+}
+
+TEST_CASE("the host fit step covers what it can and leaves the rest to autograd", "[worlds][lnnc][host]") {
+  auto acrobot = make_env("{type: Acrobot-v1, num_envs: 8}");
+  const Transitions batch = random_transitions(*acrobot, 2, 1);
+  const std::string base = "type: LNNc, mode: partial, hidden: [16, 16]";
+  auto served = make_model("{" + base + ", architecture: mlp, integrator: euler}", *acrobot);
+  CHECK(dynamic_cast<LearnedWorld&>(*served).dynamics_gradient(batch, nullptr, true));
+  for (const std::string other : {"architecture: mlp", "architecture: blocks, integrator: euler", "architecture: mlp, integrator: euler, ensemble: 2",
+                                  "architecture: mlp, integrator: euler, action_input: both",
+                                  "architecture: mlp, integrator: euler, generalized: true",
+                                  "architecture: mlp, integrator: euler, derivatives: autograd",
+                                  "architecture: mlp, integrator: euler, activation: relu"}) {
+    INFO(other);  // the first: Acrobot's RK4
+    auto model = make_model("{" + base + ", " + other + "}", *acrobot);
+    auto& world = dynamic_cast<LearnedWorld&>(*model);
+    CHECK_FALSE(world.dynamics_gradient(batch, nullptr, true));
+    CHECK(world.dynamics_gradient(batch, nullptr, false));
+  }
+  // Fitting through update() uses it and learns: the loss falls on the host path as on autograd's.
+  auto pendulum = make_env("{type: Pendulum-v1, num_envs: 32}");
+  TransitionBuffer data;
+  data.append(random_transitions(*pendulum, 64, 2));
+  for (const bool host : {true, false}) {
+    auto model = make_model(std::string("{type: LNNc, mode: partial, architecture: mlp, hidden: [32, 32], training: {num_sgd_iters: 1, "
+                                        "lr: 1.0e-3, host_kernels: ") + (host ? "true" : "false") + "}}",
+                            *pendulum);
+    const double first = model->update(data, nullptr).at("dynamics_loss");
+    Metrics m;
+    for (int i = 0; i < 200; ++i) m = model->update(data, nullptr);
+    INFO((host ? "host" : "autograd") << ": " << first << " -> " << m.at("dynamics_loss"));
+    CHECK(m.at("dynamics_loss") < 0.5 * first);
+  }
+}

@@ -1,0 +1,415 @@
+#include "worlds/lnn/host_lagrangian_fit.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+// Fortran BLAS (as host_mlp.cpp): present in every BLAS.
+extern "C" void sgemm_(const char* transa, const char* transb, const int* m, const int* n, const int* k,
+                       const float* alpha, const float* a, const int* lda, const float* b, const int* ldb,
+                       const float* beta, float* c, const int* ldc);
+extern "C" void dgemm_(const char* transa, const char* transb, const int* m, const int* n, const int* k,
+                       const double* alpha, const double* a, const int* lda, const double* b, const int* ldb,
+                       const double* beta, double* c, const int* ldc);
+
+namespace athletes {
+namespace {
+
+void blas_gemm(const char* ta, const char* tb, int m, int n, int k, const float* a, int lda, const float* b, int ldb,
+               bool accumulate, float* c, int ldc) {
+  const float one = 1, beta = accumulate ? 1.0f : 0.0f;
+  sgemm_(ta, tb, &m, &n, &k, &one, a, &lda, b, &ldb, &beta, c, &ldc);
+}
+void blas_gemm(const char* ta, const char* tb, int m, int n, int k, const double* a, int lda, const double* b, int ldb,
+               bool accumulate, double* c, int ldc) {
+  const double one = 1, beta = accumulate ? 1.0 : 0.0;
+  dgemm_(ta, tb, &m, &n, &k, &one, a, &lda, b, &ldb, &beta, c, &ldc);
+}
+
+// Row-major C [m, n] (+)= op(A) op(B): column-major BLAS computes Cᵀ = op(B)ᵀ op(A)ᵀ.
+template <class T>
+void gemm(bool ta, bool tb, std::int64_t m, std::int64_t n, std::int64_t k, const T* A, const T* B, bool accumulate, T* C) {
+  if (m == 0 || n == 0) return;
+  if (k == 0) {
+    if (!accumulate) std::fill(C, C + m * n, T(0));
+    return;
+  }
+  const int mi = static_cast<int>(m), ni = static_cast<int>(n), ki = static_cast<int>(k);
+  blas_gemm(tb ? "T" : "N", ta ? "T" : "N", ni, mi, ki, B, tb ? ki : ni, A, ta ? mi : ki, accumulate, C, ni);
+}
+
+// σ and its first three derivatives (softplus as torch's, threshold 20).
+template <class T>
+void activation(Activation act, T a, T& h, T& d1, T& d2, T& d3) {
+  if (act == Activation::softplus) {
+    const T s = T(1) / (T(1) + std::exp(-a));
+    h = a > T(20) ? a : std::log1p(std::exp(a));
+    d1 = s;
+    d2 = s * (T(1) - s);
+    d3 = d2 * (T(1) - T(2) * s);
+  } else {  // tanh
+    const T t = std::tanh(a), u = T(1) - t * t;
+    h = t;
+    d1 = u;
+    d2 = T(-2) * t * u;
+    d3 = u * (T(6) * t * t - T(2));
+  }
+}
+
+// x = A⁻¹ b for a small dense A [n, n] (row-major, copied) by Gaussian elimination with partial
+// pivoting; `transpose` solves Aᵀ x = b.
+template <class T>
+void solve(const T* A, const T* b, std::int64_t n, bool transpose, T* x) {
+  std::vector<T> m(static_cast<std::size_t>(n * n)), r(b, b + n);
+  for (std::int64_t i = 0; i < n; ++i)
+    for (std::int64_t j = 0; j < n; ++j) m[i * n + j] = transpose ? A[j * n + i] : A[i * n + j];
+  for (std::int64_t col = 0; col < n; ++col) {
+    std::int64_t pivot = col;
+    for (std::int64_t i = col + 1; i < n; ++i)
+      if (std::abs(m[i * n + col]) > std::abs(m[pivot * n + col])) pivot = i;
+    if (pivot != col) {
+      for (std::int64_t j = 0; j < n; ++j) std::swap(m[col * n + j], m[pivot * n + j]);
+      std::swap(r[col], r[pivot]);
+    }
+    for (std::int64_t i = col + 1; i < n; ++i) {
+      const T f = m[i * n + col] / m[col * n + col];
+      for (std::int64_t j = col; j < n; ++j) m[i * n + j] -= f * m[col * n + j];
+      r[i] -= f * r[col];
+    }
+  }
+  for (std::int64_t i = n; i-- > 0;) {
+    T s = r[i];
+    for (std::int64_t j = i + 1; j < n; ++j) s -= m[i * n + j] * x[j];
+    x[i] = s / m[i * n + i];
+  }
+}
+
+// Whether the Cholesky factorisation of A's lower triangle exists (linalg_cholesky_ex's info == 0).
+template <class T>
+bool cholesky_exists(const T* A, std::int64_t n) {
+  std::vector<T> L(static_cast<std::size_t>(n * n), T(0));
+  for (std::int64_t j = 0; j < n; ++j) {
+    T d = A[j * n + j];
+    for (std::int64_t k = 0; k < j; ++k) d -= L[j * n + k] * L[j * n + k];
+    if (!(d > T(0))) return false;
+    L[j * n + j] = std::sqrt(d);
+    for (std::int64_t i = j + 1; i < n; ++i) {
+      T s = A[i * n + j];
+      for (std::int64_t k = 0; k < j; ++k) s -= L[i * n + k] * L[j * n + k];
+      L[i * n + j] = s / L[j * n + j];
+    }
+  }
+  return true;
+}
+
+// The least eigenvalue of a symmetric S [n, n] and its unit eigenvector (cyclic Jacobi).
+template <class T>
+T least_eigenpair(std::vector<T> S, std::int64_t n, std::vector<T>& v) {
+  std::vector<T> V(static_cast<std::size_t>(n * n), T(0));
+  for (std::int64_t i = 0; i < n; ++i) V[i * n + i] = T(1);
+  for (int sweep = 0; sweep < 64; ++sweep) {
+    T off = 0, scale = 0;
+    for (std::int64_t i = 0; i < n; ++i)
+      for (std::int64_t j = 0; j < n; ++j) (i == j ? scale : off) += S[i * n + j] * S[i * n + j];
+    if (off <= scale * std::numeric_limits<T>::epsilon() * std::numeric_limits<T>::epsilon()) break;
+    for (std::int64_t p = 0; p < n; ++p)
+      for (std::int64_t q = p + 1; q < n; ++q) {
+        if (S[p * n + q] == T(0)) continue;
+        const T theta = (S[q * n + q] - S[p * n + p]) / (T(2) * S[p * n + q]);
+        const T t = (theta >= 0 ? T(1) : T(-1)) / (std::abs(theta) + std::sqrt(theta * theta + T(1)));
+        const T c = T(1) / std::sqrt(t * t + T(1)), s = t * c;
+        for (std::int64_t k = 0; k < n; ++k) {  // S ← S J (columns p, q)
+          const T kp = S[k * n + p], kq = S[k * n + q];
+          S[k * n + p] = c * kp - s * kq;
+          S[k * n + q] = s * kp + c * kq;
+        }
+        for (std::int64_t k = 0; k < n; ++k) {  // S ← Jᵀ S (rows p, q)
+          const T pk = S[p * n + k], qk = S[q * n + k];
+          S[p * n + k] = c * pk - s * qk;
+          S[q * n + k] = s * pk + c * qk;
+        }
+        for (std::int64_t k = 0; k < n; ++k) {  // V ← V J
+          const T kp = V[k * n + p], kq = V[k * n + q];
+          V[k * n + p] = c * kp - s * kq;
+          V[k * n + q] = s * kp + c * kq;
+        }
+      }
+  }
+  std::int64_t least = 0;
+  for (std::int64_t i = 1; i < n; ++i)
+    if (S[i * n + i] < S[least * n + least]) least = i;
+  v.resize(static_cast<std::size_t>(n));
+  for (std::int64_t k = 0; k < n; ++k) v[k] = V[k * n + least];
+  return S[least * n + least];
+}
+
+template <class T>
+T wrap_angle(T d) {
+  const T period = T(2 * M_PI);
+  const T a = d + T(M_PI);
+  return a - period * std::floor(a / period) - T(M_PI);
+}
+
+}  // namespace
+
+template <class T>
+HostLagrangianResult host_lagrangian_fit(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
+                                         const std::vector<HostLagrangianLayer<T>>& hidden, const T* head,
+                                         T* grad_head) {
+  if (!HostLagrangianProblem::supported(p.activation, p.integrator) || hidden.empty())
+    throw std::invalid_argument("host_lagrangian_fit: unsupported activation, integrator or depth");
+  const std::int64_t B = p.rows, F = p.features, N = p.coordinates, K = N + 1, D = 2 * N;
+  const std::size_t layers = hidden.size();
+  const T dt = static_cast<T>(p.dt);
+  HostLagrangianResult result;
+
+  // ---- forward: values, derivatives of σ, tangents in the K directions ----
+  std::vector<std::vector<T>> h(layers), d1(layers), d2(layers), d3(layers), t(layers), s(layers), E(layers), c(layers);
+  std::vector<std::vector<T>> delta(layers + 1);  // delta[l]: ∂L/∂(input of layer l); delta[layers] = head
+  const T* below = in.z;
+  const T* below_s = in.tangents;
+  std::int64_t width = F;
+  for (std::size_t l = 0; l < layers; ++l) {
+    const auto& layer = hidden[l];
+    if (layer.in != width) throw std::invalid_argument("host_lagrangian_fit: layer widths do not chain");
+    const std::int64_t H = layer.out;
+    h[l].resize(B * H);
+    d1[l].resize(B * H);
+    d2[l].resize(B * H);
+    d3[l].resize(B * H);
+    gemm(false, true, B, H, width, below, layer.W, false, h[l].data());
+    for (std::int64_t b = 0; b < B; ++b)
+      for (std::int64_t j = 0; j < H; ++j) {
+        const std::int64_t i = b * H + j;
+        activation(p.activation, h[l][i] + layer.b[j], h[l][i], d1[l][i], d2[l][i], d3[l][i]);
+      }
+    t[l].resize(B * K * H);
+    gemm(false, true, B * K, H, width, below_s, layer.W, false, t[l].data());
+    s[l].resize(B * K * H);
+    for (std::int64_t b = 0; b < B; ++b)
+      for (std::int64_t k = 0; k < K; ++k)
+        for (std::int64_t j = 0; j < H; ++j) s[l][(b * K + k) * H + j] = d1[l][b * H + j] * t[l][(b * K + k) * H + j];
+    below = h[l].data();
+    below_s = s[l].data();
+    width = H;
+  }
+  delta[layers].resize(B * width);
+  for (std::int64_t b = 0; b < B; ++b) std::copy(head, head + width, delta[layers].begin() + b * width);
+  for (std::size_t l = layers; l-- > 0;) {
+    const std::int64_t H = hidden[l].out;
+    E[l].resize(B * H);
+    c[l].resize(B * H);
+    for (std::int64_t i = 0; i < B * H; ++i) {
+      E[l][i] = delta[l + 1][i] * d1[l][i];
+      c[l][i] = delta[l + 1][i] * d2[l][i];
+    }
+    delta[l].resize(B * hidden[l].in);
+    gemm(false, false, B, hidden[l].in, H, E[l].data(), hidden[l].W, false, delta[l].data());
+  }
+  const std::vector<T>& dz = delta[0];  // ∂L/∂z [B, F]
+
+  // ---- per row: the Euler–Lagrange terms, q̈, the prediction, the loss and its adjoint ----
+  std::vector<T> hess(K * K), M(N * N), A(N * N), rhs(N), qdd(N), qdd_bar(N), r_bar(N), G(K * K), P(K * K), eig;
+  std::vector<T> dz_bar(B * F, T(0));
+  std::vector<std::vector<T>> t_bar(layers), c_bar(layers);
+  for (std::size_t l = 0; l < layers; ++l) {
+    t_bar[l].assign(B * K * hidden[l].out, T(0));
+    c_bar[l].assign(B * hidden[l].out, T(0));
+  }
+  const double count = static_cast<double>(B * D);
+  double state_loss = 0, penalty = 0;
+  for (std::int64_t b = 0; b < B; ++b) {
+    std::fill(hess.begin(), hess.end(), T(0));
+    for (std::size_t l = 0; l < layers; ++l) {
+      const std::int64_t H = hidden[l].out;
+      const T* tb = t[l].data() + b * K * H;
+      const T* cb = c[l].data() + b * H;
+      for (std::int64_t i = 0; i < K; ++i)
+        for (std::int64_t k = i; k < K; ++k) {
+          T sum = 0;
+          for (std::int64_t j = 0; j < H; ++j) sum += cb[j] * tb[i * H + j] * tb[k * H + j];
+          hess[i * K + k] += sum;
+        }
+    }
+    for (std::int64_t i = 0; i < K; ++i)
+      for (std::int64_t k = 0; k < i; ++k) hess[i * K + k] = hess[k * K + i];
+    if (in.curvatures)
+      for (std::int64_t f = 0; f < F; ++f) {
+        const T w = dz[b * F + f];
+        const T* hf = in.curvatures + (b * F + f) * K * K;
+        for (std::int64_t i = 0; i < K * K; ++i) hess[i] += w * hf[i];
+      }
+    for (std::int64_t i = 0; i < N; ++i) {
+      T gq = 0;
+      for (std::int64_t f = 0; f < F; ++f) gq += in.jacobian_q[(b * F + f) * N + i] * dz[b * F + f];
+      rhs[i] = gq - hess[i * K + N];  // ∇_q L − C q̇
+      for (std::int64_t j = 0; j < N; ++j) {
+        M[i * N + j] = hess[i * K + j] + (i == j ? static_cast<T>(2 * p.velocity_regularizer) : T(0));
+        A[i * N + j] = M[i * N + j] + (i == j ? static_cast<T>(p.mass_regularizer) : T(0));
+      }
+    }
+    if (!cholesky_exists(A.data(), N)) ++result.indefinite;
+    if (N == 1) qdd[0] = rhs[0] / A[0];
+    else solve(A.data(), rhs.data(), N, false, qdd.data());
+
+    // The prediction and the loss's adjoint with respect to q̈.
+    const T* x = in.x + b * D;
+    const T* xn = in.x_next + b * D;
+    std::fill(qdd_bar.begin(), qdd_bar.end(), T(0));
+    for (std::int64_t i = 0; i < N; ++i) {
+      const T v_next = x[N + i] + dt * qdd[i];
+      const T q_next = x[i] + dt * (p.integrator == Integrator::euler ? x[N + i] : v_next);
+      T pred_bar[2];
+      const T preds[2] = {q_next, v_next};
+      for (int part = 0; part < 2; ++part) {
+        const std::int64_t d = part * N + i;
+        T diff = preds[part] - xn[d];
+        if (in.is_angle[d]) diff = wrap_angle(diff);
+        const T e = diff / in.delta_scale[d];
+        if (!std::isfinite(static_cast<double>(e))) {
+          result.finite = false;
+          return result;
+        }
+        T e_bar;
+        if (p.huber_delta) {
+          const T delta_h = static_cast<T>(*p.huber_delta);
+          const T a = std::abs(e);
+          state_loss += a <= delta_h ? 0.5 * static_cast<double>(e * e) : static_cast<double>(delta_h * (a - T(0.5) * delta_h));
+          e_bar = std::clamp(e, -delta_h, delta_h);
+        } else {
+          state_loss += static_cast<double>(e * e);
+          e_bar = T(2) * e;
+        }
+        pred_bar[part] = e_bar / static_cast<T>(count) / in.delta_scale[d];
+      }
+      // v' = v + dt q̈; q' = q + dt v' (semi-implicit) or q + dt v (explicit).
+      qdd_bar[i] = dt * (pred_bar[1] + (p.integrator == Integrator::euler ? T(0) : dt * pred_bar[0]));
+    }
+
+    // Through the solve: q̈ = A⁻¹ r ⇒ r̄ = A⁻ᵀ q̈̄, Ā = −r̄ q̈ᵀ (Ā = M̄).
+    if (N == 1) r_bar[0] = qdd_bar[0] / A[0];
+    else solve(A.data(), qdd_bar.data(), N, true, r_bar.data());
+    std::fill(G.begin(), G.end(), T(0));
+    for (std::int64_t i = 0; i < N; ++i) {
+      for (std::int64_t j = 0; j < N; ++j) G[i * K + j] = -r_bar[i] * qdd[j];
+      G[i * K + N] = -r_bar[i];  // C q̇ enters r with a minus sign
+    }
+    if (p.mass_penalty > 0) {  // mean relu(−λ_min(sym M))², λ's gradient v vᵀ
+      std::vector<T> S(N * N);
+      for (std::int64_t i = 0; i < N; ++i)
+        for (std::int64_t j = 0; j < N; ++j) S[i * N + j] = T(0.5) * (M[i * N + j] + M[j * N + i]);
+      const T lambda = N == 1 ? S[0] : least_eigenpair(S, N, eig);
+      if (N == 1) eig.assign(1, T(1));
+      if (!std::isfinite(static_cast<double>(lambda))) {
+        result.finite = false;
+        return result;
+      }
+      if (lambda < 0) {
+        penalty += static_cast<double>(lambda * lambda);
+        const T g = static_cast<T>(p.mass_penalty / static_cast<double>(B)) * T(2) * lambda;  // d(w relu(−λ)²/B)/dλ
+        for (std::int64_t i = 0; i < N; ++i)
+          for (std::int64_t j = 0; j < N; ++j) G[i * K + j] += g * eig[i] * eig[j];
+      }
+    }
+    for (std::int64_t i = 0; i < K; ++i)
+      for (std::int64_t k = 0; k < K; ++k) P[i * K + k] = G[i * K + k] + G[k * K + i];
+
+    // Ḡ back to ∂L/∂z (through Σ_f ∂L/∂z_f Vᵀ∇²z_f V and ∇_q L) and to the layers' t_l and c_l.
+    for (std::int64_t f = 0; f < F; ++f) {
+      T sum = 0;
+      if (in.curvatures) {
+        const T* hf = in.curvatures + (b * F + f) * K * K;
+        for (std::int64_t i = 0; i < K * K; ++i) sum += G[i] * hf[i];
+      }
+      for (std::int64_t i = 0; i < N; ++i) sum += in.jacobian_q[(b * F + f) * N + i] * r_bar[i];
+      dz_bar[b * F + f] = sum;
+    }
+    for (std::size_t l = 0; l < layers; ++l) {
+      const std::int64_t H = hidden[l].out;
+      const T* tb = t[l].data() + b * K * H;
+      const T* cb = c[l].data() + b * H;
+      T* tbar = t_bar[l].data() + b * K * H;
+      T* cbar = c_bar[l].data() + b * H;
+      for (std::int64_t j = 0; j < H; ++j) {
+        T quad = 0;
+        for (std::int64_t i = 0; i < K; ++i) {
+          T Pt = 0, Gt = 0;
+          for (std::int64_t k = 0; k < K; ++k) {
+            Pt += P[i * K + k] * tb[k * H + j];
+            Gt += G[i * K + k] * tb[k * H + j];
+          }
+          tbar[i * H + j] = cb[j] * Pt;
+          quad += tb[i * H + j] * Gt;
+        }
+        cbar[j] = quad;
+      }
+    }
+  }
+  result.penalty = penalty / static_cast<double>(B);
+  result.loss = state_loss / count + p.mass_penalty * result.penalty;
+
+  // ---- reverse pass to the parameters ----
+  // (1) The adjoint chain δ (computed top-down) is reversed bottom-up: δ_l = E_{l} W_l with
+  // E = δ_{l+1} ⊙ σ', c = δ_{l+1} ⊙ σ''.
+  std::vector<std::vector<T>> a_bar(layers);
+  std::vector<T> below_bar = dz_bar, E_bar;
+  for (std::size_t l = 0; l < layers; ++l) {
+    const auto& layer = hidden[l];
+    const std::int64_t H = layer.out;
+    E_bar.resize(B * H);
+    gemm(false, true, B, H, layer.in, below_bar.data(), layer.W, false, E_bar.data());
+    gemm(true, false, H, layer.in, B, E[l].data(), below_bar.data(), true, layer.grad_W);
+    a_bar[l].assign(B * H, T(0));
+    std::vector<T> above_bar(B * H);
+    for (std::int64_t i = 0; i < B * H; ++i) {
+      above_bar[i] = E_bar[i] * d1[l][i] + c_bar[l][i] * d2[l][i];
+      a_bar[l][i] = (E_bar[i] * d2[l][i] + c_bar[l][i] * d3[l][i]) * delta[l + 1][i];
+    }
+    below_bar.swap(above_bar);
+  }
+  for (std::int64_t b = 0; b < B; ++b)
+    for (std::int64_t j = 0; j < width; ++j) grad_head[j] += below_bar[b * width + j];
+
+  // (2) Tangents and values (computed bottom-up) are reversed top-down.
+  std::vector<T> s_bar, h_bar;  // from the layer above
+  for (std::size_t l = layers; l-- > 0;) {
+    const auto& layer = hidden[l];
+    const std::int64_t H = layer.out;
+    std::vector<T>& tbar = t_bar[l];
+    std::vector<T>& abar = a_bar[l];
+    if (l + 1 < layers) {
+      for (std::int64_t b = 0; b < B; ++b)
+        for (std::int64_t j = 0; j < H; ++j) {
+          T st = 0;
+          for (std::int64_t k = 0; k < K; ++k) {
+            const std::int64_t i = (b * K + k) * H + j;
+            tbar[i] += d1[l][b * H + j] * s_bar[i];
+            st += s_bar[i] * t[l][i];
+          }
+          abar[b * H + j] += d2[l][b * H + j] * st + d1[l][b * H + j] * h_bar[b * H + j];
+        }
+    }
+    const T* h_below = l == 0 ? in.z : h[l - 1].data();
+    const T* s_below = l == 0 ? in.tangents : s[l - 1].data();
+    gemm(true, false, H, layer.in, B, abar.data(), h_below, true, layer.grad_W);
+    gemm(true, false, H, layer.in, B * K, tbar.data(), s_below, true, layer.grad_W);
+    for (std::int64_t b = 0; b < B; ++b)
+      for (std::int64_t j = 0; j < H; ++j) layer.grad_b[j] += abar[b * H + j];
+    if (l > 0) {
+      s_bar.resize(B * K * layer.in);
+      h_bar.resize(B * layer.in);
+      gemm(false, false, B * K, layer.in, H, tbar.data(), layer.W, false, s_bar.data());
+      gemm(false, false, B, layer.in, H, abar.data(), layer.W, false, h_bar.data());
+    }
+  }
+  return result;
+}
+
+template HostLagrangianResult host_lagrangian_fit<float>(const HostLagrangianProblem&, const HostLagrangianInputs<float>&,
+                                                         const std::vector<HostLagrangianLayer<float>>&, const float*, float*);
+template HostLagrangianResult host_lagrangian_fit<double>(const HostLagrangianProblem&, const HostLagrangianInputs<double>&,
+                                                          const std::vector<HostLagrangianLayer<double>>&, const double*,
+                                                          double*);
+
+}  // namespace athletes

@@ -1,0 +1,73 @@
+#pragma once
+// One SGD step's loss and gradient of LNNc's fit (a plain-MLP Lagrangian, one-stage integrator)
+// on host memory, without an autograd graph: the closed-form Euler–Lagrange terms in the N + 1
+// directions the equation needs, the small solve for q̈, the integrator, the (Huber) loss on the
+// normalised error, the mass penalty, and the reverse pass of all of it to the MLP's parameters
+// through BLAS products and plain loops. What does not depend on the parameters (the features'
+// and the actor's jets) is the caller's. The autograd path (lnnc.cpp) is the reference it is
+// tested against (tests/worlds/host_lagrangian_fit_test.cpp).
+//
+// Per row, with layers a_l = W_l h_{l-1} + b_l, h_l = σ(a_l), directions' tangents
+// t_l = W_l (σ'(a_{l-1}) ⊙ t_{l-1}) (t_0 = ∂z/∂x V), adjoints δ_L = w (the summed heads),
+// δ_{l-1} = W_lᵀ (δ_l ⊙ σ'(a_l)) and c_l = δ_l ⊙ σ''(a_l):
+//   Vᵀ∇²L V = Σ_l t_lᵀ diag(c_l) t_l + Σ_f (∂L/∂z_f) Vᵀ∇²z_f V,   ∇_q L = (∂z/∂q)ᵀ δ_0,
+// and M = (Vᵀ∇²L V)[:N, :N], C q̇ = (Vᵀ∇²L V)[:N, N]. The reverse pass brings σ''' in through c_l.
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "athletes/nn/activation.hpp"
+#include "athletes/physics.hpp"
+
+namespace athletes {
+
+struct HostLagrangianProblem {
+  std::int64_t rows = 0, features = 0, coordinates = 0;  // B, F, N
+  Activation activation = Activation::softplus;          // softplus or tanh (supported())
+  Integrator integrator = Integrator::semi_implicit_euler;  // euler or semi_implicit_euler
+  double dt = 0, mass_regularizer = 0, velocity_regularizer = 0, mass_penalty = 0;
+  std::optional<double> huber_delta;
+
+  static bool supported(Activation a, Integrator i) {
+    return (a == Activation::softplus || a == Activation::tanh) && (i == Integrator::euler || i == Integrator::semi_implicit_euler);
+  }
+};
+
+/// A hidden layer y = W x + b (W [out, in] row-major) and where its gradient goes.
+template <class T>
+struct HostLagrangianLayer {
+  const T* W;
+  const T* b;
+  std::int64_t out, in;
+  T* grad_W;  // accumulated into
+  T* grad_b;
+};
+
+/// What the parameters do not change, row-major. K = N + 1 directions.
+template <class T>
+struct HostLagrangianInputs {
+  const T* z;            // [B, F] the network's input
+  const T* tangents;     // [B, K, F] ∂z/∂x V
+  const T* curvatures;   // [B, F, K, K] Vᵀ ∇²z_f V, or nullptr where z is affine in x
+  const T* jacobian_q;   // [B, F, N] ∂z/∂q
+  const T* x;            // [B, 2N]
+  const T* x_next;       // [B, 2N] the targets
+  const T* delta_scale;  // [2N] the error's normalisation
+  const bool* is_angle;  // [2N] wrapped differences
+};
+
+struct HostLagrangianResult {
+  bool finite = true;        // false: a non-finite number appeared; nothing was accumulated
+  double loss = 0;           // the state loss plus the weighted penalty
+  double penalty = 0;        // mean relu(−λ_min(M))² (0 without a mass penalty)
+  std::int64_t indefinite = 0;  // rows whose M + εI is not positive definite
+};
+
+/// Loss and gradients (added to the layers' grad_W/grad_b and to grad_head [H_last], the summed
+/// output weights' gradient) for one batch.
+template <class T>
+HostLagrangianResult host_lagrangian_fit(const HostLagrangianProblem& problem, const HostLagrangianInputs<T>& in,
+                                         const std::vector<HostLagrangianLayer<T>>& hidden, const T* head,
+                                         T* grad_head);
+
+}  // namespace athletes
