@@ -2,12 +2,14 @@
 // runs it, for any environment and world-model config: a PPO agent's actor is handed over (full
 // mode differentiates through it), the data is 64 × 32 random transitions. CPU seconds
 // (getrusage) are printed, not wall time, so a loaded machine changes the figures less; medians
-// of 3 updates of 20 steps each (the config's training.num_sgd_iters is set to 20). Usage: world_model_step ENV YAML [YAML...]
+// of 3 updates of 20 steps each (the config's training.num_sgd_iters is set to 20, or N). Usage:
+//   world_model_step [--steps N] ENV YAML [YAML...]
 //   world_model_step Acrobot-v1 "{type: LNNc, mode: full, architecture: mlp, hidden: [256, 256]}"
 #include <sys/resource.h>
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -35,8 +37,14 @@ double cpu_ms() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 3) {
-    std::fprintf(stderr, "usage: world_model_step ENV YAML [YAML...]\n");
+  int steps = 20;
+  if (argc >= 3 && std::string(argv[1]) == "--steps") {
+    steps = std::atoi(argv[2]);
+    argv += 2;
+    argc -= 2;
+  }
+  if (argc < 3 || steps <= 0) {
+    std::fprintf(stderr, "usage: world_model_step [--steps N] ENV YAML [YAML...]\n");
     return 2;
   }
   apply_thread_count(1);
@@ -48,7 +56,6 @@ int main(int argc, char** argv) {
   ctx.env = std::make_shared<EnvironmentSpec>(env->spec());
   ctx.physics = physics_of(*env);
   auto agent = Spec<Agent>::from_node(config::parse_yaml("{type: PPO}", "<bench>"), "agent").build(ctx);
-  const int steps = 20;
   for (int i = 2; i < argc; ++i) {
     auto node = config::parse_yaml(argv[i], "<argument>");
     config::apply_override(node, "++training.num_sgd_iters=" + std::to_string(steps));  // what is divided by

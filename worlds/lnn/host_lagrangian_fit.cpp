@@ -39,12 +39,13 @@ void gemm(bool ta, bool tb, std::int64_t m, std::int64_t n, std::int64_t k, cons
   blas_gemm(tb ? "T" : "N", ta ? "T" : "N", ni, mi, ki, B, tb ? ki : ni, A, ta ? mi : ki, accumulate, C, ni);
 }
 
-// σ and its first three derivatives (softplus as torch's, threshold 20).
+// σ and its first three derivatives (softplus as torch's, threshold 20); the value only where it
+// is used (`value`: L's own value, after the last hidden layer, never is).
 template <class T>
-void activation(Activation act, T a, T& h, T& d1, T& d2, T& d3) {
+void activation(Activation act, T a, bool value, T& h, T& d1, T& d2, T& d3) {
   if (act == Activation::softplus) {
     const T s = T(1) / (T(1) + std::exp(-a));
-    h = a > T(20) ? a : std::log1p(std::exp(a));
+    if (value) h = a > T(20) ? a : std::log1p(std::exp(a));
     d1 = s;
     d2 = s * (T(1) - s);
     d3 = d2 * (T(1) - T(2) * s);
@@ -179,10 +180,11 @@ HostLagrangianResult host_lagrangian_fit(const HostLagrangianProblem& p, const H
     d2[l].resize(B * H);
     d3[l].resize(B * H);
     gemm(false, true, B, H, width, below, layer.W, false, h[l].data());
+    const bool value_used = l + 1 < layers;
     for (std::int64_t b = 0; b < B; ++b)
       for (std::int64_t j = 0; j < H; ++j) {
         const std::int64_t i = b * H + j;
-        activation(p.activation, h[l][i] + layer.b[j], h[l][i], d1[l][i], d2[l][i], d3[l][i]);
+        activation(p.activation, h[l][i] + layer.b[j], value_used, h[l][i], d1[l][i], d2[l][i], d3[l][i]);
       }
     t[l].resize(B * K * H);
     gemm(false, true, B * K, H, width, below_s, layer.W, false, t[l].data());
@@ -210,7 +212,11 @@ HostLagrangianResult host_lagrangian_fit(const HostLagrangianProblem& p, const H
   const std::vector<T>& dz = delta[0];  // ∂L/∂z [B, F]
 
   // ---- per row: the Euler–Lagrange terms, q̈, the prediction, the loss and its adjoint ----
-  std::vector<T> hess(K * K), M(N * N), A(N * N), rhs(N), qdd(N), qdd_bar(N), r_bar(N), G(K * K), P(K * K), eig;
+  // The per-row algebra (a few dozen numbers) runs in double whatever T: the Euler–Lagrange
+  // terms cancel (∇_q L − C q̇) and M⁻¹ amplifies, and float32 there cost a factor 10 in the
+  // gradient's accuracy against float64 (tests/worlds/host_lagrangian_fit_test.cpp).
+  using R = double;
+  std::vector<R> hess(K * K), M(N * N), A(N * N), rhs(N), qdd(N), qdd_bar(N), r_bar(N), G(K * K), P(K * K), eig;
   std::vector<T> dz_bar(B * F, T(0));
   std::vector<std::vector<T>> t_bar(layers), c_bar(layers);
   for (std::size_t l = 0; l < layers; ++l) {
@@ -227,8 +233,8 @@ HostLagrangianResult host_lagrangian_fit(const HostLagrangianProblem& p, const H
       const T* cb = c[l].data() + b * H;
       for (std::int64_t i = 0; i < K; ++i)
         for (std::int64_t k = i; k < K; ++k) {
-          T sum = 0;
-          for (std::int64_t j = 0; j < H; ++j) sum += cb[j] * tb[i * H + j] * tb[k * H + j];
+          R sum = 0;
+          for (std::int64_t j = 0; j < H; ++j) sum += static_cast<R>(cb[j]) * tb[i * H + j] * tb[k * H + j];
           hess[i * K + k] += sum;
         }
     }
@@ -236,78 +242,78 @@ HostLagrangianResult host_lagrangian_fit(const HostLagrangianProblem& p, const H
       for (std::int64_t k = 0; k < i; ++k) hess[i * K + k] = hess[k * K + i];
     if (in.curvatures)
       for (std::int64_t f = 0; f < F; ++f) {
-        const T w = dz[b * F + f];
+        const R w = dz[b * F + f];
         const T* hf = in.curvatures + (b * F + f) * K * K;
         for (std::int64_t i = 0; i < K * K; ++i) hess[i] += w * hf[i];
       }
     for (std::int64_t i = 0; i < N; ++i) {
-      T gq = 0;
-      for (std::int64_t f = 0; f < F; ++f) gq += in.jacobian_q[(b * F + f) * N + i] * dz[b * F + f];
+      R gq = 0;
+      for (std::int64_t f = 0; f < F; ++f) gq += static_cast<R>(in.jacobian_q[(b * F + f) * N + i]) * dz[b * F + f];
       rhs[i] = gq - hess[i * K + N];  // ∇_q L − C q̇
       for (std::int64_t j = 0; j < N; ++j) {
-        M[i * N + j] = hess[i * K + j] + (i == j ? static_cast<T>(2 * p.velocity_regularizer) : T(0));
-        A[i * N + j] = M[i * N + j] + (i == j ? static_cast<T>(p.mass_regularizer) : T(0));
+        M[i * N + j] = hess[i * K + j] + (i == j ? 2 * p.velocity_regularizer : 0.0);
+        A[i * N + j] = M[i * N + j] + (i == j ? p.mass_regularizer : 0.0);
       }
     }
     if (!cholesky_exists(A.data(), N)) ++result.indefinite;
     if (N == 1) qdd[0] = rhs[0] / A[0];
     else solve(A.data(), rhs.data(), N, false, qdd.data());
 
-    // The prediction and the loss's adjoint with respect to q̈.
+    // The prediction and the loss's adjoint with respect to q̈ (the prediction in T, as the
+    // model predicts it).
     const T* x = in.x + b * D;
     const T* xn = in.x_next + b * D;
-    std::fill(qdd_bar.begin(), qdd_bar.end(), T(0));
+    std::fill(qdd_bar.begin(), qdd_bar.end(), R(0));
     for (std::int64_t i = 0; i < N; ++i) {
-      const T v_next = x[N + i] + dt * qdd[i];
+      const T v_next = x[N + i] + dt * static_cast<T>(qdd[i]);
       const T q_next = x[i] + dt * (p.integrator == Integrator::euler ? x[N + i] : v_next);
-      T pred_bar[2];
+      R pred_bar[2];
       const T preds[2] = {q_next, v_next};
       for (int part = 0; part < 2; ++part) {
         const std::int64_t d = part * N + i;
         T diff = preds[part] - xn[d];
         if (in.is_angle[d]) diff = wrap_angle(diff);
-        const T e = diff / in.delta_scale[d];
-        if (!std::isfinite(static_cast<double>(e))) {
+        const R e = static_cast<R>(diff / in.delta_scale[d]);
+        if (!std::isfinite(e)) {
           result.finite = false;
           return result;
         }
-        T e_bar;
+        R e_bar;
         if (p.huber_delta) {
-          const T delta_h = static_cast<T>(*p.huber_delta);
-          const T a = std::abs(e);
-          state_loss += a <= delta_h ? 0.5 * static_cast<double>(e * e) : static_cast<double>(delta_h * (a - T(0.5) * delta_h));
+          const R delta_h = *p.huber_delta, a = std::abs(e);
+          state_loss += a <= delta_h ? 0.5 * e * e : delta_h * (a - 0.5 * delta_h);
           e_bar = std::clamp(e, -delta_h, delta_h);
         } else {
-          state_loss += static_cast<double>(e * e);
-          e_bar = T(2) * e;
+          state_loss += e * e;
+          e_bar = 2 * e;
         }
-        pred_bar[part] = e_bar / static_cast<T>(count) / in.delta_scale[d];
+        pred_bar[part] = e_bar / count / static_cast<R>(in.delta_scale[d]);
       }
       // v' = v + dt q̈; q' = q + dt v' (semi-implicit) or q + dt v (explicit).
-      qdd_bar[i] = dt * (pred_bar[1] + (p.integrator == Integrator::euler ? T(0) : dt * pred_bar[0]));
+      qdd_bar[i] = p.dt * (pred_bar[1] + (p.integrator == Integrator::euler ? 0.0 : p.dt * pred_bar[0]));
     }
 
     // Through the solve: q̈ = A⁻¹ r ⇒ r̄ = A⁻ᵀ q̈̄, Ā = −r̄ q̈ᵀ (Ā = M̄).
     if (N == 1) r_bar[0] = qdd_bar[0] / A[0];
     else solve(A.data(), qdd_bar.data(), N, true, r_bar.data());
-    std::fill(G.begin(), G.end(), T(0));
+    std::fill(G.begin(), G.end(), R(0));
     for (std::int64_t i = 0; i < N; ++i) {
       for (std::int64_t j = 0; j < N; ++j) G[i * K + j] = -r_bar[i] * qdd[j];
       G[i * K + N] = -r_bar[i];  // C q̇ enters r with a minus sign
     }
     if (p.mass_penalty > 0) {  // mean relu(−λ_min(sym M))², λ's gradient v vᵀ
-      std::vector<T> S(N * N);
+      std::vector<R> S(N * N);
       for (std::int64_t i = 0; i < N; ++i)
-        for (std::int64_t j = 0; j < N; ++j) S[i * N + j] = T(0.5) * (M[i * N + j] + M[j * N + i]);
-      const T lambda = N == 1 ? S[0] : least_eigenpair(S, N, eig);
-      if (N == 1) eig.assign(1, T(1));
-      if (!std::isfinite(static_cast<double>(lambda))) {
+        for (std::int64_t j = 0; j < N; ++j) S[i * N + j] = 0.5 * (M[i * N + j] + M[j * N + i]);
+      const R lambda = N == 1 ? S[0] : least_eigenpair(S, N, eig);
+      if (N == 1) eig.assign(1, 1.0);
+      if (!std::isfinite(lambda)) {
         result.finite = false;
         return result;
       }
       if (lambda < 0) {
-        penalty += static_cast<double>(lambda * lambda);
-        const T g = static_cast<T>(p.mass_penalty / static_cast<double>(B)) * T(2) * lambda;  // d(w relu(−λ)²/B)/dλ
+        penalty += lambda * lambda;
+        const R g = p.mass_penalty / static_cast<R>(B) * 2 * lambda;  // d(w relu(−λ)²/B)/dλ
         for (std::int64_t i = 0; i < N; ++i)
           for (std::int64_t j = 0; j < N; ++j) G[i * K + j] += g * eig[i] * eig[j];
       }
@@ -317,13 +323,13 @@ HostLagrangianResult host_lagrangian_fit(const HostLagrangianProblem& p, const H
 
     // Ḡ back to ∂L/∂z (through Σ_f ∂L/∂z_f Vᵀ∇²z_f V and ∇_q L) and to the layers' t_l and c_l.
     for (std::int64_t f = 0; f < F; ++f) {
-      T sum = 0;
+      R sum = 0;
       if (in.curvatures) {
         const T* hf = in.curvatures + (b * F + f) * K * K;
         for (std::int64_t i = 0; i < K * K; ++i) sum += G[i] * hf[i];
       }
       for (std::int64_t i = 0; i < N; ++i) sum += in.jacobian_q[(b * F + f) * N + i] * r_bar[i];
-      dz_bar[b * F + f] = sum;
+      dz_bar[b * F + f] = static_cast<T>(sum);
     }
     for (std::size_t l = 0; l < layers; ++l) {
       const std::int64_t H = hidden[l].out;
@@ -332,17 +338,17 @@ HostLagrangianResult host_lagrangian_fit(const HostLagrangianProblem& p, const H
       T* tbar = t_bar[l].data() + b * K * H;
       T* cbar = c_bar[l].data() + b * H;
       for (std::int64_t j = 0; j < H; ++j) {
-        T quad = 0;
+        R quad = 0;
         for (std::int64_t i = 0; i < K; ++i) {
-          T Pt = 0, Gt = 0;
+          R Pt = 0, Gt = 0;
           for (std::int64_t k = 0; k < K; ++k) {
             Pt += P[i * K + k] * tb[k * H + j];
             Gt += G[i * K + k] * tb[k * H + j];
           }
-          tbar[i * H + j] = cb[j] * Pt;
+          tbar[i * H + j] = static_cast<T>(cb[j] * Pt);
           quad += tb[i * H + j] * Gt;
         }
-        cbar[j] = quad;
+        cbar[j] = static_cast<T>(quad);
       }
     }
   }

@@ -184,8 +184,10 @@ class LNNc final : public LearnedWorld {
     const Jet X = Jet::variable(x);
     Jet A = Jet::constant(batch.u, 2 * n_);
     if (full_mode()) {
-      A = actor->physical_input_jet(X);
-      if (config_.world_action == WorldAction::taken) A = A.with_value(batch.u);
+      // The actor's jet comes from autograd (create_graph): only its numbers are kept.
+      const Jet a = actor->physical_input_jet(X);
+      A = {config_.world_action == WorldAction::taken ? batch.u : a.value.detach(), a.jacobian.detach(),
+           a.hessian.defined() ? a.hessian.detach() : at::Tensor()};
     }
     const Jet z = lagrangian_input(X, &A);
     const at::Tensor V = euler_lagrange_directions(x);
