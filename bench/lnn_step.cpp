@@ -1,7 +1,9 @@
 // One LNN training step — forward, q̈ from the Euler–Lagrange equation, MSE, backward — for a
 // 2-layer softplus Lagrangian L(q, q̇) at the three sizes: closed form in the N + 1
 // directions the equation needs (what LNNc runs), closed form in all 2N input directions, and
-// batched autograd (double backward); plus the default LNNc world model's fitting step.
+// batched autograd (double backward), and the host kernels LNNc fits with on CPU float32
+// (host_lagrangian_fit.hpp: their loss is the state error after one semi-implicit Euler step
+// instead of q̈'s, the same products); plus the default LNNc world model's fitting step.
 // Beside each timing: the step's matrix-product FLOPs (counted below for the N + 1-direction
 // path), the time they take at the sgemm rate measured in this run on the step's dominant product
 // shape (the FLOP bound), and PyTorch 1.13's batched double-backward measured on this machine.
@@ -24,6 +26,7 @@
 #include "worlds/common/networks.hpp"
 #include "worlds/common/random_transitions.hpp"
 #include "worlds/lnn/euler_lagrange.hpp"
+#include "worlds/lnn/host_lagrangian_fit.hpp"
 #include "worlds/lnn/mlp_lagrangian.hpp"
 
 using namespace athletes;
@@ -87,8 +90,8 @@ int main() {
                         {"CartPole", 2, 256, 4096, "304 ms", "1.5x bound"},
                         {"Hopper", 6, 256, 4096, "674 ms", "1.5x bound"}};
   std::printf("LNN training step (2-layer softplus Lagrangian, forward + q̈ + MSE + backward), float32, one thread\n");
-  std::printf("%-9s %3s %6s %5s %14s %14s %14s %14s %10s %8s %9s %11s %8s\n", "size", "N", "width", "B", "N+1 dirs", "2N dirs",
-              "autograd", "Python here", "target", "GFLOP", "sgemm/s", "FLOP bound", "x bound");
+  std::printf("%-9s %3s %6s %5s %14s %14s %14s %14s %14s %10s %8s %9s %11s %8s %8s\n", "size", "N", "width", "B", "N+1 dirs", "2N dirs",
+              "autograd", "host", "Python here", "target", "GFLOP", "sgemm/s", "FLOP bound", "x bound", "host x");
   for (const auto& s : sizes) {
     ParameterTree owner("test");
     auto gen = at::make_generator<at::CPUGeneratorImpl>(0);
@@ -109,16 +112,44 @@ int main() {
       auto qdd = euler_lagrange_accelerations(t, x.narrow(1, s.N, s.N), {}, 1e-3);
       torch::mse_loss(qdd, target).backward();
     };
+    // The host kernels on the same network: the input is x itself (∂z/∂x = I, no curvature).
+    const std::int64_t D = 2 * s.N;
+    const at::Tensor tangents = euler_lagrange_directions(x).transpose(1, 2).contiguous();
+    const at::Tensor jacobian_q = at::eye(D, s.N, x.options()).expand({s.B, D, s.N}).contiguous();
+    const at::Tensor x_next = torch::randn({s.B, D}), scale = at::ones({D});
+    const at::Tensor angles = at::zeros({D}, at::kBool);
+    std::vector<at::Tensor> grad_buffers;
+    std::vector<HostLagrangianLayer<float>> hidden;
+    for (std::size_t l = 0; l + 1 < net.layers.size(); ++l) {
+      const Dense& d = net.layers[l];
+      grad_buffers.push_back(at::zeros_like(d.W));
+      grad_buffers.push_back(at::zeros_like(d.b));
+      hidden.push_back({d.W.data_ptr<float>(), d.b.data_ptr<float>(), d.W.size(0), d.W.size(1),
+                        grad_buffers[grad_buffers.size() - 2].data_ptr<float>(), grad_buffers.back().data_ptr<float>()});
+    }
+    const at::Tensor head = net.layers.back().W.sum(0).detach().contiguous(), grad_head = at::zeros_like(head);
+    HostLagrangianProblem problem;
+    problem.rows = s.B;
+    problem.features = D;
+    problem.coordinates = s.N;
+    problem.dt = 0.05;
+    problem.mass_regularizer = 1e-3;
+    const HostLagrangianInputs<float> inputs{x.data_ptr<float>(), tangents.data_ptr<float>(), nullptr, jacobian_q.data_ptr<float>(),
+                                             x.data_ptr<float>(), x_next.data_ptr<float>(), scale.data_ptr<float>(), angles.data_ptr<bool>()};
     const int runs = s.B > 1000 ? 5 : 50;
+    const double host = median_ms(runs, [&] {
+      for (auto& g : grad_buffers) g.zero_();
+      host_lagrangian_fit<float>(problem, inputs, hidden, head.data_ptr<float>(), grad_head.data_ptr<float>());
+    });
     const double directional = median_ms(runs, [&] { step(Path::directional); });
     const double closed = median_ms(runs, [&] { step(Path::closed); });
     const double autograd = median_ms(runs, [&] { step(Path::autograd); });
     const double gflop = 2 * step_multiply_adds(s.N, s.width, s.B) / 1e9;
     const double rate = sgemm_gflops(s.B * (s.N + 2), s.width, s.width);  // the second layer's stacked product
     const double bound = gflop / rate * 1e3;
-    std::printf("%-9s %3lld %6lld %5lld %11.3f ms %11.3f ms %11.3f ms %14s %10s %8.3f %9.1f %8.3f ms %7.2fx\n", s.name,
+    std::printf("%-9s %3lld %6lld %5lld %11.3f ms %11.3f ms %11.3f ms %11.3f ms %14s %10s %8.3f %9.1f %8.3f ms %7.2fx %7.2fx\n", s.name,
                 static_cast<long long>(s.N), static_cast<long long>(s.width), static_cast<long long>(s.B), directional, closed,
-                autograd, s.python, s.target, gflop, rate, bound, directional / bound);
+                autograd, host, s.python, s.target, gflop, rate, bound, directional / bound, host / bound);
   }
   // The registered LNNc's fitting step at Pendulum size (B = 256), reward and continue heads included.
   BuildContext ctx;
