@@ -166,7 +166,8 @@ Metrics LearnedWorld::update(const TransitionBuffer& data, const Actor* actor) {
   TrainingDiagnostics diagnostics;
   // The host kernels take the step where the model has them (CPU float32 parameters).
   at::Tensor host_gradient;
-  if (!closed_form && training_.host_kernels && optimizer_->on_host() && fits_on_host()) host_gradient = at::zeros({optimizer_->size()}, at::kFloat);
+  if (!closed_form && training_.host_kernels && optimizer_->on_host() && fits_on_host())
+    host_gradient = at::zeros({optimizer_->size()}, at::kFloat);
   for (std::int64_t it = 0; it < training_.num_sgd_iters; ++it) {
     throw_if_interrupted();
     Transitions batch = data.sample(training_.batch_size, generator_).to(options_);

@@ -20,9 +20,9 @@
 #include "athletes/transition_buffer.hpp"
 #include "worlds/common/integrate.hpp"
 #include "worlds/common/learned_world.hpp"
-#include "athletes/batched_matmul.hpp"
 #include "worlds/lnn/euler_lagrange.hpp"
 #include "worlds/lnn/host_lagrangian_fit.hpp"
+#include "worlds/lnn/host_lagrangian_inputs.hpp"
 #include "worlds/lnn/lagrangian_network.hpp"
 
 namespace athletes {
@@ -178,25 +178,25 @@ class LNNc final : public LearnedWorld {
     if (full_mode() && !actor)
       throw std::invalid_argument(spec_.id + ": LNNc in full mode needs the acting policy (the actor is inside its Lagrangian), and none was handed to it");
     torch::NoGradGuard no_grad;
-    // What the parameters do not change: the network input's jet (features, the actor's action
-    // in full mode) in the N + 1 directions.
-    const at::Tensor& x = batch.x;
-    const Jet X = Jet::variable(x);
-    Jet A = Jet::constant(batch.u, 2 * n_);
+    // What the parameters do not change: the network input's jet (features, the action and in
+    // full mode the actor's derivatives) in the N + 1 directions, on the host.
+    const at::Tensor x = batch.x.contiguous();
+    const std::int64_t B = x.size(0), K = n_ + 1, F = encoding_.size() + u_dim_;
+    at::Tensor action = batch.u, action_jacobian, action_hessian;
     if (full_mode()) {
       // The actor's jet comes from autograd (create_graph): only its numbers are kept.
-      const Jet a = actor->physical_input_jet(X);
-      A = {config_.world_action == WorldAction::taken ? batch.u : a.value.detach(), a.jacobian.detach(),
-           a.hessian.defined() ? a.hessian.detach() : at::Tensor()};
+      const Jet a = actor->physical_input_jet(Jet::variable(x));
+      if (config_.world_action == WorldAction::actor) action = a.value.detach();
+      action_jacobian = a.jacobian.detach().contiguous();
+      if (a.hessian.defined()) action_hessian = a.hessian.detach().contiguous();
     }
-    const Jet z = lagrangian_input(X, &A);
-    const at::Tensor V = euler_lagrange_directions(x);
-    const at::Tensor tangents = batched_matmul(z.jacobian, V).transpose(1, 2).contiguous();  // [B, K, F]
-    at::Tensor curvatures;  // [B, F, K, K]
-    if (z.hessian.defined())
-      curvatures = batched_matmul(V.transpose(1, 2).unsqueeze(1), batched_matmul(z.hessian, V.unsqueeze(1))).contiguous();
-    const at::Tensor values = z.value.contiguous(), jacobian_q = z.jacobian.narrow(2, 0, n_).contiguous();
-    const at::Tensor x_next = batch.x_next.contiguous(), xs = x.contiguous(), scale = delta_scale_.contiguous();
+    action = (action / u_scale_).contiguous();
+    const at::Tensor inverse_scale = (1.0 / u_scale_).contiguous();
+    const at::Tensor values = at::empty({B, F}, x.options()), tangents = at::empty({B, K, F}, x.options());
+    const at::Tensor curvatures = at::empty({B, F, K, K}, x.options()), jacobian_q = at::empty({B, F, n_}, x.options());
+    const at::Tensor mean = features_.mean.defined() ? features_.mean.contiguous() : at::Tensor();
+    const at::Tensor inv_std = features_.inv_std.defined() ? features_.inv_std.contiguous() : at::Tensor();
+    const at::Tensor x_next = batch.x_next.contiguous(), scale = delta_scale_.contiguous();
     const at::Tensor angles = angle_mask_.cpu().contiguous();
     const Mlp& net = lagrangian_.mlps().front();
     const Dense& out = net.layers.back();
@@ -221,9 +221,13 @@ class LNNc final : public LearnedWorld {
         hidden.push_back({d.W.data_ptr<T>(), d.b.data_ptr<T>(), d.W.size(0), d.W.size(1),
                           gradient.data_ptr<T>() + flat_offset(d.W), gradient.data_ptr<T>() + flat_offset(d.b)});
       }
-      const HostLagrangianInputs<T> in{values.data_ptr<T>(), tangents.data_ptr<T>(),
-                                       curvatures.defined() ? curvatures.data_ptr<T>() : nullptr,
-                                       jacobian_q.data_ptr<T>(), xs.data_ptr<T>(), x_next.data_ptr<T>(),
+      HostActionJet<T> a{u_dim_, action.data_ptr<T>(), action_jacobian.defined() ? action_jacobian.data_ptr<T>() : nullptr,
+                         action_hessian.defined() ? action_hessian.data_ptr<T>() : nullptr, inverse_scale.data_ptr<T>()};
+      host_lagrangian_inputs<T>(encoding_, mean.defined() ? mean.data_ptr<T>() : nullptr,
+                                inv_std.defined() ? inv_std.data_ptr<T>() : nullptr, x.data_ptr<T>(), B, a, values.data_ptr<T>(),
+                                tangents.data_ptr<T>(), curvatures.data_ptr<T>(), jacobian_q.data_ptr<T>());
+      const HostLagrangianInputs<T> in{values.data_ptr<T>(), tangents.data_ptr<T>(), curvatures.data_ptr<T>(),
+                                       jacobian_q.data_ptr<T>(), x.data_ptr<T>(), x_next.data_ptr<T>(),
                                        scale.data_ptr<T>(), angles.data_ptr<bool>()};
       return host_lagrangian_fit<T>(problem, in, hidden, head.data_ptr<T>(), grad_head.data_ptr<T>());
     };
