@@ -186,9 +186,9 @@ class LNNc final : public LearnedWorld {
     if (full_mode()) {
       // The actor's jet comes from autograd (create_graph): only its numbers are kept.
       const Jet a = actor->physical_input_jet(Jet::variable(x));
-      if (config_.world_action == WorldAction::actor) action = a.value.detach();
-      action_jacobian = a.jacobian.detach().contiguous();
-      if (a.hessian.defined()) action_hessian = a.hessian.detach().contiguous();
+      if (config_.world_action == WorldAction::actor) action = a.value.detach().to(x.scalar_type());
+      action_jacobian = a.jacobian.detach().to(x.scalar_type()).contiguous();
+      if (a.hessian.defined()) action_hessian = a.hessian.detach().to(x.scalar_type()).contiguous();
     }
     action = (action / u_scale_).contiguous();
     const at::Tensor inverse_scale = (1.0 / u_scale_).contiguous();
