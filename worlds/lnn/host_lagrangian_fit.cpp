@@ -5,12 +5,10 @@
 #include <limits>
 #include <stdexcept>
 
+#include "athletes/nn/host_mlp.hpp"
 #include "worlds/lnn/small_matrices.hpp"
 
-// Fortran BLAS (as host_mlp.cpp): present in every BLAS.
-extern "C" void sgemm_(const char* transa, const char* transb, const int* m, const int* n, const int* k,
-                       const float* alpha, const float* a, const int* lda, const float* b, const int* ldb,
-                       const float* beta, float* c, const int* ldc);
+// Float32 products through host_mlp's host_gemm; float64 (the parity tests) through Fortran BLAS.
 extern "C" void dgemm_(const char* transa, const char* transb, const int* m, const int* n, const int* k,
                        const double* alpha, const double* a, const int* lda, const double* b, const int* ldb,
                        const double* beta, double* c, const int* ldc);
@@ -20,8 +18,7 @@ namespace {
 
 void blas_gemm(const char* ta, const char* tb, int m, int n, int k, const float* a, int lda, const float* b, int ldb,
                bool accumulate, float* c, int ldc) {
-  const float one = 1, beta = accumulate ? 1.0f : 0.0f;
-  sgemm_(ta, tb, &m, &n, &k, &one, a, &lda, b, &ldb, &beta, c, &ldc);
+  host_gemm(*ta == 'T', *tb == 'T', m, n, k, a, lda, b, ldb, accumulate, c, ldc);
 }
 void blas_gemm(const char* ta, const char* tb, int m, int n, int k, const double* a, int lda, const double* b, int ldb,
                bool accumulate, double* c, int ldc) {
@@ -128,8 +125,7 @@ HostLagrangianResult host_lagrangian_fit(const HostLagrangianProblem& p, const H
 
   // ---- per row: the Euler–Lagrange terms, q̈, the prediction, the loss and its adjoint ----
   // The per-row algebra (a few dozen numbers) runs in double whatever T: the Euler–Lagrange
-  // terms cancel (∇_q L − C q̇) and M⁻¹ amplifies, and float32 there cost a factor 10 in the
-  // gradient's accuracy against float64 (tests/worlds/host_lagrangian_fit_test.cpp).
+  // terms cancel (∇_q L − C q̇) and M⁻¹ amplifies, and double costs nothing at this size.
   using R = double;
   std::vector<R> hess(K * K), M(N * N), A(N * N), rhs(N), qdd(N), qdd_bar(N), r_bar(N), G(K * K), P(K * K), eig;
   std::vector<T> dz_bar(B * F, T(0));
