@@ -1,7 +1,11 @@
 // The registered world models: they build for every physical environment, predict finite
 // states of the right shape, fit, save and load exactly; LNNc learns the pendulum (CI-sized).
 #include <catch2/catch.hpp>
+#include <dlfcn.h>
 #include <torch/torch.h>
+#include <unistd.h>
+
+#include <fstream>
 
 #include "athletes/build_context.hpp"
 #include "athletes/config/yaml.hpp"
@@ -170,4 +174,31 @@ TEST_CASE("LNNc integrates CartPole (an explicit-Euler simulator) with semi-impl
   auto rk4_default = make_model("{type: LNNc, architecture: mlp, training: {precision: float64}}", *acrobot);
   auto rk4 = make_model("{type: LNNc, architecture: mlp, integrator: rk4, training: {precision: float64}}", *acrobot);
   CHECK(rk4_default->dynamics(d2.x, d2.u, nullptr).equal(rk4->dynamics(d2.x, d2.u, nullptr)));
+}
+
+TEST_CASE("a long fit's resident size stays bounded (free pages are released within the fit)", "[worlds][lnnc][memory]") {
+  if (!dlsym(RTLD_DEFAULT, "mallctl")) {
+    SUCCEED("not running under jemalloc");
+    return;
+  }
+  auto resident_mb = [] {
+    std::ifstream statm("/proc/self/statm");
+    long size = 0, pages = 0;
+    statm >> size >> pages;
+    return static_cast<double>(pages * sysconf(_SC_PAGESIZE)) / 1e6;
+  };
+  // An RK4 LNNc: its stage states' graphs left ~2.4 MB a step of kept pages that later steps
+  // could not reuse, so a fit's resident size grew with its length (world_accuracy's 3000 steps
+  // of Acrobot's full-mode fit reached 23.8 GB). The second fit of as many steps must not add
+  // what the first already needed.
+  auto env = make_env("{type: Pendulum-v1, num_envs: 8}");
+  auto model = make_model("{type: LNNc, mode: partial, architecture: mlp, hidden: [64, 64], integrator: rk4, training: {num_sgd_iters: 250}}", *env);
+  TransitionBuffer data;
+  data.append(random_transitions(*env, 64, 1));
+  model->update(data, nullptr);
+  const double after_first = resident_mb();
+  model->update(data, nullptr);
+  const double after_second = resident_mb();
+  INFO("resident MB after the first fit " << after_first << ", after the second " << after_second);
+  CHECK(after_second - after_first < 200);
 }

@@ -1,16 +1,19 @@
 #include "worlds/common/learned_world.hpp"
 
-#include "athletes/interrupt.hpp"
-#include "athletes/nn/module_state.hpp"
-
 #include <ATen/CPUGeneratorImpl.h>
 #include <torch/torch.h>
 
 #include <stdexcept>
 
+#include "athletes/allocator.hpp"
+#include "athletes/interrupt.hpp"
+#include "athletes/nn/module_state.hpp"
 #include "athletes/transition_buffer.hpp"
 
 namespace athletes {
+namespace {
+constexpr std::int64_t kReleaseEverySteps = 100;  // SGD steps of one fit between releases of free memory
+}  // namespace
 
 void Standardizer::fit(const at::Tensor& f, const std::vector<bool>& bounded) {
   torch::NoGradGuard no_grad;
@@ -170,6 +173,11 @@ Metrics LearnedWorld::update(const TransitionBuffer& data, const Actor* actor) {
     host_gradient = at::zeros({optimizer_->size()}, at::kFloat);
   for (std::int64_t it = 0; it < training_.num_sgd_iters; ++it) {
     throw_if_interrupted();
+    // The freed pages jemalloc keeps (athletes/allocator.hpp) are reused only by what fits them:
+    // a fit of thousands of steps (bench/world_accuracy's 3000) grew without bound — an RK4
+    // LNNc by ~2.4 MB a step, Acrobot's full-mode fit to 23.8 GB. Runners release them between
+    // iterations; a long fit does it every so many steps too.
+    if (it > 0 && it % kReleaseEverySteps == 0) release_free_memory();
     Transitions batch = data.sample(training_.batch_size, generator_).to(options_);
     batch.u = batch.u.reshape({batch.size(), u_dim_});
     std::optional<HostStep> host;
