@@ -134,6 +134,38 @@ at::Tensor ActorCritic::observe_states(const at::Tensor& x) const {
   return physics->observe(x).to(dtype);
 }
 
+Jet ActorCritic::observe_states(const Jet& x) const {
+  const auto dtype = actor->net->parameters().front().scalar_type();
+  if (spec.layout == ObservationLayout::generalized) return x.to(dtype);
+  if (!physics) throw std::logic_error(spec.id + ": no physics to observe imagined states with");
+  return physics->observe_jet(x).to(dtype);
+}
+
+namespace {
+
+// A make_mlp network's forward pass on jets (Linear layers and the activations make_mlp builds).
+Jet mlp_jet(const torch::nn::Sequential& net, Jet h) {
+  for (const auto& m : net->children()) {
+    if (const auto linear = std::dynamic_pointer_cast<torch::nn::LinearImpl>(m)) h = ops::linear(h, linear->weight, linear->bias);
+    else if (std::dynamic_pointer_cast<torch::nn::TanhImpl>(m)) h = ops::tanh(h);
+    else if (std::dynamic_pointer_cast<torch::nn::ReLUImpl>(m)) h = ops::relu(h);
+    else if (const auto leaky = std::dynamic_pointer_cast<torch::nn::LeakyReLUImpl>(m)) h = ops::leaky_relu(h, leaky->options.negative_slope());
+    else if (std::dynamic_pointer_cast<torch::nn::SoftplusImpl>(m)) h = ops::softplus(h);
+    else if (std::dynamic_pointer_cast<torch::nn::ELUImpl>(m)) h = ops::elu(h);
+    else throw std::logic_error("mlp_jet: a module make_mlp does not build: " + m->name());
+  }
+  return h;
+}
+
+}  // namespace
+
+Jet PolicyActor::physical_input_jet(const Jet& x) const {
+  if (n_.discrete) return Actor::physical_input_jet(x);
+  const Jet mean = mlp_jet(n_.actor->net, n_.observe_states(x));
+  auto bound = [&](const std::vector<double>& b) { return torch::tensor(b, mean.value.options()); };
+  return ops::clamp(mean, bound(n_.spec.action_space.low), bound(n_.spec.action_space.high)).to(x.value.scalar_type());
+}
+
 at::Tensor PolicyActor::physical_input(const at::Tensor& x) const {
   auto dist = n_.policy(n_.observe_states(x));
   at::Tensor u = n_.discrete ? athletes::physical_input(n_.spec, torch::softmax(dist.logits, 1)) : n_.clip_to_box(dist.mean);

@@ -59,6 +59,8 @@ struct ActorCritic {
   at::Tensor clip_to_box(const at::Tensor& action) const;
   /// The observation networks see of generalised states x (the environment's layout), in the networks' dtype.
   at::Tensor observe_states(const at::Tensor& x) const;
+  /// The same for the jet of x (full-mode world models differentiate the policy in x).
+  Jet observe_states(const Jet& x) const;
 
   PPO::Config config;
   EnvironmentSpec spec;
@@ -81,6 +83,10 @@ class PolicyActor final : public Actor {
  public:
   explicit PolicyActor(const ActorCritic& n) : n_(n) {}
   at::Tensor physical_input(const at::Tensor& x) const override;
+  /// Gaussian: the jet propagated through the observation and the policy's layers in closed form
+  /// (one forward pass of jet ops, whose backward is first order); Categorical: the default
+  /// (autograd derivatives of the softmax's expected input).
+  Jet physical_input_jet(const Jet& x) const override;
 
  private:
   const ActorCritic& n_;

@@ -46,6 +46,10 @@ Jet Jet::constant(const at::Tensor& v, std::int64_t inputs) {
   return {v, at::zeros({v.size(0), v.size(1), inputs}, v.options()), at::Tensor()};
 }
 
+Jet Jet::to(at::ScalarType dtype) const {
+  return {value.to(dtype), jacobian.to(dtype), hessian.defined() ? hessian.to(dtype) : at::Tensor()};
+}
+
 at::Tensor Jet::hessian_or_zeros() const {
   if (hessian.defined()) return hessian;
   const auto D = inputs();
@@ -222,6 +226,13 @@ Jet layer_norm(const Jet& x, const at::Tensor& gamma, const at::Tensor& beta, do
 
 at::Tensor mask(const at::Tensor& x, const at::Tensor& m) { return x * m; }
 Jet mask(const Jet& x, const at::Tensor& m) { return affine(x, m, at::Tensor()); }
+
+at::Tensor clamp(const at::Tensor& x, const at::Tensor& low, const at::Tensor& high) { return at::max(at::min(x, high), low); }
+Jet clamp(const Jet& x, const at::Tensor& low, const at::Tensor& high) {
+  const at::Tensor inside = at::logical_and(x.value > low, x.value < high).to(x.value.scalar_type());
+  return {clamp(x.value, low, high), x.jacobian * inside.unsqueeze(2),
+          x.hessian.defined() ? x.hessian * inside.unsqueeze(2).unsqueeze(3) : at::Tensor()};
+}
 
 }  // namespace ops
 }  // namespace athletes

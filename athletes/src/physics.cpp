@@ -2,7 +2,13 @@
 
 #include <stdexcept>
 
+#include "athletes/derivatives.hpp"
+
 namespace athletes {
+
+Jet Physics::observe_jet(const Jet& x) const {
+  return jet_by_autograd([this](const at::Tensor& s) { return observe(s); }, x);
+}
 
 at::Tensor Physics::kinetic_energy(const at::Tensor&) const { throw std::logic_error("this system defines no energy"); }
 at::Tensor Physics::potential_energy(const at::Tensor&) const { throw std::logic_error("this system defines no energy"); }

@@ -9,6 +9,13 @@
 namespace athletes::classic::acrobot {
 namespace {
 
+// (cos θ1, sin θ1, cos θ2, sin θ2, θ̇1, θ̇2) in the ops shared by tensors and jets.
+template <class V>
+V observation(const V& x) {
+  const V t1 = ops::columns(x, {0}), t2 = ops::columns(x, {1});
+  return ops::cat({ops::cos(t1), ops::sin(t1), ops::cos(t2), ops::sin(t2), ops::columns(x, {2, 3})});
+}
+
 // x = (θ1, θ2, θ̇1, θ̇2), u = torque on the second joint [B, 1].
 class AcrobotPhysics final : public Physics {
  public:
@@ -33,10 +40,8 @@ class AcrobotPhysics final : public Physics {
     auto t1 = column(x, 0), t2 = column(x, 1);
     return -at::cos(t1) - at::cos(t2 + t1) > 1.0;
   }
-  at::Tensor observe(const at::Tensor& x) const override {
-    auto t1 = column(x, 0), t2 = column(x, 1);
-    return stack_columns({at::cos(t1), at::sin(t1), at::cos(t2), at::sin(t2), column(x, 2), column(x, 3)});
-  }
+  at::Tensor observe(const at::Tensor& x) const override { return observation(x); }
+  Jet observe_jet(const Jet& x) const override { return observation(x); }
   bool has_energy() const override { return true; }
   // θ1 = 0 hanging down; d1, d2 as in the equations of motion.
   at::Tensor kinetic_energy(const at::Tensor& x) const override {

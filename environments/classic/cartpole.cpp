@@ -32,9 +32,9 @@ class CartPolePhysics final : public Physics {
   at::Tensor terminated(const at::Tensor& x) const override {
     return out_of_bounds(column(x, 0), column(x, 1));
   }
-  at::Tensor observe(const at::Tensor& x) const override {
-    return stack_columns({column(x, 0), column(x, 2), column(x, 1), column(x, 3)});
-  }
+  // Gymnasium's order (x, ẋ, θ, θ̇).
+  at::Tensor observe(const at::Tensor& x) const override { return ops::columns(x, {0, 2, 1, 3}); }
+  Jet observe_jet(const Jet& x) const override { return ops::columns(x, {0, 2, 1, 3}); }
   bool has_energy() const override { return true; }
   // A uniform pole of half-length l (inertia ⅓ m l² about its centre) on a cart; θ = 0 upright.
   at::Tensor kinetic_energy(const at::Tensor& x) const override {

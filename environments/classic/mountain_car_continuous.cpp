@@ -36,6 +36,7 @@ class MountainCarPhysics final : public Physics {
     return (column(x, 0) >= kGoalPosition).logical_and(column(x, 1) >= kGoalVelocity);
   }
   at::Tensor observe(const at::Tensor& x) const override { return x; }
+  Jet observe_jet(const Jet& x) const override { return x; }
 
  private:
   EnvironmentSpec spec_ = Model::spec(ObservationLayout::gymnasium);

@@ -12,6 +12,13 @@ at::Tensor angle_normalize(const at::Tensor& x) { return at::remainder(x + M_PI,
 
 namespace {
 
+// (cos θ, sin θ, θ̇) in the ops shared by tensors and jets.
+template <class V>
+V observation(const V& x) {
+  const V th = ops::columns(x, {0});
+  return ops::cat({ops::cos(th), ops::sin(th), ops::columns(x, {1})});
+}
+
 // x = (θ, θ̇), u = torque [B, 1] (clipped to ±2 inside, as the environment does).
 class PendulumPhysics final : public Physics {
  public:
@@ -33,9 +40,8 @@ class PendulumPhysics final : public Physics {
   at::Tensor terminated(const at::Tensor& x) const override {
     return at::zeros({x.size(0)}, x.options().dtype(at::kBool));
   }
-  at::Tensor observe(const at::Tensor& x) const override {
-    return stack_columns({at::cos(column(x, 0)), at::sin(column(x, 0)), column(x, 1)});
-  }
+  at::Tensor observe(const at::Tensor& x) const override { return observation(x); }
+  Jet observe_jet(const Jet& x) const override { return observation(x); }
   bool has_energy() const override { return true; }
   // A uniform rod about one end; θ = 0 upright.
   at::Tensor kinetic_energy(const at::Tensor& x) const override {

@@ -124,3 +124,96 @@ TEST_CASE("planning rollouts through the collector step a full-mode surrogate wi
     CHECK_THROWS_WITH(surrogate.step(r.pending_applied_action), Catch::Contains("needs the acting policy"));
   }
 }
+
+namespace {
+
+// A jet of x that is not the identity: x(z) = z + 0.3 (z ⊙ z) C for a random constant C, so the
+// chain rule's Hessian terms are exercised too.
+Jet curved_jet(const at::Tensor& z) {
+  const std::int64_t B = z.size(0), D = z.size(1);
+  const at::Tensor C = at::randn({D, D}, z.options());
+  Jet y;
+  y.value = z + 0.3 * at::mm(z * z, C);
+  y.jacobian = at::eye(D, z.options()).expand({B, D, D}) + 0.6 * (z.unsqueeze(2) * C).transpose(1, 2);  // ∂y_i/∂z_j
+  at::Tensor h = at::zeros({B, D, D, D}, z.options());
+  for (std::int64_t i = 0; i < D; ++i)
+    for (std::int64_t j = 0; j < D; ++j) h.select(1, i).select(1, j).select(1, j).fill_(0.6 * C[j][i].item<double>());
+  y.hessian = h;
+  return y;
+}
+
+double relative(const at::Tensor& a, const at::Tensor& b) {
+  return ((a - b).abs().max() / b.abs().max().clamp_min(1e-300)).item<double>();
+}
+
+}  // namespace
+
+TEST_CASE("the classic observations' jets equal autograd's derivatives", "[lagrangian][full][jets]") {
+  at::manual_seed(3);
+  for (const std::string id : {"Pendulum-v1", "CartPole-v1", "Acrobot-v1", "MountainCarContinuous-v0"}) {
+    INFO(id);
+    auto env = make_env("{type: " + id + ", num_envs: 8}");
+    const auto physics = physics_of(*env);
+    const std::int64_t D = 2 * static_cast<std::int64_t>(env->spec().coordinates.size());
+    const Jet x = curved_jet(at::randn({16, D}, at::kDouble) * 2);
+    const Jet closed = physics->observe_jet(x), reference = physics->Physics::observe_jet(x);
+    CHECK(relative(closed.value, reference.value) <= 1e-14);
+    CHECK(relative(closed.jacobian, reference.jacobian) <= 1e-12);
+    CHECK(relative(closed.hessian_or_zeros(), reference.hessian_or_zeros()) <= 1e-12);
+  }
+}
+
+TEST_CASE("PPO's Gaussian actor jet in closed form equals autograd's, values and parameter gradients", "[lagrangian][full][jets]") {
+  at::manual_seed(4);
+  for (const std::string id : {"Pendulum-v1", "MountainCarContinuous-v0", "InvertedPendulum-v4"}) {
+    INFO(id);
+    auto env = make_env("{type: " + id + ", num_envs: 8}");
+    const auto& spec = env->spec();
+    for (const Activation activation : {Activation::tanh, Activation::softplus, Activation::elu}) {
+      INFO(config::name_of(activation));
+      PPO::Config ppo;
+      ppo.actor_activation = activation;
+      ActorCritic nets(ppo, spec, at::kCPU, physics_of(*env));
+      nets.actor->to(at::kDouble);
+      {
+        torch::NoGradGuard no_grad;
+        for (auto& p : nets.actor->parameters()) p.mul_(3.0);  // steep
+      }
+      const PolicyActor actor(nets);
+      const std::int64_t D = 2 * static_cast<std::int64_t>(spec.coordinates.size());
+      const at::Tensor z = at::randn({32, D}, at::kDouble).requires_grad_(true);
+      const Jet x = curved_jet(z);
+      {  // and the output scaled so that the Box clips the mean on some states, not all
+        torch::NoGradGuard no_grad;
+        const at::Tensor mean = nets.policy(nets.observe_states(x.value)).mean;
+        const double high = spec.action_space.high[0];
+        nets.actor->net->parameters()[nets.actor->net->parameters().size() - 2].mul_(high / mean.abs().median().item<double>());
+        const double clipped = (nets.policy(nets.observe_states(x.value)).mean.abs() > high).to(at::kDouble).mean().item<double>();
+        INFO("clipped " << clipped);
+        REQUIRE(clipped > 0.1);
+        REQUIRE(clipped < 0.9);
+      }
+      const Jet closed = actor.physical_input_jet(x), reference = actor.Actor::physical_input_jet(x);
+      INFO("value " << relative(closed.value, reference.value) << " jacobian " << relative(closed.jacobian, reference.jacobian)
+                    << " hessian " << relative(closed.hessian_or_zeros(), reference.hessian_or_zeros()));
+      CHECK(relative(closed.value, reference.value) <= 1e-13);
+      CHECK(relative(closed.jacobian, reference.jacobian) <= 1e-11);
+      CHECK(relative(closed.hessian_or_zeros(), reference.hessian_or_zeros()) <= 1e-10);
+      // Both stay differentiable in the actor's parameters and in z, to the same gradient.
+      const at::Tensor wv = at::randn_like(closed.value), wj = at::randn_like(closed.jacobian), wh = at::randn_like(reference.hessian);
+      auto gradient = [&](const Jet& j) {
+        const at::Tensor s = (j.value * wv).sum() + (j.jacobian * wj).sum() + (j.hessian_or_zeros() * wh).sum();
+        std::vector<at::Tensor> wrt = nets.actor->net->parameters();
+        wrt.push_back(z);
+        return at::cat([&] {
+          std::vector<at::Tensor> flat;
+          for (auto& g : torch::autograd::grad({s}, wrt, {}, true)) flat.push_back(g.reshape({-1}));
+          return flat;
+        }());
+      };
+      const double g = relative(gradient(closed), gradient(reference));
+      INFO("gradient " << g);
+      CHECK(g <= 1e-10);
+    }
+  }
+}

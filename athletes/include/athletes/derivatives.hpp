@@ -18,6 +18,7 @@ namespace athletes {
 
 using ScalarFunction = std::function<at::Tensor(const at::Tensor&)>;  // [B, D] -> [B]
 using JetFunction = std::function<Jet(const Jet&)>;                  // jet of [B, D] -> jet of [B, 1]
+using VectorFunction = std::function<at::Tensor(const at::Tensor&)>;  // [B, D] -> [B, U]
 
 struct Derivatives {
   at::Tensor gradient;  // [B, D]
@@ -31,6 +32,13 @@ at::Tensor jacobian_autograd(const ScalarFunction& f, const at::Tensor& x, bool 
 Derivatives hessian_autograd(const ScalarFunction& f, const at::Tensor& x, bool create_graph = false);
 
 Derivatives hessian_closed_form(const JetFunction& f, const at::Tensor& x);
+
+/// The jet of f(x) for the jet of x by the chain rule, with f's own first and second
+/// derivatives from autograd (create_graph, so the result stays differentiable in x and in f's
+/// parameters): U backward passes for the gradients and U · D more for the Hessians. The
+/// fallback for functions that are not written in jet ops; a function that is costs one
+/// forward pass of jets instead (actor_critic.cpp's policy, the classic observations).
+Jet jet_by_autograd(const VectorFunction& f, const Jet& x);
 
 /// The Hessian of a function whose sparsity pattern is known (`pattern`: [D, D] bool, symmetric;
 /// a separable f = Σ_i g(x_i) has the identity, a chain Σ_i g(x_i, x_{i+1}) a band). Columns that

@@ -32,6 +32,8 @@ struct Jet {
   /// The same jet with the value replaced (derivatives kept): `a_taken` with the actor's
   /// derivatives, for instance.
   Jet with_value(const at::Tensor& v) const { return {v, jacobian, hessian}; }
+  /// Value and derivatives in another dtype.
+  Jet to(at::ScalarType dtype) const;
 };
 
 namespace ops {
@@ -96,6 +98,10 @@ Jet layer_norm(const Jet& x, const at::Tensor& gamma, const at::Tensor& beta, do
 /// Multiplies by a constant mask (dropout: mask already scaled by 1/(1-p)).
 at::Tensor mask(const at::Tensor& x, const at::Tensor& m);
 Jet mask(const Jet& x, const at::Tensor& m);
+/// Clipped into [low, high] (constant tensors broadcast over the batch, [H]): derivatives pass
+/// strictly inside and are zero where the value is clipped (autograd's rule for min/max).
+at::Tensor clamp(const at::Tensor& x, const at::Tensor& low, const at::Tensor& high);
+Jet clamp(const Jet& x, const at::Tensor& low, const at::Tensor& high);
 
 }  // namespace ops
 }  // namespace athletes

@@ -6,6 +6,7 @@
 
 #include "athletes/config/types.hpp"
 #include "athletes/environment.hpp"
+#include "athletes/jet.hpp"
 
 namespace athletes {
 
@@ -33,6 +34,10 @@ class Physics {
   virtual at::Tensor terminated(const at::Tensor& x) const = 0;
   /// The Gymnasium-layout observation of a state, [B, obs], in x's dtype.
   virtual at::Tensor observe(const at::Tensor& x) const = 0;
+  /// The observation's jet for the jet of a state (a full-mode world model differentiates the
+  /// policy of observe(x) twice in x). This default takes observe()'s derivatives from autograd;
+  /// a system whose observation is written in jet ops overrides it with one forward pass.
+  virtual Jet observe_jet(const Jet& x) const;
 
   /// Mechanical energy (where the system defines one), [B].
   virtual bool has_energy() const { return false; }
