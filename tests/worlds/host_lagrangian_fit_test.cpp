@@ -137,3 +137,50 @@ TEST_CASE("the host fit step covers what it can and leaves the rest to autograd"
     CHECK(m.at("dynamics_loss") < 0.5 * first);
   }
 }
+
+TEST_CASE("LNNc's host step gives the autograd step's prediction and its gradients in x, u and the actor", "[worlds][lnnc][host][dreaming]") {
+  // What dreaming backpropagates through (and planning steps with): x' = f(x, u, π) on the host
+  // kernels against the same model's autograd path, float64, every mode, activation and
+  // one-stage integrator, on N = 1 and N = 2.
+  for (const std::string id : {"Pendulum-v1", "CartPole-v1", "Acrobot-v1"}) {
+    auto env = make_env("{type: " + id + ", num_envs: 16}");
+    const Transitions batch = random_transitions(*env, 4, 12);  // 64 rows
+    PPO::Config ppo;
+    torch::manual_seed(6);
+    ActorCritic nets(ppo, env->spec(), at::kCPU, physics_of(*env));
+    nets.actor->to(at::kDouble);
+    {
+      torch::NoGradGuard no_grad;
+      for (auto& p : nets.actor->parameters()) p.mul_(3.0);
+    }
+    const PolicyActor actor(nets);
+    for (const std::string mode : {"partial", "full"})
+      for (const std::string activation : {"softplus", "tanh"})
+        for (const std::string integrator : {"semi_implicit_euler", "euler"}) {
+          const std::string common = "{type: LNNc, mode: " + mode + ", architecture: mlp, hidden: [32, 24], activation: " + activation +
+                                     ", integrator: " + integrator + ", velocity_regularizer: 0.05, training: {precision: float64, host_predictions: ";
+          INFO(id << ": " << common);
+          auto host = make_model(common + "true}}", *env, 3), reference = make_model(common + "false}}", *env, 3);
+          for (auto* m : {&host, &reference}) REQUIRE(dynamic_cast<LearnedWorld&>(**m).dynamics_gradient(batch, &actor, false));
+          const at::Tensor weights = at::randn({batch.size(), batch.x.size(1)}, at::kDouble);
+          auto evaluate = [&](const WorldModel& m) {
+            const at::Tensor x = batch.x.clone().requires_grad_(true), u = batch.u.clone().requires_grad_(true);
+            const at::Tensor y = m.dynamics(x, u, &actor);
+            std::vector<at::Tensor> wrt{x, u};
+            for (const auto& p : nets.actor->net->parameters()) wrt.push_back(p);
+            const auto grads = torch::autograd::grad({(y * weights).sum()}, wrt, {}, false, false, /*allow_unused=*/true);
+            std::vector<at::Tensor> flat;
+            for (std::size_t i = 0; i < grads.size(); ++i)
+              flat.push_back(grads[i].defined() ? grads[i].reshape({-1}) : at::zeros({wrt[i].numel()}, at::kDouble));
+            return std::make_pair(y.detach(), at::cat(flat));
+          };
+          const auto [y_host, g_host] = evaluate(*host);
+          const auto [y_ref, g_ref] = evaluate(*reference);
+          const double value_error = relative(y_host, y_ref), gradient_error = relative(g_host, g_ref);
+          INFO("x' " << value_error << ", gradient " << gradient_error << " of " << g_ref.norm().item<double>());
+          CHECK(value_error <= 1e-10);
+          CHECK(gradient_error <= 1e-9);
+          CHECK(g_ref.norm().item<double>() > 0);
+        }
+  }
+}

@@ -41,6 +41,11 @@ struct WorldTraining {
   // CPU float32: fit the dynamics with the model's hand-written host kernels where it has them
   // (LNNc: a plain-MLP Lagrangian with a one-stage integrator); autograd otherwise.
   bool host_kernels = true;
+  // Predictions (dreaming's backward, planning) through the same kernels as an autograd function
+  // (LNNc: host_lagrangian_function.hpp; tested equal to autograd's). Off: measured slower than
+  // the ATen closed form on the default LBPO run (6,144 steps: 34.8 CPU-s against 22.7), the
+  // kernels' scalar softplus and the backward's recomputed forward costing more than they save.
+  bool host_predictions = false;
   // true: sin q, cos q and their products standardised by the data's spread too (measured on
   // CartPole: open-loop rollouts of every model then diverged, LNNc's state error 3.7e4 at step 100).
   bool standardize_bounded_features = false;

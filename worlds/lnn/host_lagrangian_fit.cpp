@@ -64,28 +64,38 @@ T wrap_angle(T d) {
   return a - period * std::floor(a / period) - T(M_PI);
 }
 
-}  // namespace
+// What the forward pass keeps for the reverse pass. Layer buffers are [B, H] or [B, K, H].
+template <class T>
+struct Tape {
+  std::vector<std::vector<T>> h, d1, d2, d3, t, s, E, c;
+  std::vector<std::vector<T>> delta;  // delta[l]: ∂L/∂(input of layer l); delta[layers] = head
+  // Per row, in double: the regularised mass matrix A = M + εI [B, N, N], M [B, N, N], q̈ [B, N].
+  std::vector<double> A, M, qdd;
+  std::int64_t indefinite = 0;
+};
 
 template <class T>
-HostLagrangianResult host_lagrangian_fit(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
-                                         const std::vector<HostLagrangianLayer<T>>& hidden, const T* head,
-                                         T* grad_head) {
+void check_problem(const HostLagrangianProblem& p, const std::vector<HostLagrangianLayer<T>>& hidden) {
   if (!HostLagrangianProblem::supported(p.activation, p.integrator) || hidden.empty())
-    throw std::invalid_argument("host_lagrangian_fit: unsupported activation, integrator or depth");
-  const std::int64_t B = p.rows, F = p.features, N = p.coordinates, K = N + 1, D = 2 * N;
-  const std::size_t layers = hidden.size();
-  const T dt = static_cast<T>(p.dt);
-  HostLagrangianResult result;
+    throw std::invalid_argument("host_lagrangian: unsupported activation, integrator or depth");
+}
 
-  // ---- forward: values, derivatives of σ, tangents in the K directions ----
-  std::vector<std::vector<T>> h(layers), d1(layers), d2(layers), d3(layers), t(layers), s(layers), E(layers), c(layers);
-  std::vector<std::vector<T>> delta(layers + 1);  // delta[l]: ∂L/∂(input of layer l); delta[layers] = head
+// Values, σ's derivatives and the tangents in the K directions bottom-up, then the adjoint chain
+// δ top-down; then per row the Euler–Lagrange terms and q̈. False where q̈ is not finite.
+template <class T>
+bool forward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in, const std::vector<HostLagrangianLayer<T>>& hidden,
+             const T* head, Tape<T>& tape) {
+  const std::int64_t B = p.rows, F = p.features, N = p.coordinates, K = N + 1;
+  const std::size_t layers = hidden.size();
+  auto& [h, d1, d2, d3, t, s, E, c, delta, A_all, M_all, qdd_all, indefinite] = tape;
+  h.resize(layers), d1.resize(layers), d2.resize(layers), d3.resize(layers), t.resize(layers), s.resize(layers);
+  E.resize(layers), c.resize(layers), delta.resize(layers + 1);
   const T* below = in.z;
   const T* below_s = in.tangents;
   std::int64_t width = F;
   for (std::size_t l = 0; l < layers; ++l) {
     const auto& layer = hidden[l];
-    if (layer.in != width) throw std::invalid_argument("host_lagrangian_fit: layer widths do not chain");
+    if (layer.in != width) throw std::invalid_argument("host_lagrangian: layer widths do not chain");
     const std::int64_t H = layer.out;
     h[l].resize(B * H);
     d1[l].resize(B * H);
@@ -123,21 +133,16 @@ HostLagrangianResult host_lagrangian_fit(const HostLagrangianProblem& p, const H
   }
   const std::vector<T>& dz = delta[0];  // ∂L/∂z [B, F]
 
-  // ---- per row: the Euler–Lagrange terms, q̈, the prediction, the loss and its adjoint ----
   // The per-row algebra (a few dozen numbers) runs in double whatever T: the Euler–Lagrange
   // terms cancel (∇_q L − C q̇) and M⁻¹ amplifies, and double costs nothing at this size.
   using R = double;
-  std::vector<R> hess(K * K), M(N * N), A(N * N), rhs(N), qdd(N), qdd_bar(N), r_bar(N), G(K * K), P(K * K), eig;
-  std::vector<T> dz_bar(B * F, T(0));
-  std::vector<std::vector<T>> t_bar(layers), c_bar(layers);
-  for (std::size_t l = 0; l < layers; ++l) {
-    t_bar[l].assign(B * K * hidden[l].out, T(0));
-    c_bar[l].assign(B * hidden[l].out, T(0));
-  }
-  const double count = static_cast<double>(B * D);
-  double state_loss = 0, penalty = 0;
+  A_all.assign(B * N * N, 0.0);
+  M_all.assign(B * N * N, 0.0);
+  qdd_all.assign(B * N, 0.0);
+  indefinite = 0;
+  std::vector<R> hess(K * K), rhs(N);
   for (std::int64_t b = 0; b < B; ++b) {
-    std::fill(hess.begin(), hess.end(), T(0));
+    std::fill(hess.begin(), hess.end(), R(0));
     for (std::size_t l = 0; l < layers; ++l) {
       const std::int64_t H = hidden[l].out;
       const T* tb = t[l].data() + b * K * H;
@@ -157,6 +162,9 @@ HostLagrangianResult host_lagrangian_fit(const HostLagrangianProblem& p, const H
         const T* hf = in.curvatures + (b * F + f) * K * K;
         for (std::int64_t i = 0; i < K * K; ++i) hess[i] += w * hf[i];
       }
+    R* M = M_all.data() + b * N * N;
+    R* A = A_all.data() + b * N * N;
+    R* qdd = qdd_all.data() + b * N;
     for (std::int64_t i = 0; i < N; ++i) {
       R gq = 0;
       for (std::int64_t f = 0; f < F; ++f) gq += static_cast<R>(in.jacobian_q[(b * F + f) * N + i]) * dz[b * F + f];
@@ -166,12 +174,181 @@ HostLagrangianResult host_lagrangian_fit(const HostLagrangianProblem& p, const H
         A[i * N + j] = M[i * N + j] + (i == j ? p.mass_regularizer : 0.0);
       }
     }
-    if (!small::cholesky_exists(A.data(), N)) ++result.indefinite;
+    if (!small::cholesky_exists(A, N)) ++indefinite;
     if (N == 1) qdd[0] = rhs[0] / A[0];
-    else small::solve(A.data(), rhs.data(), N, false, qdd.data());
+    else small::solve(A, rhs.data(), N, false, qdd);
+    for (std::int64_t i = 0; i < N; ++i)
+      if (!std::isfinite(qdd[i])) return false;
+  }
+  return true;
+}
 
-    // The prediction and the loss's adjoint with respect to q̈ (the prediction in T, as the
-    // model predicts it).
+// One row's way back from q̈'s adjoint (and an extra adjoint `extra_G` [K, K] of the row's
+// Hessian block, the mass penalty's) to ∂L/∂z's adjoint and the layers' t̄ and c̄; and, where
+// asked, to the adjoints of the row's input curvatures and ∂z/∂q.
+template <class T>
+void row_backward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in, const std::vector<HostLagrangianLayer<T>>& hidden,
+                  const Tape<T>& tape, std::int64_t b, const double* qdd_bar, const double* extra_G, std::vector<T>& dz_bar,
+                  std::vector<std::vector<T>>& t_bar, std::vector<std::vector<T>>& c_bar, T* curvatures_bar, T* jacobian_q_bar) {
+  using R = double;
+  const std::int64_t F = p.features, N = p.coordinates, K = N + 1;
+  const R* A = tape.A.data() + b * N * N;
+  const R* qdd = tape.qdd.data() + b * N;
+  std::vector<R> r_bar(N), G(K * K, 0.0), P(K * K);
+  // Through the solve: q̈ = A⁻¹ r ⇒ r̄ = A⁻ᵀ q̈̄, Ā = −r̄ q̈ᵀ (Ā = M̄).
+  if (N == 1) r_bar[0] = qdd_bar[0] / A[0];
+  else small::solve(A, qdd_bar, N, true, r_bar.data());
+  for (std::int64_t i = 0; i < N; ++i) {
+    for (std::int64_t j = 0; j < N; ++j) G[i * K + j] = -r_bar[i] * qdd[j];
+    G[i * K + N] = -r_bar[i];  // C q̇ enters r with a minus sign
+  }
+  if (extra_G)
+    for (std::int64_t i = 0; i < K * K; ++i) G[i] += extra_G[i];
+  for (std::int64_t i = 0; i < K; ++i)
+    for (std::int64_t k = 0; k < K; ++k) P[i * K + k] = G[i * K + k] + G[k * K + i];
+
+  // Ḡ back to ∂L/∂z (through Σ_f ∂L/∂z_f Vᵀ∇²z_f V and ∇_q L) and to the layers' t_l and c_l.
+  const std::vector<T>& dz = tape.delta[0];
+  for (std::int64_t f = 0; f < F; ++f) {
+    R sum = 0;
+    if (in.curvatures) {
+      const T* hf = in.curvatures + (b * F + f) * K * K;
+      for (std::int64_t i = 0; i < K * K; ++i) sum += G[i] * hf[i];
+      if (curvatures_bar) {
+        T* out = curvatures_bar + (b * F + f) * K * K;
+        for (std::int64_t i = 0; i < K * K; ++i) out[i] = static_cast<T>(dz[b * F + f] * G[i]);
+      }
+    }
+    for (std::int64_t i = 0; i < N; ++i) sum += in.jacobian_q[(b * F + f) * N + i] * r_bar[i];
+    if (jacobian_q_bar)
+      for (std::int64_t i = 0; i < N; ++i) jacobian_q_bar[(b * F + f) * N + i] = static_cast<T>(dz[b * F + f] * r_bar[i]);
+    dz_bar[b * F + f] = static_cast<T>(sum);
+  }
+  for (std::size_t l = 0; l < hidden.size(); ++l) {
+    const std::int64_t H = hidden[l].out;
+    const T* tb = tape.t[l].data() + b * K * H;
+    const T* cb = tape.c[l].data() + b * H;
+    T* tbar = t_bar[l].data() + b * K * H;
+    T* cbar = c_bar[l].data() + b * H;
+    for (std::int64_t j = 0; j < H; ++j) {
+      R quad = 0;
+      for (std::int64_t i = 0; i < K; ++i) {
+        R Pt = 0, Gt = 0;
+        for (std::int64_t k = 0; k < K; ++k) {
+          Pt += P[i * K + k] * tb[k * H + j];
+          Gt += G[i * K + k] * tb[k * H + j];
+        }
+        tbar[i * H + j] = static_cast<T>(cb[j] * Pt);
+        quad += tb[i * H + j] * Gt;
+      }
+      cbar[j] = static_cast<T>(quad);
+    }
+  }
+}
+
+// The reverse pass of the layers from ∂L/∂z's adjoint and the t̄, c̄ of every row: to the
+// parameters (where `parameters`) and to the network input's value and tangents (where given).
+template <class T>
+void reverse_layers(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in, const std::vector<HostLagrangianLayer<T>>& hidden,
+                    const Tape<T>& tape, std::vector<T> below_bar, std::vector<std::vector<T>>& t_bar,
+                    const std::vector<std::vector<T>>& c_bar, bool parameters, T* grad_head, T* z_bar, T* tangents_bar) {
+  const std::int64_t B = p.rows, K = p.coordinates + 1;
+  const std::size_t layers = hidden.size();
+  const auto& [h, d1, d2, d3, t, s, E, c, delta, A_all, M_all, qdd_all, indefinite] = tape;
+  // (1) The adjoint chain δ (computed top-down) is reversed bottom-up: δ_l = E_{l} W_l with
+  // E = δ_{l+1} ⊙ σ', c = δ_{l+1} ⊙ σ''.
+  std::vector<std::vector<T>> a_bar(layers);
+  std::vector<T> E_bar;
+  for (std::size_t l = 0; l < layers; ++l) {
+    const auto& layer = hidden[l];
+    const std::int64_t H = layer.out;
+    E_bar.resize(B * H);
+    gemm(false, true, B, H, layer.in, below_bar.data(), layer.W, false, E_bar.data());
+    if (parameters) gemm(true, false, H, layer.in, B, E[l].data(), below_bar.data(), true, layer.grad_W);
+    a_bar[l].assign(B * H, T(0));
+    std::vector<T> above_bar(B * H);
+    for (std::int64_t i = 0; i < B * H; ++i) {
+      above_bar[i] = E_bar[i] * d1[l][i] + c_bar[l][i] * d2[l][i];
+      a_bar[l][i] = (E_bar[i] * d2[l][i] + c_bar[l][i] * d3[l][i]) * delta[l + 1][i];
+    }
+    below_bar.swap(above_bar);
+  }
+  const std::int64_t width = hidden.back().out;
+  if (parameters)
+    for (std::int64_t b = 0; b < B; ++b)
+      for (std::int64_t j = 0; j < width; ++j) grad_head[j] += below_bar[b * width + j];
+
+  // (2) Tangents and values (computed bottom-up) are reversed top-down.
+  std::vector<T> s_bar, h_bar;  // from the layer above
+  for (std::size_t l = layers; l-- > 0;) {
+    const auto& layer = hidden[l];
+    const std::int64_t H = layer.out;
+    std::vector<T>& tbar = t_bar[l];
+    std::vector<T>& abar = a_bar[l];
+    if (l + 1 < layers) {
+      for (std::int64_t b = 0; b < B; ++b)
+        for (std::int64_t j = 0; j < H; ++j) {
+          T st = 0;
+          for (std::int64_t k = 0; k < K; ++k) {
+            const std::int64_t i = (b * K + k) * H + j;
+            tbar[i] += d1[l][b * H + j] * s_bar[i];
+            st += s_bar[i] * t[l][i];
+          }
+          abar[b * H + j] += d2[l][b * H + j] * st + d1[l][b * H + j] * h_bar[b * H + j];
+        }
+    }
+    if (parameters) {
+      const T* h_below = l == 0 ? in.z : h[l - 1].data();
+      const T* s_below = l == 0 ? in.tangents : s[l - 1].data();
+      gemm(true, false, H, layer.in, B, abar.data(), h_below, true, layer.grad_W);
+      gemm(true, false, H, layer.in, B * K, tbar.data(), s_below, true, layer.grad_W);
+      for (std::int64_t b = 0; b < B; ++b)
+        for (std::int64_t j = 0; j < H; ++j) layer.grad_b[j] += abar[b * H + j];
+    }
+    if (l > 0) {
+      s_bar.resize(B * K * layer.in);
+      h_bar.resize(B * layer.in);
+      gemm(false, false, B * K, layer.in, H, tbar.data(), layer.W, false, s_bar.data());
+      gemm(false, false, B, layer.in, H, abar.data(), layer.W, false, h_bar.data());
+    } else {
+      if (tangents_bar) gemm(false, false, B * K, layer.in, H, tbar.data(), layer.W, false, tangents_bar);
+      if (z_bar) gemm(false, false, B, layer.in, H, abar.data(), layer.W, false, z_bar);
+    }
+  }
+}
+
+}  // namespace
+
+template <class T>
+HostLagrangianResult host_lagrangian_fit(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
+                                         const std::vector<HostLagrangianLayer<T>>& hidden, const T* head,
+                                         T* grad_head) {
+  check_problem(p, hidden);
+  const std::int64_t B = p.rows, F = p.features, N = p.coordinates, K = N + 1, D = 2 * N;
+  const std::size_t layers = hidden.size();
+  const T dt = static_cast<T>(p.dt);
+  HostLagrangianResult result;
+  Tape<T> tape;
+  if (!forward(p, in, hidden, head, tape)) {
+    result.finite = false;
+    return result;
+  }
+  result.indefinite = tape.indefinite;
+
+  // ---- per row: the prediction, the loss and its adjoint, the mass penalty ----
+  using R = double;
+  std::vector<R> qdd_bar(N), penalty_G(K * K), eig;
+  std::vector<T> dz_bar(B * F, T(0));
+  std::vector<std::vector<T>> t_bar(layers), c_bar(layers);
+  for (std::size_t l = 0; l < layers; ++l) {
+    t_bar[l].assign(B * K * hidden[l].out, T(0));
+    c_bar[l].assign(B * hidden[l].out, T(0));
+  }
+  const double count = static_cast<double>(B * D);
+  double state_loss = 0, penalty = 0;
+  for (std::int64_t b = 0; b < B; ++b) {
+    const R* qdd = tape.qdd.data() + b * N;
+    // The prediction in T, as the model predicts it.
     const T* x = in.x + b * D;
     const T* xn = in.x_next + b * D;
     std::fill(qdd_bar.begin(), qdd_bar.end(), R(0));
@@ -203,16 +380,9 @@ HostLagrangianResult host_lagrangian_fit(const HostLagrangianProblem& p, const H
       // v' = v + dt q̈; q' = q + dt v' (semi-implicit) or q + dt v (explicit).
       qdd_bar[i] = p.dt * (pred_bar[1] + (p.integrator == Integrator::euler ? 0.0 : p.dt * pred_bar[0]));
     }
-
-    // Through the solve: q̈ = A⁻¹ r ⇒ r̄ = A⁻ᵀ q̈̄, Ā = −r̄ q̈ᵀ (Ā = M̄).
-    if (N == 1) r_bar[0] = qdd_bar[0] / A[0];
-    else small::solve(A.data(), qdd_bar.data(), N, true, r_bar.data());
-    std::fill(G.begin(), G.end(), R(0));
-    for (std::int64_t i = 0; i < N; ++i) {
-      for (std::int64_t j = 0; j < N; ++j) G[i * K + j] = -r_bar[i] * qdd[j];
-      G[i * K + N] = -r_bar[i];  // C q̇ enters r with a minus sign
-    }
+    bool penalised = false;
     if (p.mass_penalty > 0) {  // mean relu(−λ_min(sym M))², λ's gradient v vᵀ
+      const R* M = tape.M.data() + b * N * N;
       std::vector<R> S(N * N);
       for (std::int64_t i = 0; i < N; ++i)
         for (std::int64_t j = 0; j < N; ++j) S[i * N + j] = 0.5 * (M[i * N + j] + M[j * N + i]);
@@ -224,103 +394,70 @@ HostLagrangianResult host_lagrangian_fit(const HostLagrangianProblem& p, const H
       }
       if (lambda < 0) {
         penalty += lambda * lambda;
+        penalised = true;
+        std::fill(penalty_G.begin(), penalty_G.end(), R(0));
         const R g = p.mass_penalty / static_cast<R>(B) * 2 * lambda;  // d(w relu(−λ)²/B)/dλ
         for (std::int64_t i = 0; i < N; ++i)
-          for (std::int64_t j = 0; j < N; ++j) G[i * K + j] += g * eig[i] * eig[j];
+          for (std::int64_t j = 0; j < N; ++j) penalty_G[i * K + j] = g * eig[i] * eig[j];
       }
     }
-    for (std::int64_t i = 0; i < K; ++i)
-      for (std::int64_t k = 0; k < K; ++k) P[i * K + k] = G[i * K + k] + G[k * K + i];
-
-    // Ḡ back to ∂L/∂z (through Σ_f ∂L/∂z_f Vᵀ∇²z_f V and ∇_q L) and to the layers' t_l and c_l.
-    for (std::int64_t f = 0; f < F; ++f) {
-      R sum = 0;
-      if (in.curvatures) {
-        const T* hf = in.curvatures + (b * F + f) * K * K;
-        for (std::int64_t i = 0; i < K * K; ++i) sum += G[i] * hf[i];
-      }
-      for (std::int64_t i = 0; i < N; ++i) sum += in.jacobian_q[(b * F + f) * N + i] * r_bar[i];
-      dz_bar[b * F + f] = static_cast<T>(sum);
-    }
-    for (std::size_t l = 0; l < layers; ++l) {
-      const std::int64_t H = hidden[l].out;
-      const T* tb = t[l].data() + b * K * H;
-      const T* cb = c[l].data() + b * H;
-      T* tbar = t_bar[l].data() + b * K * H;
-      T* cbar = c_bar[l].data() + b * H;
-      for (std::int64_t j = 0; j < H; ++j) {
-        R quad = 0;
-        for (std::int64_t i = 0; i < K; ++i) {
-          R Pt = 0, Gt = 0;
-          for (std::int64_t k = 0; k < K; ++k) {
-            Pt += P[i * K + k] * tb[k * H + j];
-            Gt += G[i * K + k] * tb[k * H + j];
-          }
-          tbar[i * H + j] = static_cast<T>(cb[j] * Pt);
-          quad += tb[i * H + j] * Gt;
-        }
-        cbar[j] = static_cast<T>(quad);
-      }
-    }
+    row_backward<T>(p, in, hidden, tape, b, qdd_bar.data(), penalised ? penalty_G.data() : nullptr, dz_bar, t_bar, c_bar, nullptr,
+                 nullptr);
   }
   result.penalty = penalty / static_cast<double>(B);
   result.loss = state_loss / count + p.mass_penalty * result.penalty;
-
-  // ---- reverse pass to the parameters ----
-  // (1) The adjoint chain δ (computed top-down) is reversed bottom-up: δ_l = E_{l} W_l with
-  // E = δ_{l+1} ⊙ σ', c = δ_{l+1} ⊙ σ''.
-  std::vector<std::vector<T>> a_bar(layers);
-  std::vector<T> below_bar = dz_bar, E_bar;
-  for (std::size_t l = 0; l < layers; ++l) {
-    const auto& layer = hidden[l];
-    const std::int64_t H = layer.out;
-    E_bar.resize(B * H);
-    gemm(false, true, B, H, layer.in, below_bar.data(), layer.W, false, E_bar.data());
-    gemm(true, false, H, layer.in, B, E[l].data(), below_bar.data(), true, layer.grad_W);
-    a_bar[l].assign(B * H, T(0));
-    std::vector<T> above_bar(B * H);
-    for (std::int64_t i = 0; i < B * H; ++i) {
-      above_bar[i] = E_bar[i] * d1[l][i] + c_bar[l][i] * d2[l][i];
-      a_bar[l][i] = (E_bar[i] * d2[l][i] + c_bar[l][i] * d3[l][i]) * delta[l + 1][i];
-    }
-    below_bar.swap(above_bar);
-  }
-  for (std::int64_t b = 0; b < B; ++b)
-    for (std::int64_t j = 0; j < width; ++j) grad_head[j] += below_bar[b * width + j];
-
-  // (2) Tangents and values (computed bottom-up) are reversed top-down.
-  std::vector<T> s_bar, h_bar;  // from the layer above
-  for (std::size_t l = layers; l-- > 0;) {
-    const auto& layer = hidden[l];
-    const std::int64_t H = layer.out;
-    std::vector<T>& tbar = t_bar[l];
-    std::vector<T>& abar = a_bar[l];
-    if (l + 1 < layers) {
-      for (std::int64_t b = 0; b < B; ++b)
-        for (std::int64_t j = 0; j < H; ++j) {
-          T st = 0;
-          for (std::int64_t k = 0; k < K; ++k) {
-            const std::int64_t i = (b * K + k) * H + j;
-            tbar[i] += d1[l][b * H + j] * s_bar[i];
-            st += s_bar[i] * t[l][i];
-          }
-          abar[b * H + j] += d2[l][b * H + j] * st + d1[l][b * H + j] * h_bar[b * H + j];
-        }
-    }
-    const T* h_below = l == 0 ? in.z : h[l - 1].data();
-    const T* s_below = l == 0 ? in.tangents : s[l - 1].data();
-    gemm(true, false, H, layer.in, B, abar.data(), h_below, true, layer.grad_W);
-    gemm(true, false, H, layer.in, B * K, tbar.data(), s_below, true, layer.grad_W);
-    for (std::int64_t b = 0; b < B; ++b)
-      for (std::int64_t j = 0; j < H; ++j) layer.grad_b[j] += abar[b * H + j];
-    if (l > 0) {
-      s_bar.resize(B * K * layer.in);
-      h_bar.resize(B * layer.in);
-      gemm(false, false, B * K, layer.in, H, tbar.data(), layer.W, false, s_bar.data());
-      gemm(false, false, B, layer.in, H, abar.data(), layer.W, false, h_bar.data());
-    }
-  }
+  reverse_layers<T>(p, in, hidden, tape, std::move(dz_bar), t_bar, c_bar, /*parameters=*/true, grad_head, nullptr, nullptr);
   return result;
+}
+
+template <class T>
+bool host_lagrangian_step(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
+                          const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, T* x_next) {
+  check_problem(p, hidden);
+  const std::int64_t B = p.rows, N = p.coordinates, D = 2 * N;
+  Tape<T> tape;
+  if (!forward(p, in, hidden, head, tape)) return false;
+  const T dt = static_cast<T>(p.dt);
+  for (std::int64_t b = 0; b < B; ++b)
+    for (std::int64_t i = 0; i < N; ++i) {
+      const T* x = in.x + b * D;
+      const T v_next = x[N + i] + dt * static_cast<T>(tape.qdd[b * N + i]);
+      x_next[b * D + i] = x[i] + dt * (p.integrator == Integrator::euler ? x[N + i] : v_next);
+      x_next[b * D + N + i] = v_next;
+    }
+  return true;
+}
+
+template <class T>
+bool host_lagrangian_step_backward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
+                                   const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, const T* x_next_bar,
+                                   const HostLagrangianInputAdjoints<T>& out) {
+  check_problem(p, hidden);
+  const std::int64_t B = p.rows, F = p.features, N = p.coordinates, K = N + 1, D = 2 * N;
+  const std::size_t layers = hidden.size();
+  Tape<T> tape;
+  if (!forward(p, in, hidden, head, tape)) return false;
+  std::vector<double> qdd_bar(N);
+  std::vector<T> dz_bar(B * F, T(0));
+  std::vector<std::vector<T>> t_bar(layers), c_bar(layers);
+  for (std::size_t l = 0; l < layers; ++l) {
+    t_bar[l].assign(B * K * hidden[l].out, T(0));
+    c_bar[l].assign(B * hidden[l].out, T(0));
+  }
+  for (std::int64_t b = 0; b < B; ++b) {
+    // q' = q + dt v' (semi-implicit) or q + dt v (explicit), v' = v + dt q̈.
+    const T* g = x_next_bar + b * D;
+    T* xb = out.x_bar + b * D;
+    for (std::int64_t i = 0; i < N; ++i) {
+      const double q_bar = g[i], v_next_bar = g[N + i] + (p.integrator == Integrator::euler ? 0.0 : p.dt * q_bar);
+      qdd_bar[i] = p.dt * v_next_bar;
+      xb[i] = static_cast<T>(q_bar);
+      xb[N + i] = static_cast<T>(p.integrator == Integrator::euler ? g[N + i] + p.dt * q_bar : v_next_bar);
+    }
+    row_backward<T>(p, in, hidden, tape, b, qdd_bar.data(), nullptr, dz_bar, t_bar, c_bar, out.curvatures_bar, out.jacobian_q_bar);
+  }
+  reverse_layers<T>(p, in, hidden, tape, std::move(dz_bar), t_bar, c_bar, /*parameters=*/false, nullptr, out.z_bar, out.tangents_bar);
+  return true;
 }
 
 template HostLagrangianResult host_lagrangian_fit<float>(const HostLagrangianProblem&, const HostLagrangianInputs<float>&,
@@ -328,5 +465,15 @@ template HostLagrangianResult host_lagrangian_fit<float>(const HostLagrangianPro
 template HostLagrangianResult host_lagrangian_fit<double>(const HostLagrangianProblem&, const HostLagrangianInputs<double>&,
                                                           const std::vector<HostLagrangianLayer<double>>&, const double*,
                                                           double*);
+template bool host_lagrangian_step<float>(const HostLagrangianProblem&, const HostLagrangianInputs<float>&,
+                                          const std::vector<HostLagrangianLayer<float>>&, const float*, float*);
+template bool host_lagrangian_step<double>(const HostLagrangianProblem&, const HostLagrangianInputs<double>&,
+                                           const std::vector<HostLagrangianLayer<double>>&, const double*, double*);
+template bool host_lagrangian_step_backward<float>(const HostLagrangianProblem&, const HostLagrangianInputs<float>&,
+                                                   const std::vector<HostLagrangianLayer<float>>&, const float*, const float*,
+                                                   const HostLagrangianInputAdjoints<float>&);
+template bool host_lagrangian_step_backward<double>(const HostLagrangianProblem&, const HostLagrangianInputs<double>&,
+                                                    const std::vector<HostLagrangianLayer<double>>&, const double*, const double*,
+                                                    const HostLagrangianInputAdjoints<double>&);
 
 }  // namespace athletes

@@ -70,4 +70,29 @@ HostLagrangianResult host_lagrangian_fit(const HostLagrangianProblem& problem, c
                                          const std::vector<HostLagrangianLayer<T>>& hidden, const T* head,
                                          T* grad_head);
 
+/// The model's step itself, differentiable in its inputs: x_next [B, 2N] from the same inputs
+/// (`x_next`, `delta_scale` and `is_angle` of `in` unused), and, given the adjoint of x_next, the
+/// adjoints of the network input's jet and of x (what dreaming backpropagates to the actor and
+/// the imagined states). The parameters' gradients are not formed (layers' grad pointers unused).
+/// Returns false where a number is not finite.
+template <class T>
+bool host_lagrangian_step(const HostLagrangianProblem& problem, const HostLagrangianInputs<T>& in,
+                          const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, T* x_next);
+
+/// Adjoints, overwritten: z_bar [B, F], tangents_bar [B, K, F], curvatures_bar [B, F, K, K]
+/// (skipped when in.curvatures is null), jacobian_q_bar [B, F, N], x_bar [B, 2N].
+template <class T>
+struct HostLagrangianInputAdjoints {
+  T* z_bar;
+  T* tangents_bar;
+  T* curvatures_bar;
+  T* jacobian_q_bar;
+  T* x_bar;
+};
+
+template <class T>
+bool host_lagrangian_step_backward(const HostLagrangianProblem& problem, const HostLagrangianInputs<T>& in,
+                                   const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, const T* x_next_bar,
+                                   const HostLagrangianInputAdjoints<T>& out);
+
 }  // namespace athletes

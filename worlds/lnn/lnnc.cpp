@@ -15,6 +15,7 @@
 
 #include <optional>
 
+#include "athletes/batched_matmul.hpp"
 #include "athletes/derivatives.hpp"
 #include "athletes/registry.hpp"
 #include "athletes/transition_buffer.hpp"
@@ -22,6 +23,7 @@
 #include "worlds/common/learned_world.hpp"
 #include "worlds/lnn/euler_lagrange.hpp"
 #include "worlds/lnn/host_lagrangian_fit.hpp"
+#include "worlds/lnn/host_lagrangian_function.hpp"
 #include "worlds/lnn/host_lagrangian_inputs.hpp"
 #include "worlds/lnn/lagrangian_network.hpp"
 
@@ -118,6 +120,10 @@ class LNNc final : public LearnedWorld {
       const Jet X = Jet::variable(x);
       Jet A;
       if (full) {
+        // A fit leaves the actor alone: at a data state (not an RK4 stage, which depends on the
+        // model) the actor's jet is a constant, and no graph to the actor's parameters is built.
+        std::optional<at::NoGradGuard> constant;
+        if (mode.training && !x.requires_grad()) constant.emplace();
         A = actor->physical_input_jet(X);
         if (config_.world_action == WorldAction::taken) A = A.with_value(u);
       } else if (action_in_l) {
@@ -162,7 +168,42 @@ class LNNc final : public LearnedWorld {
   at::Tensor predict(const at::Tensor& x, const at::Tensor& u, const Actor* actor, const ForwardMode& mode) const override {
     if (full_mode() && !actor)
       throw std::invalid_argument(spec_.id + ": LNNc in full mode needs the acting policy (the actor is inside its Lagrangian), and none was handed to it");
+    if (!mode.training && predicts_on_host(x)) return host_predict(x, u, actor);
     return integrate(x, dt_, integrator_, [&](const at::Tensor& s) { return accelerations(s, u, actor, mode); });
+  }
+
+  // Predictions (dreaming, planning, measurements) on the host kernels where asked for
+  // (`training.host_predictions`); the autograd fit keeps the reference path.
+  bool predicts_on_host(const at::Tensor& x) const {
+    return training_.host_predictions && fits_on_host() && x.is_cpu() && (x.scalar_type() == at::kFloat || x.scalar_type() == at::kDouble);
+  }
+
+  // The network input's jet in the N + 1 directions from ATen ops (differentiable in x, u and
+  // the actor), the Lagrangian's terms, q̈ and the step on host kernels (host_lagrangian_function.hpp).
+  at::Tensor host_predict(const at::Tensor& x, const at::Tensor& u, const Actor* actor) const {
+    const Jet X = Jet::variable(x);
+    Jet A = full_mode() ? actor->physical_input_jet(X) : Jet::constant(u, 2 * n_);
+    if (full_mode() && config_.world_action == WorldAction::taken) A = A.with_value(u);
+    const Jet in = lagrangian_input(X, &A);
+    const at::Tensor V = euler_lagrange_directions(x);                          // [B, 2N, K]
+    const at::Tensor tangents = batched_matmul(in.jacobian, V).transpose(1, 2);  // ∂z/∂x V, [B, K, F]
+    at::Tensor curvatures;                                                       // Vᵀ ∇²z_f V, [B, F, K, K]
+    if (in.hessian.defined()) curvatures = batched_matmul(V.transpose(1, 2).unsqueeze(1), batched_matmul(in.hessian, V.unsqueeze(1)));
+    const Mlp& net = lagrangian_.mlps().front();
+    std::vector<at::Tensor> weights, biases;
+    for (std::size_t l = 0; l + 1 < net.layers.size(); ++l) {
+      weights.push_back(net.layers[l].W);
+      biases.push_back(net.layers[l].b);
+    }
+    HostLagrangianProblem problem;
+    problem.coordinates = n_;
+    problem.activation = net.activation;
+    problem.integrator = integrator_;
+    problem.dt = dt_;
+    problem.mass_regularizer = config_.mass_regularizer;
+    problem.velocity_regularizer = config_.velocity_regularizer;
+    return host_lagrangian_step(problem, in.value, tangents, curvatures, in.jacobian.narrow(2, 0, n_), x, weights, biases,
+                                net.layers.back().W.sum(0));
   }
 
   // The host kernels (host_lagrangian_fit.hpp) serve one plain-MLP member with the action
