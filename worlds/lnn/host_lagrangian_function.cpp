@@ -32,9 +32,9 @@ HostLagrangianProblem problem_of(AutogradContext* ctx, std::int64_t rows, std::i
   p.coordinates = ctx->saved_data["coordinates"].toInt();
   p.activation = static_cast<Activation>(ctx->saved_data["activation"].toInt());
   p.integrator = static_cast<Integrator>(ctx->saved_data["integrator"].toInt());
-  p.dt = ctx->saved_data["dt"].toDouble();
-  p.mass_regularizer = ctx->saved_data["mass_regularizer"].toDouble();
-  p.velocity_regularizer = ctx->saved_data["velocity_regularizer"].toDouble();
+  p.dt = ctx->saved_data["dt"].to<double>();
+  p.mass_regularizer = ctx->saved_data["mass_regularizer"].to<double>();
+  p.velocity_regularizer = ctx->saved_data["velocity_regularizer"].to<double>();
   return p;
 }
 

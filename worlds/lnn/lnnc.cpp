@@ -195,15 +195,20 @@ class LNNc final : public LearnedWorld {
       weights.push_back(net.layers[l].W);
       biases.push_back(net.layers[l].b);
     }
-    HostLagrangianProblem problem;
-    problem.coordinates = n_;
-    problem.activation = net.activation;
-    problem.integrator = integrator_;
-    problem.dt = dt_;
-    problem.mass_regularizer = config_.mass_regularizer;
-    problem.velocity_regularizer = config_.velocity_regularizer;
-    return host_lagrangian_step(problem, in.value, tangents, curvatures, in.jacobian.narrow(2, 0, n_), x, weights, biases,
+    return host_lagrangian_step(host_problem(), in.value, tangents, curvatures, in.jacobian.narrow(2, 0, n_), x, weights, biases,
                                 net.layers.back().W.sum(0));
+  }
+
+  // What the host kernels compute with, apart from the batch's sizes and the loss.
+  HostLagrangianProblem host_problem() const {
+    HostLagrangianProblem p;
+    p.coordinates = n_;
+    p.activation = lagrangian_.shape().activation;
+    p.integrator = integrator_;
+    p.dt = dt_;
+    p.mass_regularizer = config_.mass_regularizer;
+    p.velocity_regularizer = config_.velocity_regularizer;
+    return p;
   }
 
   // The host kernels (host_lagrangian_fit.hpp) serve one plain-MLP member with the action
@@ -225,7 +230,7 @@ class LNNc final : public LearnedWorld {
     const std::int64_t B = x.size(0), K = n_ + 1, F = encoding_.size() + u_dim_;
     at::Tensor action = batch.u, action_jacobian, action_hessian;
     if (full_mode()) {
-      // The actor's jet comes from autograd (create_graph): only its numbers are kept.
+      // The actor's jet (closed form for PPO's actor, autograd's otherwise): only its numbers are kept.
       const Jet a = actor->physical_input_jet(Jet::variable(x));
       if (config_.world_action == WorldAction::actor) action = a.value.detach().to(x.scalar_type());
       action_jacobian = a.jacobian.detach().to(x.scalar_type()).contiguous();
@@ -243,15 +248,9 @@ class LNNc final : public LearnedWorld {
     const Dense& out = net.layers.back();
     const at::Tensor head = out.W.sum(0).contiguous(), grad_head = at::zeros_like(head);
 
-    HostLagrangianProblem problem;
+    HostLagrangianProblem problem = host_problem();
     problem.rows = x.size(0);
     problem.features = values.size(1);
-    problem.coordinates = n_;
-    problem.activation = net.activation;
-    problem.integrator = integrator_;
-    problem.dt = dt_;
-    problem.mass_regularizer = config_.mass_regularizer;
-    problem.velocity_regularizer = config_.velocity_regularizer;
     problem.mass_penalty = config_.mass_penalty;
     problem.huber_delta = training_.huber_delta;
     auto run = [&](auto zero) -> HostLagrangianResult {

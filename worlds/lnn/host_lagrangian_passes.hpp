@@ -1,0 +1,324 @@
+#pragma once
+// The passes the LNNc host kernels are made of (host_lagrangian_fit.hpp): the forward pass of
+// the Lagrangian's terms and q̈, one row's way back from q̈'s adjoint, and the layers' reverse
+// pass — shared by the fit step (host_lagrangian_fit.cpp) and by the differentiable step
+// (host_lagrangian_step.cpp). Included only by those two.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <vector>
+
+#include "athletes/nn/host_mlp.hpp"
+#include "worlds/lnn/host_lagrangian_fit.hpp"
+#include "worlds/lnn/small_matrices.hpp"
+
+// Float32 products through host_mlp's host_gemm; float64 (the parity tests) through Fortran BLAS.
+extern "C" void dgemm_(const char* transa, const char* transb, const int* m, const int* n, const int* k,
+                       const double* alpha, const double* a, const int* lda, const double* b, const int* ldb,
+                       const double* beta, double* c, const int* ldc);
+
+namespace athletes::host_lagrangian {
+
+inline void blas_gemm(const char* ta, const char* tb, int m, int n, int k, const float* a, int lda, const float* b, int ldb,
+               bool accumulate, float* c, int ldc) {
+  host_gemm(*ta == 'T', *tb == 'T', m, n, k, a, lda, b, ldb, accumulate, c, ldc);
+}
+inline void blas_gemm(const char* ta, const char* tb, int m, int n, int k, const double* a, int lda, const double* b, int ldb,
+               bool accumulate, double* c, int ldc) {
+  const double one = 1, beta = accumulate ? 1.0 : 0.0;
+  dgemm_(ta, tb, &m, &n, &k, &one, a, &lda, b, &ldb, &beta, c, &ldc);
+}
+
+// Row-major C [m, n] (+)= op(A) op(B): column-major BLAS computes Cᵀ = op(B)ᵀ op(A)ᵀ.
+template <class T>
+void gemm(bool ta, bool tb, std::int64_t m, std::int64_t n, std::int64_t k, const T* A, const T* B, bool accumulate, T* C) {
+  if (m == 0 || n == 0) return;
+  if (k == 0) {
+    if (!accumulate) std::fill(C, C + m * n, T(0));
+    return;
+  }
+  const int mi = static_cast<int>(m), ni = static_cast<int>(n), ki = static_cast<int>(k);
+  blas_gemm(tb ? "T" : "N", ta ? "T" : "N", ni, mi, ki, B, tb ? ki : ni, A, ta ? mi : ki, accumulate, C, ni);
+}
+
+// σ and its first three derivatives (softplus as torch's, threshold 20); the value only where it
+// is used (`value`: L's own value, after the last hidden layer, never is).
+template <class T>
+void activation(Activation act, T a, bool value, T& h, T& d1, T& d2, T& d3) {
+  if (act == Activation::softplus) {
+    const T s = T(1) / (T(1) + std::exp(-a));
+    if (value) h = a > T(20) ? a : std::log1p(std::exp(a));
+    d1 = s;
+    d2 = s * (T(1) - s);
+    d3 = d2 * (T(1) - T(2) * s);
+  } else {  // tanh
+    const T t = std::tanh(a), u = T(1) - t * t;
+    h = t;
+    d1 = u;
+    d2 = T(-2) * t * u;
+    d3 = u * (T(6) * t * t - T(2));
+  }
+}
+
+template <class T>
+T wrap_angle(T d) {
+  const T period = T(2 * M_PI);
+  const T a = d + T(M_PI);
+  return a - period * std::floor(a / period) - T(M_PI);
+}
+
+// What the forward pass keeps for the reverse pass. Layer buffers are [B, H] or [B, K, H].
+template <class T>
+struct Tape {
+  std::vector<std::vector<T>> h, d1, d2, d3, t, s, E, c;
+  std::vector<std::vector<T>> delta;  // delta[l]: ∂L/∂(input of layer l); delta[layers] = head
+  // Per row, in double: the regularised mass matrix A = M + εI [B, N, N], M [B, N, N], q̈ [B, N].
+  std::vector<double> A, M, qdd;
+  std::int64_t indefinite = 0;
+};
+
+template <class T>
+void check_problem(const HostLagrangianProblem& p, const std::vector<HostLagrangianLayer<T>>& hidden) {
+  if (!HostLagrangianProblem::supported(p.activation, p.integrator) || hidden.empty())
+    throw std::invalid_argument("host_lagrangian: unsupported activation, integrator or depth");
+}
+
+// Values, σ's derivatives and the tangents in the K directions bottom-up, then the adjoint chain
+// δ top-down; then per row the Euler–Lagrange terms and q̈. False where q̈ is not finite.
+template <class T>
+bool forward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in, const std::vector<HostLagrangianLayer<T>>& hidden,
+             const T* head, Tape<T>& tape) {
+  const std::int64_t B = p.rows, F = p.features, N = p.coordinates, K = N + 1;
+  const std::size_t layers = hidden.size();
+  auto& [h, d1, d2, d3, t, s, E, c, delta, A_all, M_all, qdd_all, indefinite] = tape;
+  h.resize(layers), d1.resize(layers), d2.resize(layers), d3.resize(layers), t.resize(layers), s.resize(layers);
+  E.resize(layers), c.resize(layers), delta.resize(layers + 1);
+  const T* below = in.z;
+  const T* below_s = in.tangents;
+  std::int64_t width = F;
+  for (std::size_t l = 0; l < layers; ++l) {
+    const auto& layer = hidden[l];
+    if (layer.in != width) throw std::invalid_argument("host_lagrangian: layer widths do not chain");
+    const std::int64_t H = layer.out;
+    h[l].resize(B * H);
+    d1[l].resize(B * H);
+    d2[l].resize(B * H);
+    d3[l].resize(B * H);
+    gemm(false, true, B, H, width, below, layer.W, false, h[l].data());
+    const bool value_used = l + 1 < layers;
+    for (std::int64_t b = 0; b < B; ++b)
+      for (std::int64_t j = 0; j < H; ++j) {
+        const std::int64_t i = b * H + j;
+        activation(p.activation, h[l][i] + layer.b[j], value_used, h[l][i], d1[l][i], d2[l][i], d3[l][i]);
+      }
+    t[l].resize(B * K * H);
+    gemm(false, true, B * K, H, width, below_s, layer.W, false, t[l].data());
+    s[l].resize(B * K * H);
+    for (std::int64_t b = 0; b < B; ++b)
+      for (std::int64_t k = 0; k < K; ++k)
+        for (std::int64_t j = 0; j < H; ++j) s[l][(b * K + k) * H + j] = d1[l][b * H + j] * t[l][(b * K + k) * H + j];
+    below = h[l].data();
+    below_s = s[l].data();
+    width = H;
+  }
+  delta[layers].resize(B * width);
+  for (std::int64_t b = 0; b < B; ++b) std::copy(head, head + width, delta[layers].begin() + b * width);
+  for (std::size_t l = layers; l-- > 0;) {
+    const std::int64_t H = hidden[l].out;
+    E[l].resize(B * H);
+    c[l].resize(B * H);
+    for (std::int64_t i = 0; i < B * H; ++i) {
+      E[l][i] = delta[l + 1][i] * d1[l][i];
+      c[l][i] = delta[l + 1][i] * d2[l][i];
+    }
+    delta[l].resize(B * hidden[l].in);
+    gemm(false, false, B, hidden[l].in, H, E[l].data(), hidden[l].W, false, delta[l].data());
+  }
+  const std::vector<T>& dz = delta[0];  // ∂L/∂z [B, F]
+
+  // The per-row algebra (a few dozen numbers) runs in double whatever T: the Euler–Lagrange
+  // terms cancel (∇_q L − C q̇) and M⁻¹ amplifies, and double costs nothing at this size.
+  using R = double;
+  A_all.assign(B * N * N, 0.0);
+  M_all.assign(B * N * N, 0.0);
+  qdd_all.assign(B * N, 0.0);
+  indefinite = 0;
+  std::vector<R> hess(K * K), rhs(N);
+  for (std::int64_t b = 0; b < B; ++b) {
+    std::fill(hess.begin(), hess.end(), R(0));
+    for (std::size_t l = 0; l < layers; ++l) {
+      const std::int64_t H = hidden[l].out;
+      const T* tb = t[l].data() + b * K * H;
+      const T* cb = c[l].data() + b * H;
+      for (std::int64_t i = 0; i < K; ++i)
+        for (std::int64_t k = i; k < K; ++k) {
+          R sum = 0;
+          for (std::int64_t j = 0; j < H; ++j) sum += static_cast<R>(cb[j]) * tb[i * H + j] * tb[k * H + j];
+          hess[i * K + k] += sum;
+        }
+    }
+    for (std::int64_t i = 0; i < K; ++i)
+      for (std::int64_t k = 0; k < i; ++k) hess[i * K + k] = hess[k * K + i];
+    if (in.curvatures)
+      for (std::int64_t f = 0; f < F; ++f) {
+        const R w = dz[b * F + f];
+        const T* hf = in.curvatures + (b * F + f) * K * K;
+        for (std::int64_t i = 0; i < K * K; ++i) hess[i] += w * hf[i];
+      }
+    R* M = M_all.data() + b * N * N;
+    R* A = A_all.data() + b * N * N;
+    R* qdd = qdd_all.data() + b * N;
+    for (std::int64_t i = 0; i < N; ++i) {
+      R gq = 0;
+      for (std::int64_t f = 0; f < F; ++f) gq += static_cast<R>(in.jacobian_q[(b * F + f) * N + i]) * dz[b * F + f];
+      rhs[i] = gq - hess[i * K + N];  // ∇_q L − C q̇
+      for (std::int64_t j = 0; j < N; ++j) {
+        M[i * N + j] = hess[i * K + j] + (i == j ? 2 * p.velocity_regularizer : 0.0);
+        A[i * N + j] = M[i * N + j] + (i == j ? p.mass_regularizer : 0.0);
+      }
+    }
+    if (!small::cholesky_exists(A, N)) ++indefinite;
+    if (N == 1) qdd[0] = rhs[0] / A[0];
+    else small::solve(A, rhs.data(), N, false, qdd);
+    for (std::int64_t i = 0; i < N; ++i)
+      if (!std::isfinite(qdd[i])) return false;
+  }
+  return true;
+}
+
+// One row's way back from q̈'s adjoint (and an extra adjoint `extra_G` [K, K] of the row's
+// Hessian block, the mass penalty's) to ∂L/∂z's adjoint and the layers' t̄ and c̄; and, where
+// asked, to the adjoints of the row's input curvatures and ∂z/∂q.
+template <class T>
+void row_backward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in, const std::vector<HostLagrangianLayer<T>>& hidden,
+                  const Tape<T>& tape, std::int64_t b, const double* qdd_bar, const double* extra_G, std::vector<T>& dz_bar,
+                  std::vector<std::vector<T>>& t_bar, std::vector<std::vector<T>>& c_bar, T* curvatures_bar, T* jacobian_q_bar) {
+  using R = double;
+  const std::int64_t F = p.features, N = p.coordinates, K = N + 1;
+  const R* A = tape.A.data() + b * N * N;
+  const R* qdd = tape.qdd.data() + b * N;
+  std::vector<R> r_bar(N), G(K * K, 0.0), P(K * K);
+  // Through the solve: q̈ = A⁻¹ r ⇒ r̄ = A⁻ᵀ q̈̄, Ā = −r̄ q̈ᵀ (Ā = M̄).
+  if (N == 1) r_bar[0] = qdd_bar[0] / A[0];
+  else small::solve(A, qdd_bar, N, true, r_bar.data());
+  for (std::int64_t i = 0; i < N; ++i) {
+    for (std::int64_t j = 0; j < N; ++j) G[i * K + j] = -r_bar[i] * qdd[j];
+    G[i * K + N] = -r_bar[i];  // C q̇ enters r with a minus sign
+  }
+  if (extra_G)
+    for (std::int64_t i = 0; i < K * K; ++i) G[i] += extra_G[i];
+  for (std::int64_t i = 0; i < K; ++i)
+    for (std::int64_t k = 0; k < K; ++k) P[i * K + k] = G[i * K + k] + G[k * K + i];
+
+  // Ḡ back to ∂L/∂z (through Σ_f ∂L/∂z_f Vᵀ∇²z_f V and ∇_q L) and to the layers' t_l and c_l.
+  const std::vector<T>& dz = tape.delta[0];
+  for (std::int64_t f = 0; f < F; ++f) {
+    R sum = 0;
+    if (in.curvatures) {
+      const T* hf = in.curvatures + (b * F + f) * K * K;
+      for (std::int64_t i = 0; i < K * K; ++i) sum += G[i] * hf[i];
+      if (curvatures_bar) {
+        T* out = curvatures_bar + (b * F + f) * K * K;
+        for (std::int64_t i = 0; i < K * K; ++i) out[i] = static_cast<T>(dz[b * F + f] * G[i]);
+      }
+    }
+    for (std::int64_t i = 0; i < N; ++i) sum += in.jacobian_q[(b * F + f) * N + i] * r_bar[i];
+    if (jacobian_q_bar)
+      for (std::int64_t i = 0; i < N; ++i) jacobian_q_bar[(b * F + f) * N + i] = static_cast<T>(dz[b * F + f] * r_bar[i]);
+    dz_bar[b * F + f] = static_cast<T>(sum);
+  }
+  for (std::size_t l = 0; l < hidden.size(); ++l) {
+    const std::int64_t H = hidden[l].out;
+    const T* tb = tape.t[l].data() + b * K * H;
+    const T* cb = tape.c[l].data() + b * H;
+    T* tbar = t_bar[l].data() + b * K * H;
+    T* cbar = c_bar[l].data() + b * H;
+    for (std::int64_t j = 0; j < H; ++j) {
+      R quad = 0;
+      for (std::int64_t i = 0; i < K; ++i) {
+        R Pt = 0, Gt = 0;
+        for (std::int64_t k = 0; k < K; ++k) {
+          Pt += P[i * K + k] * tb[k * H + j];
+          Gt += G[i * K + k] * tb[k * H + j];
+        }
+        tbar[i * H + j] = static_cast<T>(cb[j] * Pt);
+        quad += tb[i * H + j] * Gt;
+      }
+      cbar[j] = static_cast<T>(quad);
+    }
+  }
+}
+
+// The reverse pass of the layers from ∂L/∂z's adjoint and the t̄, c̄ of every row: to the
+// parameters (where `parameters`) and to the network input's value and tangents (where given).
+template <class T>
+void reverse_layers(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in, const std::vector<HostLagrangianLayer<T>>& hidden,
+                    const Tape<T>& tape, std::vector<T> below_bar, std::vector<std::vector<T>>& t_bar,
+                    const std::vector<std::vector<T>>& c_bar, bool parameters, T* grad_head, T* z_bar, T* tangents_bar) {
+  const std::int64_t B = p.rows, K = p.coordinates + 1;
+  const std::size_t layers = hidden.size();
+  const auto& [h, d1, d2, d3, t, s, E, c, delta, A_all, M_all, qdd_all, indefinite] = tape;
+  // (1) The adjoint chain δ (computed top-down) is reversed bottom-up: δ_l = E_{l} W_l with
+  // E = δ_{l+1} ⊙ σ', c = δ_{l+1} ⊙ σ''.
+  std::vector<std::vector<T>> a_bar(layers);
+  std::vector<T> E_bar;
+  for (std::size_t l = 0; l < layers; ++l) {
+    const auto& layer = hidden[l];
+    const std::int64_t H = layer.out;
+    E_bar.resize(B * H);
+    gemm(false, true, B, H, layer.in, below_bar.data(), layer.W, false, E_bar.data());
+    if (parameters) gemm(true, false, H, layer.in, B, E[l].data(), below_bar.data(), true, layer.grad_W);
+    a_bar[l].assign(B * H, T(0));
+    std::vector<T> above_bar(B * H);
+    for (std::int64_t i = 0; i < B * H; ++i) {
+      above_bar[i] = E_bar[i] * d1[l][i] + c_bar[l][i] * d2[l][i];
+      a_bar[l][i] = (E_bar[i] * d2[l][i] + c_bar[l][i] * d3[l][i]) * delta[l + 1][i];
+    }
+    below_bar.swap(above_bar);
+  }
+  const std::int64_t width = hidden.back().out;
+  if (parameters)
+    for (std::int64_t b = 0; b < B; ++b)
+      for (std::int64_t j = 0; j < width; ++j) grad_head[j] += below_bar[b * width + j];
+
+  // (2) Tangents and values (computed bottom-up) are reversed top-down.
+  std::vector<T> s_bar, h_bar;  // from the layer above
+  for (std::size_t l = layers; l-- > 0;) {
+    const auto& layer = hidden[l];
+    const std::int64_t H = layer.out;
+    std::vector<T>& tbar = t_bar[l];
+    std::vector<T>& abar = a_bar[l];
+    if (l + 1 < layers) {
+      for (std::int64_t b = 0; b < B; ++b)
+        for (std::int64_t j = 0; j < H; ++j) {
+          T st = 0;
+          for (std::int64_t k = 0; k < K; ++k) {
+            const std::int64_t i = (b * K + k) * H + j;
+            tbar[i] += d1[l][b * H + j] * s_bar[i];
+            st += s_bar[i] * t[l][i];
+          }
+          abar[b * H + j] += d2[l][b * H + j] * st + d1[l][b * H + j] * h_bar[b * H + j];
+        }
+    }
+    if (parameters) {
+      const T* h_below = l == 0 ? in.z : h[l - 1].data();
+      const T* s_below = l == 0 ? in.tangents : s[l - 1].data();
+      gemm(true, false, H, layer.in, B, abar.data(), h_below, true, layer.grad_W);
+      gemm(true, false, H, layer.in, B * K, tbar.data(), s_below, true, layer.grad_W);
+      for (std::int64_t b = 0; b < B; ++b)
+        for (std::int64_t j = 0; j < H; ++j) layer.grad_b[j] += abar[b * H + j];
+    }
+    if (l > 0) {
+      s_bar.resize(B * K * layer.in);
+      h_bar.resize(B * layer.in);
+      gemm(false, false, B * K, layer.in, H, tbar.data(), layer.W, false, s_bar.data());
+      gemm(false, false, B, layer.in, H, abar.data(), layer.W, false, h_bar.data());
+    } else {
+      if (tangents_bar) gemm(false, false, B * K, layer.in, H, tbar.data(), layer.W, false, tangents_bar);
+      if (z_bar) gemm(false, false, B, layer.in, H, abar.data(), layer.W, false, z_bar);
+    }
+  }
+}
+
+}  // namespace athletes::host_lagrangian
