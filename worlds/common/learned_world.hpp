@@ -43,8 +43,8 @@ struct WorldTraining {
   bool host_kernels = true;
   // Predictions (dreaming's backward, planning) through the same kernels as an autograd function
   // (LNNc: host_lagrangian_function.hpp; tested equal to autograd's). Off: measured slower than
-  // the ATen closed form on the default LBPO run (6,144 steps: 34.8 CPU-s against 22.7), the
-  // kernels' scalar softplus and the backward's recomputed forward costing more than they save.
+  // the ATen closed form on the default LBPO run (6,144 steps, two alternating pairs: 24.9 / 24.6
+  // CPU-s against 24.5 / 23.0), its backward recomputing the forward and the input jets staying ATen.
   bool host_predictions = false;
   // true: sin q, cos q and their products standardised by the data's spread too (measured on
   // CartPole: open-loop rollouts of every model then diverged, LNNc's state error 3.7e4 at step 100).
