@@ -160,7 +160,16 @@ Jet mlp_jet(const torch::nn::Sequential& net, Jet h) {
 }  // namespace
 
 Jet PolicyActor::physical_input_jet(const Jet& x) const {
-  if (n_.discrete) return Actor::physical_input_jet(x);
+  // Measured (athletes train, default LBPO and lbpo/cartpole): with two inputs the closed form
+  // costs autograd's CPU time and half its memory; with four (CartPole's actor, its Categorical
+  // jet in closed form) 1.6x its CPU time — the Hessian jets grow as K² per unit, autograd's
+  // passes as K. So it serves K ≤ 2 (Pendulum, MountainCarContinuous).
+  if (n_.discrete || x.inputs() > 2) return Actor::physical_input_jet(x);
+  return closed_form_jet(x);
+}
+
+Jet PolicyActor::closed_form_jet(const Jet& x) const {
+  if (n_.discrete) throw std::logic_error("PolicyActor::closed_form_jet: a Categorical policy's jet is autograd's");
   const Jet mean = mlp_jet(n_.actor->net, n_.observe_states(x));
   auto bound = [&](const std::vector<double>& b) { return torch::tensor(b, mean.value.options()); };
   return ops::clamp(mean, bound(n_.spec.action_space.low), bound(n_.spec.action_space.high)).to(x.value.scalar_type());

@@ -83,10 +83,12 @@ class PolicyActor final : public Actor {
  public:
   explicit PolicyActor(const ActorCritic& n) : n_(n) {}
   at::Tensor physical_input(const at::Tensor& x) const override;
-  /// Gaussian: the jet propagated through the observation and the policy's layers in closed form
-  /// (one forward pass of jet ops, whose backward is first order); Categorical: the default
-  /// (autograd derivatives of the softmax's expected input).
+  /// closed_form_jet() where it is the faster (a Gaussian policy, at most two inputs), else the
+  /// default (autograd's derivatives).
   Jet physical_input_jet(const Jet& x) const override;
+  /// Gaussian: the jet propagated through the observation and the policy's layers in closed form
+  /// (one forward pass of jet ops, whose backward is first order), then through the clip.
+  Jet closed_form_jet(const Jet& x) const;
 
  private:
   const ActorCritic& n_;

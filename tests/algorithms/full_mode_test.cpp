@@ -193,7 +193,9 @@ TEST_CASE("PPO's Gaussian actor jet in closed form equals autograd's, values and
         REQUIRE(clipped > 0.1);
         REQUIRE(clipped < 0.9);
       }
-      const Jet closed = actor.physical_input_jet(x), reference = actor.Actor::physical_input_jet(x);
+      const Jet closed = actor.closed_form_jet(x), reference = actor.Actor::physical_input_jet(x);
+      // The closed form is what full mode uses where it is the faster (at most two inputs).
+      CHECK(relative(actor.physical_input_jet(x).hessian_or_zeros(), (D <= 2 ? closed : reference).hessian_or_zeros()) == 0);
       INFO("value " << relative(closed.value, reference.value) << " jacobian " << relative(closed.jacobian, reference.jacobian)
                     << " hessian " << relative(closed.hessian_or_zeros(), reference.hessian_or_zeros()));
       CHECK(relative(closed.value, reference.value) <= 1e-13);
