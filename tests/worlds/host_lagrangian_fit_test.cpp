@@ -27,6 +27,17 @@ struct Comparison {
 
 double relative(const at::Tensor& a, const at::Tensor& b) { return ((a - b).norm() / b.norm()).item<double>(); }
 
+// PPO's networks drawn from `seed`, the actor in `dtype` with its weights ×3, so that its
+// derivatives matter inside a full-mode Lagrangian.
+std::unique_ptr<ActorCritic> steep_policy(const Environment& env, std::uint64_t seed, at::ScalarType dtype) {
+  torch::manual_seed(seed);
+  auto nets = std::make_unique<ActorCritic>(PPO::Config{}, env.spec(), at::kCPU, physics_of(env));
+  nets->actor->to(dtype);
+  torch::NoGradGuard no_grad;
+  for (auto& p : nets->actor->parameters()) p.mul_(3.0);
+  return nets;
+}
+
 // `truth_yaml`: the same model in float64 (the same parameters: they are drawn in float32).
 Comparison compare(const std::string& yaml, const Environment& env, const Transitions& batch, const Actor* actor,
                    const std::string& truth_yaml = "", const Actor* truth_actor = nullptr) {
@@ -56,19 +67,9 @@ TEST_CASE("LNNc's host fit step gives the autograd step's loss and gradient", "[
   for (const std::string id : {"Pendulum-v1", "CartPole-v1", "Acrobot-v1"}) {
     auto env = make_env("{type: " + id + ", num_envs: 16}");
     const Transitions batch = random_transitions(*env, 4, 11);  // 64 rows
-    // The same policy in both precisions, with weights large enough that its derivatives matter.
-    PPO::Config ppo;
-    torch::manual_seed(5);
-    ActorCritic nets32(ppo, env->spec(), at::kCPU, physics_of(*env));
-    torch::manual_seed(5);
-    ActorCritic nets64(ppo, env->spec(), at::kCPU, physics_of(*env));
-    nets64.actor->to(at::kDouble);
-    {
-      torch::NoGradGuard no_grad;
-      for (auto* nets : {&nets32, &nets64})
-        for (auto& p : nets->actor->parameters()) p.mul_(3.0);
-    }
-    const PolicyActor actor32(nets32), actor64(nets64);
+    // The same policy in both precisions.
+    const auto nets32 = steep_policy(*env, 5, at::kFloat), nets64 = steep_policy(*env, 5, at::kDouble);
+    const PolicyActor actor32(*nets32), actor64(*nets64);
     for (const std::string precision : {"float64", "float32"}) {
       const PolicyActor& actor = precision == "float64" ? actor64 : actor32;
       for (const std::string mode : {"partial", "full"})
@@ -145,15 +146,8 @@ TEST_CASE("LNNc's host step gives the autograd step's prediction and its gradien
   for (const std::string id : {"Pendulum-v1", "CartPole-v1", "Acrobot-v1"}) {
     auto env = make_env("{type: " + id + ", num_envs: 16}");
     const Transitions batch = random_transitions(*env, 4, 12);  // 64 rows
-    PPO::Config ppo;
-    torch::manual_seed(6);
-    ActorCritic nets(ppo, env->spec(), at::kCPU, physics_of(*env));
-    nets.actor->to(at::kDouble);
-    {
-      torch::NoGradGuard no_grad;
-      for (auto& p : nets.actor->parameters()) p.mul_(3.0);
-    }
-    const PolicyActor actor(nets);
+    const auto nets = steep_policy(*env, 6, at::kDouble);
+    const PolicyActor actor(*nets);
     for (const std::string mode : {"partial", "full"})
       for (const std::string activation : {"softplus", "tanh"})
         for (const std::string integrator : {"semi_implicit_euler", "euler"}) {
@@ -167,7 +161,7 @@ TEST_CASE("LNNc's host step gives the autograd step's prediction and its gradien
             const at::Tensor x = batch.x.clone().requires_grad_(true), u = batch.u.clone().requires_grad_(true);
             const at::Tensor y = m.dynamics(x, u, &actor);
             std::vector<at::Tensor> wrt{x, u};
-            for (const auto& p : nets.actor->net->parameters()) wrt.push_back(p);
+            for (const auto& p : nets->actor->net->parameters()) wrt.push_back(p);
             const auto grads = torch::autograd::grad({(y * weights).sum()}, wrt, {}, false, false, /*allow_unused=*/true);
             std::vector<at::Tensor> flat;
             for (std::size_t i = 0; i < grads.size(); ++i)
