@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "athletes/nn/host_mlp_jet.hpp"
 #include "athletes/physics.hpp"
 #include "athletes/rollout.hpp"
 
@@ -143,8 +144,18 @@ Jet ActorCritic::observe_states(const Jet& x) const {
 
 namespace {
 
-// A make_mlp network's forward pass on jets (Linear layers and the activations make_mlp builds).
-Jet mlp_jet(const torch::nn::Sequential& net, Jet h) {
+// A make_mlp network's forward pass on jets (Linear layers and the activations make_mlp builds):
+// on the host kernels where they serve (`host`), else composed of the jet ops, the reference.
+Jet mlp_jet(const torch::nn::Sequential& net, Jet h, Activation activation, bool host) {
+  if (host) {
+    MlpJetLayers layers{{}, {}, activation, torch::nn::LeakyReLUOptions().negative_slope()};
+    for (const auto& m : net->children())
+      if (const auto linear = std::dynamic_pointer_cast<torch::nn::LinearImpl>(m)) {
+        layers.weights.push_back(linear->weight);
+        layers.biases.push_back(linear->bias);
+      }
+    if (host_mlp_jet_serves(h, layers)) return host_mlp_jet(h, layers);
+  }
   for (const auto& m : net->children()) {
     if (const auto linear = std::dynamic_pointer_cast<torch::nn::LinearImpl>(m)) h = ops::linear(h, linear->weight, linear->bias);
     else if (std::dynamic_pointer_cast<torch::nn::TanhImpl>(m)) h = ops::tanh(h);
@@ -170,7 +181,7 @@ Jet PolicyActor::physical_input_jet(const Jet& x) const {
 
 Jet PolicyActor::closed_form_jet(const Jet& x) const {
   if (n_.discrete) throw std::logic_error("PolicyActor::closed_form_jet: a Categorical policy's jet is autograd's");
-  const Jet mean = mlp_jet(n_.actor->net, n_.observe_states(x));
+  const Jet mean = mlp_jet(n_.actor->net, n_.observe_states(x), n_.config.actor_activation, n_.config.host_kernels);
   auto bound = [&](const std::vector<double>& b) { return torch::tensor(b, mean.value.options()); };
   return ops::clamp(mean, bound(n_.spec.action_space.low), bound(n_.spec.action_space.high)).to(x.value.scalar_type());
 }

@@ -12,62 +12,13 @@
 
 #include <ATen/ATen.h>
 
-#include "athletes/nn/host_mlp.hpp"
+#include "athletes/nn/host_layer_kernels.hpp"
 #include "worlds/lnn/host_lagrangian_fit.hpp"
 #include "worlds/lnn/small_matrices.hpp"
 
-// Float32 products through host_mlp's host_gemm; float64 (the parity tests) through Fortran BLAS.
-extern "C" void dgemm_(const char* transa, const char* transb, const int* m, const int* n, const int* k,
-                       const double* alpha, const double* a, const int* lda, const double* b, const int* ldb,
-                       const double* beta, double* c, const int* ldc);
-
 namespace athletes::host_lagrangian {
 
-inline void blas_gemm(const char* ta, const char* tb, int m, int n, int k, const float* a, int lda, const float* b, int ldb,
-               bool accumulate, float* c, int ldc) {
-  host_gemm(*ta == 'T', *tb == 'T', m, n, k, a, lda, b, ldb, accumulate, c, ldc);
-}
-inline void blas_gemm(const char* ta, const char* tb, int m, int n, int k, const double* a, int lda, const double* b, int ldb,
-               bool accumulate, double* c, int ldc) {
-  const double one = 1, beta = accumulate ? 1.0 : 0.0;
-  dgemm_(ta, tb, &m, &n, &k, &one, a, &lda, b, &ldb, &beta, c, &ldc);
-}
-
-// Row-major C [m, n] (+)= op(A) op(B): column-major BLAS computes Cᵀ = op(B)ᵀ op(A)ᵀ.
-template <class T>
-void gemm(bool ta, bool tb, std::int64_t m, std::int64_t n, std::int64_t k, const T* A, const T* B, bool accumulate, T* C) {
-  if (m == 0 || n == 0) return;
-  if (k == 0) {
-    if (!accumulate) std::fill(C, C + m * n, T(0));
-    return;
-  }
-  const int mi = static_cast<int>(m), ni = static_cast<int>(n), ki = static_cast<int>(k);
-  blas_gemm(tb ? "T" : "N", ta ? "T" : "N", ni, mi, ki, B, tb ? ki : ni, A, ta ? mi : ki, accumulate, C, ni);
-}
-
-// σ and its first three derivatives over a layer [B, H] whose pre-activations (without the bias)
-// are in h, through ATen's vectorised CPU kernels: scalar exp/log1p per element took 5.7 % of a
-// default LBPO run (perf). Softplus as torch's; the value only where it is used (`value`: L's
-// own value, after the last hidden layer, never is).
-template <class T>
-void activations(Activation act, const T* bias, std::int64_t B, std::int64_t H, bool value, T* h, T* d1, T* d2, T* d3) {
-  const auto options = at::TensorOptions().dtype(std::is_same_v<T, float> ? at::kFloat : at::kDouble);
-  auto view = [&](T* p) { return at::from_blob(p, {B, H}, options); };
-  const at::Tensor a = view(h) + at::from_blob(const_cast<T*>(bias), {H}, options);
-  if (act == Activation::softplus) {
-    const at::Tensor sigma = at::sigmoid(a), g2 = sigma * (1 - sigma);
-    if (value) view(h).copy_(at::softplus(a));
-    view(d1).copy_(sigma);
-    view(d3).copy_(g2 * (1 - 2 * sigma));
-    view(d2).copy_(g2);
-  } else {  // tanh
-    const at::Tensor tanh = at::tanh(a), g1 = 1 - tanh * tanh;
-    view(h).copy_(tanh);
-    view(d1).copy_(g1);
-    view(d2).copy_(-2 * tanh * g1);
-    view(d3).copy_(g1 * (6 * tanh * tanh - 2));
-  }
-}
+using athletes::row_major_gemm;
 
 template <class T>
 T wrap_angle(T d) {
@@ -113,11 +64,11 @@ bool forward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in, 
     d1[l].resize(B * H);
     d2[l].resize(B * H);
     d3[l].resize(B * H);
-    gemm(false, true, B, H, width, below, layer.W, false, h[l].data());
+    row_major_gemm(false, true, B, H, width, below, layer.W, false, h[l].data());
     const bool value_used = l + 1 < layers;
-    activations(p.activation, layer.b, B, H, value_used, h[l].data(), d1[l].data(), d2[l].data(), d3[l].data());
+    activation_derivatives(p.activation, 0.01, layer.b, B, H, value_used, h[l].data(), d1[l].data(), d2[l].data(), d3[l].data());
     t[l].resize(B * K * H);
-    gemm(false, true, B * K, H, width, below_s, layer.W, false, t[l].data());
+    row_major_gemm(false, true, B * K, H, width, below_s, layer.W, false, t[l].data());
     s[l].resize(B * K * H);
     for (std::int64_t b = 0; b < B; ++b)
       for (std::int64_t k = 0; k < K; ++k)
@@ -137,7 +88,7 @@ bool forward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in, 
       c[l][i] = delta[l + 1][i] * d2[l][i];
     }
     delta[l].resize(B * hidden[l].in);
-    gemm(false, false, B, hidden[l].in, H, E[l].data(), hidden[l].W, false, delta[l].data());
+    row_major_gemm(false, false, B, hidden[l].in, H, E[l].data(), hidden[l].W, false, delta[l].data());
   }
   const std::vector<T>& dz = delta[0];  // ∂L/∂z [B, F]
 
@@ -271,8 +222,8 @@ void reverse_layers(const HostLagrangianProblem& p, const HostLagrangianInputs<T
     const auto& layer = hidden[l];
     const std::int64_t H = layer.out;
     E_bar.resize(B * H);
-    gemm(false, true, B, H, layer.in, below_bar.data(), layer.W, false, E_bar.data());
-    if (parameters) gemm(true, false, H, layer.in, B, E[l].data(), below_bar.data(), true, layer.grad_W);
+    row_major_gemm(false, true, B, H, layer.in, below_bar.data(), layer.W, false, E_bar.data());
+    if (parameters) row_major_gemm(true, false, H, layer.in, B, E[l].data(), below_bar.data(), true, layer.grad_W);
     a_bar[l].assign(B * H, T(0));
     std::vector<T> above_bar(B * H);
     for (std::int64_t i = 0; i < B * H; ++i) {
@@ -308,19 +259,19 @@ void reverse_layers(const HostLagrangianProblem& p, const HostLagrangianInputs<T
     if (parameters) {
       const T* h_below = l == 0 ? in.z : h[l - 1].data();
       const T* s_below = l == 0 ? in.tangents : s[l - 1].data();
-      gemm(true, false, H, layer.in, B, abar.data(), h_below, true, layer.grad_W);
-      gemm(true, false, H, layer.in, B * K, tbar.data(), s_below, true, layer.grad_W);
+      row_major_gemm(true, false, H, layer.in, B, abar.data(), h_below, true, layer.grad_W);
+      row_major_gemm(true, false, H, layer.in, B * K, tbar.data(), s_below, true, layer.grad_W);
       for (std::int64_t b = 0; b < B; ++b)
         for (std::int64_t j = 0; j < H; ++j) layer.grad_b[j] += abar[b * H + j];
     }
     if (l > 0) {
       s_bar.resize(B * K * layer.in);
       h_bar.resize(B * layer.in);
-      gemm(false, false, B * K, layer.in, H, tbar.data(), layer.W, false, s_bar.data());
-      gemm(false, false, B, layer.in, H, abar.data(), layer.W, false, h_bar.data());
+      row_major_gemm(false, false, B * K, layer.in, H, tbar.data(), layer.W, false, s_bar.data());
+      row_major_gemm(false, false, B, layer.in, H, abar.data(), layer.W, false, h_bar.data());
     } else {
-      if (tangents_bar) gemm(false, false, B * K, layer.in, H, tbar.data(), layer.W, false, tangents_bar);
-      if (z_bar) gemm(false, false, B, layer.in, H, abar.data(), layer.W, false, z_bar);
+      if (tangents_bar) row_major_gemm(false, false, B * K, layer.in, H, tbar.data(), layer.W, false, tangents_bar);
+      if (z_bar) row_major_gemm(false, false, B, layer.in, H, abar.data(), layer.W, false, z_bar);
     }
   }
 }

@@ -1,0 +1,231 @@
+#include "athletes/nn/host_mlp_jet.hpp"
+
+#include <torch/torch.h>
+
+#include <stdexcept>
+
+#include "athletes/nn/host_layer_kernels.hpp"
+
+namespace athletes {
+namespace {
+
+using torch::autograd::AutogradContext;
+using torch::autograd::variable_list;
+
+// A jet's rows stacked slot-major, [S, B, W] with S = 1 + K + K²: the values, then the tangents
+// in each of the K directions, then the curvatures (k, l) row-major. A Linear layer is one
+// product over all S·B rows (the bias only on the values'); each slot is a contiguous [B, W]
+// block for the activation's passes.
+struct Slots {
+  std::int64_t K, S, B;
+  std::int64_t tangent(std::int64_t k) const { return 1 + k; }
+  std::int64_t curvature(std::int64_t k, std::int64_t l) const { return 1 + K + k * K + l; }
+};
+
+Slots slots_of(const at::Tensor& stacked) {
+  const std::int64_t S = stacked.size(0);
+  std::int64_t K = 0;
+  while (1 + K + K * K < S) ++K;
+  if (1 + K + K * K != S) throw std::logic_error("host_mlp_jet: a slot count that is not 1 + K + K²");
+  return {K, S, stacked.size(1)};
+}
+
+// What the forward pass keeps: per layer its input slots (inputs[0]: the jet's), and per hidden
+// layer the pre-activation slots and σ', σ'', σ''' [B, H].
+struct Tape {
+  std::vector<at::Tensor> inputs, pre, d1, d2, d3;
+};
+
+template <class T>
+at::Tensor forward_pass(const at::Tensor& stacked, const MlpJetLayers& net, Tape& tape) {
+  const Slots s = slots_of(stacked);
+  const std::int64_t rows = s.S * s.B;
+  const std::size_t L = net.weights.size();
+  at::Tensor x = stacked;
+  for (std::size_t l = 0; l < L; ++l) {
+    const at::Tensor& W = net.weights[l];
+    const std::int64_t out = W.size(0), in = W.size(1);
+    tape.inputs.push_back(x);
+    at::Tensor z = at::empty({s.S, s.B, out}, x.options());
+    row_major_gemm<T>(false, true, rows, out, in, x.data_ptr<T>(), W.data_ptr<T>(), false, z.data_ptr<T>());
+    if (l + 1 == L) {  // no activation after the last layer
+      z.select(0, 0).add_(net.biases[l]);
+      return z;
+    }
+    const std::int64_t n = s.B * out;
+    at::Tensor a = at::empty_like(z), d1 = at::empty({s.B, out}, x.options()), d2 = at::empty_like(d1), d3 = at::empty_like(d1);
+    T* A = a.data_ptr<T>();
+    const T* Z = z.data_ptr<T>();
+    const T *g1 = d1.data_ptr<T>(), *g2 = d2.data_ptr<T>();
+    std::copy(Z, Z + n, A);
+    activation_derivatives<T>(net.activation, net.negative_slope, net.biases[l].data_ptr<T>(), s.B, out, true, A,
+                              d1.data_ptr<T>(), d2.data_ptr<T>(), d3.data_ptr<T>());
+    // J' = σ' J,  H'_kl = σ' H_kl + σ'' J_k J_l
+    for (std::int64_t k = 0; k < s.K; ++k) {
+      const T* zk = Z + s.tangent(k) * n;
+      T* ak = A + s.tangent(k) * n;
+      for (std::int64_t i = 0; i < n; ++i) ak[i] = g1[i] * zk[i];
+    }
+    for (std::int64_t k = 0; k < s.K; ++k)
+      for (std::int64_t m = 0; m < s.K; ++m) {
+        const T *zk = Z + s.tangent(k) * n, *zm = Z + s.tangent(m) * n, *zkm = Z + s.curvature(k, m) * n;
+        T* akm = A + s.curvature(k, m) * n;
+        for (std::int64_t i = 0; i < n; ++i) akm[i] = g1[i] * zkm[i] + g2[i] * zk[i] * zm[i];
+      }
+    tape.pre.push_back(z);
+    tape.d1.push_back(d1);
+    tape.d2.push_back(d2);
+    tape.d3.push_back(d3);
+    x = a;
+  }
+  throw std::logic_error("host_mlp_jet: a network without layers");
+}
+
+// The activation's pass in reverse: the output slots' adjoints ā (value), J̄, H̄ give the
+// pre-activation's
+//   z̄ = σ' ā + σ'' Σ_k J̄_k J_k + Σ_kl H̄_kl (σ'' H_kl + σ''' J_k J_l)
+//   J̄z_k = σ' J̄_k + σ'' Σ_l (H̄_kl + H̄_lk) J_l,   H̄z_kl = σ' H̄_kl.
+template <class T>
+at::Tensor activation_backward(const Slots& s, const at::Tensor& a_bar, const at::Tensor& pre, const at::Tensor& d1,
+                               const at::Tensor& d2, const at::Tensor& d3) {
+  const std::int64_t n = d1.numel();
+  at::Tensor z_bar = at::empty_like(a_bar);
+  const T *Ab = a_bar.data_ptr<T>(), *Z = pre.data_ptr<T>(), *g1 = d1.data_ptr<T>(), *g2 = d2.data_ptr<T>(), *g3 = d3.data_ptr<T>();
+  T* Zb = z_bar.data_ptr<T>();
+  for (std::int64_t i = 0; i < n; ++i) Zb[i] = g1[i] * Ab[i];
+  for (std::int64_t k = 0; k < s.K; ++k) {
+    const T *abk = Ab + s.tangent(k) * n, *zk = Z + s.tangent(k) * n;
+    T* zbk = Zb + s.tangent(k) * n;
+    for (std::int64_t i = 0; i < n; ++i) {
+      Zb[i] += g2[i] * abk[i] * zk[i];
+      zbk[i] = g1[i] * abk[i];
+    }
+  }
+  for (std::int64_t k = 0; k < s.K; ++k)
+    for (std::int64_t m = 0; m < s.K; ++m) {
+      const T *abkm = Ab + s.curvature(k, m) * n, *zk = Z + s.tangent(k) * n, *zm = Z + s.tangent(m) * n;
+      const T* zkm = Z + s.curvature(k, m) * n;
+      T *zbk = Zb + s.tangent(k) * n, *zbm = Zb + s.tangent(m) * n, *zbkm = Zb + s.curvature(k, m) * n;
+      for (std::int64_t i = 0; i < n; ++i) {
+        Zb[i] += abkm[i] * (g2[i] * zkm[i] + g3[i] * zk[i] * zm[i]);
+        zbk[i] += g2[i] * abkm[i] * zm[i];
+        zbm[i] += g2[i] * abkm[i] * zk[i];
+        zbkm[i] = g1[i] * abkm[i];
+      }
+    }
+  return z_bar;
+}
+
+// From the output slots' adjoint: the parameters' gradients and the input slots' adjoint.
+template <class T>
+at::Tensor backward_pass(const at::Tensor& output_bar, const MlpJetLayers& net, const Tape& tape, std::vector<at::Tensor>& grad_W,
+                         std::vector<at::Tensor>& grad_b) {
+  const Slots s = slots_of(output_bar);
+  const std::int64_t rows = s.S * s.B;
+  const std::size_t L = net.weights.size();
+  grad_W.assign(L, at::Tensor());
+  grad_b.assign(L, at::Tensor());
+  at::Tensor g = output_bar;  // the adjoint of layer l's output before its activation
+  for (std::size_t l = L; l-- > 0;) {
+    const at::Tensor& W = net.weights[l];
+    const at::Tensor& x = tape.inputs[l];
+    const std::int64_t out = W.size(0), in = W.size(1);
+    grad_W[l] = at::empty_like(W);
+    row_major_gemm<T>(true, false, out, in, rows, g.data_ptr<T>(), x.data_ptr<T>(), false, grad_W[l].data_ptr<T>());
+    grad_b[l] = g.select(0, 0).sum(0);
+    at::Tensor x_bar = at::empty_like(x);
+    row_major_gemm<T>(false, false, rows, in, out, g.data_ptr<T>(), W.data_ptr<T>(), false, x_bar.data_ptr<T>());
+    if (l == 0) return x_bar;
+    g = activation_backward<T>(s, x_bar, tape.pre[l - 1], tape.d1[l - 1], tape.d2[l - 1], tape.d3[l - 1]);
+  }
+  throw std::logic_error("host_mlp_jet: a network without layers");
+}
+
+MlpJetLayers layers_of(const variable_list& weights, const variable_list& biases, std::int64_t activation, double slope) {
+  return {weights, biases, static_cast<Activation>(activation), slope};
+}
+
+struct HostMlpJet : torch::autograd::Function<HostMlpJet> {
+  // TensorLists, not vectors: autograd counts each of their tensors as an input with a gradient.
+  static at::Tensor forward(AutogradContext* ctx, at::Tensor stacked, at::TensorList weight_list, at::TensorList bias_list,
+                            std::int64_t activation, double slope) {
+    const variable_list weights = weight_list.vec(), biases = bias_list.vec();
+    const MlpJetLayers net = layers_of(weights, biases, activation, slope);
+    Tape tape;
+    const at::Tensor out = stacked.scalar_type() == at::kDouble ? forward_pass<double>(stacked, net, tape)
+                                                                : forward_pass<float>(stacked, net, tape);
+    ctx->saved_data["activation"] = activation;
+    ctx->saved_data["slope"] = slope;
+    ctx->saved_data["layers"] = static_cast<std::int64_t>(weights.size());
+    // The tape is made here (no graph of its own); the parameters are saved as inputs.
+    ctx->saved_data["inputs"] = tape.inputs;
+    ctx->saved_data["pre"] = tape.pre;
+    ctx->saved_data["d1"] = tape.d1;
+    ctx->saved_data["d2"] = tape.d2;
+    ctx->saved_data["d3"] = tape.d3;
+    variable_list saved = weights;
+    saved.insert(saved.end(), biases.begin(), biases.end());
+    ctx->save_for_backward(saved);
+    return out;
+  }
+
+  static variable_list backward(AutogradContext* ctx, variable_list grad_outputs) {
+    const variable_list saved = ctx->get_saved_variables();
+    const auto L = static_cast<std::ptrdiff_t>(ctx->saved_data["layers"].toInt());
+    const MlpJetLayers net = layers_of(variable_list(saved.begin(), saved.begin() + L), variable_list(saved.begin() + L, saved.end()),
+                                       ctx->saved_data["activation"].toInt(), ctx->saved_data["slope"].toDouble());
+    Tape tape;
+    tape.inputs = ctx->saved_data["inputs"].toTensorVector();
+    tape.pre = ctx->saved_data["pre"].toTensorVector();
+    tape.d1 = ctx->saved_data["d1"].toTensorVector();
+    tape.d2 = ctx->saved_data["d2"].toTensorVector();
+    tape.d3 = ctx->saved_data["d3"].toTensorVector();
+    const at::Tensor g = grad_outputs[0].contiguous();
+    std::vector<at::Tensor> grad_W, grad_b;
+    const at::Tensor input_bar = g.scalar_type() == at::kDouble ? backward_pass<double>(g, net, tape, grad_W, grad_b)
+                                                                : backward_pass<float>(g, net, tape, grad_W, grad_b);
+    // One per forward argument: the stacked input, each weight, each bias, activation, slope.
+    variable_list grads{input_bar};
+    grads.insert(grads.end(), grad_W.begin(), grad_W.end());
+    grads.insert(grads.end(), grad_b.begin(), grad_b.end());
+    grads.resize(grads.size() + 2);
+    return grads;
+  }
+};
+
+at::Tensor stack_slots(const Jet& x) {
+  const std::int64_t B = x.value.size(0), I = x.width(), K = x.inputs();
+  const at::Tensor curvatures = x.hessian.defined() ? x.hessian.permute({2, 3, 0, 1}).reshape({K * K, B, I})
+                                                    : at::zeros({K * K, B, I}, x.value.options());
+  return at::cat({x.value.unsqueeze(0), x.jacobian.permute({2, 0, 1}), curvatures}, 0).contiguous();
+}
+
+Jet unstack_slots(const at::Tensor& y, std::int64_t K) {
+  const std::int64_t B = y.size(1), U = y.size(2);
+  return {y.select(0, 0), y.narrow(0, 1, K).permute({1, 2, 0}), y.narrow(0, 1 + K, K * K).reshape({K, K, B, U}).permute({2, 3, 0, 1})};
+}
+
+}  // namespace
+
+bool host_mlp_jet_serves(const Jet& input, const MlpJetLayers& layers) {
+  const auto dtype = input.value.scalar_type();
+  if (!input.value.device().is_cpu() || (dtype != at::kFloat && dtype != at::kDouble)) return false;
+  if (layers.weights.empty() || layers.weights.size() != layers.biases.size()) return false;
+  std::int64_t width = input.width();
+  for (std::size_t l = 0; l < layers.weights.size(); ++l) {
+    const at::Tensor &W = layers.weights[l], &b = layers.biases[l];
+    if (!b.defined() || !W.device().is_cpu() || W.scalar_type() != dtype || b.scalar_type() != dtype) return false;
+    if (W.dim() != 2 || W.size(1) != width || b.numel() != W.size(0) || !W.is_contiguous() || !b.is_contiguous()) return false;
+    width = W.size(0);
+  }
+  return true;
+}
+
+Jet host_mlp_jet(const Jet& input, const MlpJetLayers& layers) {
+  if (!host_mlp_jet_serves(input, layers)) throw std::invalid_argument("host_mlp_jet: inputs it does not serve (host_mlp_jet_serves)");
+  const at::Tensor out = HostMlpJet::apply(stack_slots(input), at::TensorList(layers.weights), at::TensorList(layers.biases),
+                                           static_cast<std::int64_t>(layers.activation), layers.negative_slope);
+  return unstack_slots(out, input.inputs());
+}
+
+}  // namespace athletes

@@ -1,0 +1,125 @@
+// The MLP jet on the host kernels (host_mlp_jet.hpp) against the jet ops' composition, the
+// reference: values, derivatives and the gradient of a functional of the output jet in every
+// parameter and every part of the input jet.
+#include <catch2/catch.hpp>
+#include <torch/torch.h>
+
+#include "athletes/config/types.hpp"
+#include "athletes/jet.hpp"
+#include "athletes/nn/host_mlp_jet.hpp"
+
+using namespace athletes;
+
+namespace {
+
+double relative(const at::Tensor& a, const at::Tensor& b) {
+  return ((a - b).abs().max() / b.abs().max().clamp_min(1e-300)).item<double>();
+}
+
+Jet activate(const Jet& x, Activation a, double slope) {
+  switch (a) {
+    case Activation::tanh: return ops::tanh(x);
+    case Activation::relu: return ops::relu(x);
+    case Activation::leaky_relu: return ops::leaky_relu(x, slope);
+    case Activation::softplus: return ops::softplus(x);
+    case Activation::elu: return ops::elu(x);
+  }
+  throw std::logic_error("unknown activation");
+}
+
+Jet reference_jet(Jet h, const MlpJetLayers& net) {
+  for (std::size_t l = 0; l < net.weights.size(); ++l) {
+    h = ops::linear(h, net.weights[l], net.biases[l]);
+    if (l + 1 < net.weights.size()) h = activate(h, net.activation, net.negative_slope);
+  }
+  return h;
+}
+
+MlpJetLayers random_mlp(const std::vector<std::int64_t>& widths, Activation activation, at::ScalarType dtype) {
+  MlpJetLayers net{{}, {}, activation, 0.05};
+  for (std::size_t l = 0; l + 1 < widths.size(); ++l) {
+    // Steep enough that σ's curvature matters; biases spread the units over both sides of a kink.
+    net.weights.push_back((at::randn({widths[l + 1], widths[l]}, dtype) * (1.5 / std::sqrt(double(widths[l])))).requires_grad_(true));
+    net.biases.push_back((at::randn({widths[l + 1]}, dtype) * 0.5).requires_grad_(true));
+  }
+  return net;
+}
+
+// An input jet whose parts are leaves of their own (any tangents, symmetric curvatures).
+struct InputJet {
+  at::Tensor value, jacobian, hessian;
+  Jet jet(bool with_hessian) const {
+    return {value, jacobian, with_hessian ? 0.5 * (hessian + hessian.transpose(2, 3)) : at::Tensor()};
+  }
+};
+
+InputJet random_input(std::int64_t B, std::int64_t I, std::int64_t K, at::ScalarType dtype) {
+  return {at::randn({B, I}, dtype).requires_grad_(true), at::randn({B, I, K}, dtype).requires_grad_(true),
+          at::randn({B, I, K, K}, dtype).requires_grad_(true)};
+}
+
+}  // namespace
+
+TEST_CASE("the MLP jet on the host kernels equals the jet ops' composition, values and gradients (float64)", "[jets][host]") {
+  at::manual_seed(11);
+  for (const Activation activation : {Activation::tanh, Activation::softplus, Activation::elu, Activation::relu, Activation::leaky_relu}) {
+    for (const std::int64_t K : {1, 2, 4}) {
+      for (const bool with_hessian : {true, false}) {
+        INFO(config::name_of(activation) << " K " << K << " input hessian " << with_hessian);
+        const MlpJetLayers net = random_mlp({3, 16, 12, 2}, activation, at::kDouble);
+        const InputJet in = random_input(40, 3, K, at::kDouble);
+        REQUIRE(host_mlp_jet_serves(in.jet(with_hessian), net));
+        const Jet host = host_mlp_jet(in.jet(with_hessian), net), reference = reference_jet(in.jet(with_hessian), net);
+        CHECK(relative(host.value, reference.value) <= 1e-13);
+        CHECK(relative(host.jacobian, reference.jacobian) <= 1e-12);
+        CHECK(relative(host.hessian, reference.hessian_or_zeros()) <= 1e-12);
+        const at::Tensor wv = at::randn_like(host.value), wj = at::randn_like(host.jacobian), wh = at::randn_like(host.hessian);
+        auto gradient = [&](const Jet& j) {
+          const at::Tensor s = (j.value * wv).sum() + (j.jacobian * wj).sum() + (j.hessian_or_zeros() * wh).sum();
+          std::vector<at::Tensor> wrt = net.weights;
+          wrt.insert(wrt.end(), net.biases.begin(), net.biases.end());
+          wrt.push_back(in.value);
+          wrt.push_back(in.jacobian);
+          if (with_hessian) wrt.push_back(in.hessian);
+          std::vector<at::Tensor> flat;
+          for (auto& g : torch::autograd::grad({s}, wrt, {}, true)) flat.push_back(g.reshape({-1}));
+          return at::cat(flat);
+        };
+        const double g = relative(gradient(host), gradient(reference));
+        INFO("gradient " << g);
+        CHECK(g <= 1e-11);
+      }
+    }
+  }
+}
+
+TEST_CASE("the MLP jet on the host kernels in float32 agrees with the float64 reference", "[jets][host]") {
+  at::manual_seed(12);
+  const MlpJetLayers net64 = random_mlp({3, 64, 64, 1}, Activation::tanh, at::kDouble);
+  MlpJetLayers net32 = net64;
+  for (auto* list : {&net32.weights, &net32.biases})
+    for (auto& p : *list) p = p.detach().to(at::kFloat).requires_grad_(true);
+  const InputJet in = random_input(256, 3, 2, at::kDouble);
+  const Jet j64 = reference_jet(in.jet(true), net64);
+  const Jet in32{in.value.detach().to(at::kFloat), in.jacobian.detach().to(at::kFloat), in.jet(true).hessian.detach().to(at::kFloat)};
+  const Jet j32 = host_mlp_jet(in32, net32);
+  CHECK(relative(j32.value.to(at::kDouble), j64.value) <= 1e-5);
+  CHECK(relative(j32.jacobian.to(at::kDouble), j64.jacobian) <= 1e-5);
+  CHECK(relative(j32.hessian.to(at::kDouble), j64.hessian) <= 1e-4);
+  // The parameters' gradients of the same functional, float32 host against float64 reference.
+  const at::Tensor wh = at::randn({256, 1, 2, 2}, at::kDouble);
+  const at::Tensor s64 = (j64.hessian * wh).sum(), s32 = (j32.hessian * wh.to(at::kFloat)).sum();
+  const auto g64 = torch::autograd::grad({s64}, net64.weights), g32 = torch::autograd::grad({s32}, net32.weights);
+  for (std::size_t l = 0; l < g64.size(); ++l) CHECK(relative(g32[l].to(at::kDouble), g64[l]) <= 1e-4);
+}
+
+TEST_CASE("the MLP jet's host kernels refuse what they do not serve", "[jets][host]") {
+  const MlpJetLayers net = random_mlp({3, 8, 1}, Activation::tanh, at::kDouble);
+  const InputJet in = random_input(4, 3, 2, at::kDouble);
+  CHECK(host_mlp_jet_serves(in.jet(true), net));
+  const Jet wrong_width = {in.value.narrow(1, 0, 2), in.jacobian.narrow(1, 0, 2), at::Tensor()};
+  CHECK_FALSE(host_mlp_jet_serves(wrong_width, net));
+  const Jet float32 = in.jet(true).to(at::kFloat);
+  CHECK_FALSE(host_mlp_jet_serves(float32, net));  // parameters in float64
+  CHECK_THROWS_WITH(host_mlp_jet(float32, net), Catch::Contains("does not serve"));
+}
