@@ -44,49 +44,70 @@ void row_major_gemm(bool ta, bool tb, std::int64_t m, std::int64_t n, std::int64
 }
 
 /// σ and its first three derivatives over a layer [B, H] whose pre-activations without the bias
-/// are in h, through ATen's vectorised CPU kernels (scalar exp/log1p per element took 5.7 % of a
-/// default LBPO run, perf). Each activation as torch's (Softplus β 1 with threshold 20, ELU α 1,
-/// LeakyReLU `slope`) and as the jet ops (jet.cpp) differentiate it: the derivatives are those
-/// of the smooth branch on either side of a kink. h gets σ only where it is used (`value`).
+/// are in h. The transcendental part goes through ATen's vectorised CPU kernel (one call; scalar
+/// exp/log1p per element took 5.7 % of a default LBPO run, perf), the rest is one fused pass
+/// (composing the derivatives of ATen ops took ~10 calls and 6 % of a run). Each activation as
+/// torch's (Softplus β 1 with threshold 20, ELU α 1, LeakyReLU `slope`) and as the jet ops
+/// (jet.cpp) differentiate it: the derivatives are those of the smooth branch on either side of
+/// a kink. h gets σ only where it is used (`value`); otherwise it is left as scratch.
 template <class T>
 void activation_derivatives(Activation act, double slope, const T* bias, std::int64_t B, std::int64_t H, bool value, T* h, T* d1,
                             T* d2, T* d3) {
+  const std::int64_t n = B * H;
+  for (std::int64_t b = 0; b < B; ++b)
+    for (std::int64_t j = 0; j < H; ++j) h[b * H + j] += bias[j];
   const auto options = at::TensorOptions().dtype(std::is_same_v<T, float> ? at::kFloat : at::kDouble);
-  auto view = [&](T* p) { return at::from_blob(p, {B, H}, options); };
-  const at::Tensor a = view(h) + at::from_blob(const_cast<T*>(bias), {H}, options);
+  auto view = [&](T* p) { return at::from_blob(p, {n}, options); };
   switch (act) {
-    case Activation::softplus: {
-      const at::Tensor sigma = at::sigmoid(a), g2 = sigma * (1 - sigma);
-      if (value) view(h).copy_(at::softplus(a));
-      view(d1).copy_(sigma);
-      view(d3).copy_(g2 * (1 - 2 * sigma));
-      view(d2).copy_(g2);
+    case Activation::tanh: {
+      at::Tensor t = view(h);
+      at::tanh_(t);
+      for (std::int64_t i = 0; i < n; ++i) {
+        const T t = h[i], g1 = 1 - t * t;
+        d1[i] = g1;
+        d2[i] = -2 * t * g1;
+        d3[i] = g1 * (6 * t * t - 2);
+      }
       return;
     }
-    case Activation::tanh: {
-      const at::Tensor tanh = at::tanh(a), g1 = 1 - tanh * tanh;
-      view(h).copy_(tanh);
-      view(d1).copy_(g1);
-      view(d2).copy_(-2 * tanh * g1);
-      view(d3).copy_(g1 * (6 * tanh * tanh - 2));
+    case Activation::softplus: {
+      at::Tensor sigma = view(d1), softplus = view(d2);
+      at::sigmoid_out(sigma, view(h));
+      if (value) {
+        at::softplus_out(softplus, view(h), 1, 20);
+        std::copy(d2, d2 + n, h);
+      }
+      for (std::int64_t i = 0; i < n; ++i) {
+        const T s = d1[i], g2 = s * (1 - s);
+        d2[i] = g2;
+        d3[i] = g2 * (1 - 2 * s);
+      }
       return;
     }
     case Activation::elu: {
-      const at::Tensor positive = a > 0, e = at::exp(at::clamp_max(a, 0));
-      const at::Tensor curved = at::where(positive, at::zeros_like(e), e);
-      if (value) view(h).copy_(at::elu(a));
-      view(d1).copy_(at::where(positive, at::ones_like(e), e));
-      view(d2).copy_(curved);
-      view(d3).copy_(curved);
+      for (std::int64_t i = 0; i < n; ++i) d1[i] = std::min(h[i], T(0));
+      at::Tensor negative_part = view(d1);
+      at::exp_(negative_part);
+      for (std::int64_t i = 0; i < n; ++i) {
+        const bool positive = h[i] > 0;
+        const T e = d1[i];
+        if (value) h[i] = positive ? h[i] : e - 1;
+        d1[i] = positive ? T(1) : e;
+        d2[i] = positive ? T(0) : e;
+        d3[i] = d2[i];
+      }
       return;
     }
     case Activation::relu:
     case Activation::leaky_relu: {
-      const double s = act == Activation::relu ? 0.0 : slope;
-      if (value) view(h).copy_(at::leaky_relu(a, s));
-      view(d1).copy_(at::where(a > 0, at::ones_like(a), at::full_like(a, s)));
-      view(d2).zero_();
-      view(d3).zero_();
+      const T s = act == Activation::relu ? T(0) : static_cast<T>(slope);
+      for (std::int64_t i = 0; i < n; ++i) {
+        const bool positive = h[i] > 0;
+        if (value) h[i] = positive ? h[i] : s * h[i];
+        d1[i] = positive ? T(1) : s;
+        d2[i] = 0;
+        d3[i] = 0;
+      }
       return;
     }
   }
