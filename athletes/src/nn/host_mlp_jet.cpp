@@ -16,6 +16,8 @@ using torch::autograd::variable_list;
 // in each of the K directions, then the curvatures (k, l) row-major. A Linear layer is one
 // product over all S·B rows (the bias only on the values'); each slot is a contiguous [B, W]
 // block for the activation's passes.
+constexpr std::int64_t kBlock = 1024;  // elements per slot a pass works on at a time
+
 struct Slots {
   std::int64_t K, S, B;
   std::int64_t tangent(std::int64_t k) const { return 1 + k; }
@@ -60,18 +62,21 @@ at::Tensor forward_pass(const at::Tensor& stacked, const MlpJetLayers& net, Tape
     std::copy(Z, Z + n, A);
     activation_derivatives<T>(net.activation, net.negative_slope, net.biases[l].data_ptr<T>(), s.B, out, true, A,
                               d1.data_ptr<T>(), d2.data_ptr<T>(), d3.data_ptr<T>());
-    // J' = σ' J,  H'_kl = σ' H_kl + σ'' J_k J_l
-    for (std::int64_t k = 0; k < s.K; ++k) {
-      const T* zk = Z + s.tangent(k) * n;
-      T* ak = A + s.tangent(k) * n;
-      for (std::int64_t i = 0; i < n; ++i) ak[i] = g1[i] * zk[i];
-    }
-    for (std::int64_t k = 0; k < s.K; ++k)
-      for (std::int64_t m = 0; m < s.K; ++m) {
-        const T *zk = Z + s.tangent(k) * n, *zm = Z + s.tangent(m) * n, *zkm = Z + s.curvature(k, m) * n;
-        T* akm = A + s.curvature(k, m) * n;
-        for (std::int64_t i = 0; i < n; ++i) akm[i] = g1[i] * zkm[i] + g2[i] * zk[i] * zm[i];
+    // J' = σ' J,  H'_kl = σ' H_kl + σ'' J_k J_l, in blocks that stay in the L1 cache across slots.
+    for (std::int64_t i0 = 0; i0 < n; i0 += kBlock) {
+      const std::int64_t i1 = std::min(n, i0 + kBlock);
+      for (std::int64_t k = 0; k < s.K; ++k) {
+        const T* zk = Z + s.tangent(k) * n;
+        T* ak = A + s.tangent(k) * n;
+        for (std::int64_t i = i0; i < i1; ++i) ak[i] = g1[i] * zk[i];
       }
+      for (std::int64_t k = 0; k < s.K; ++k)
+        for (std::int64_t m = 0; m < s.K; ++m) {
+          const T *zk = Z + s.tangent(k) * n, *zm = Z + s.tangent(m) * n, *zkm = Z + s.curvature(k, m) * n;
+          T* akm = A + s.curvature(k, m) * n;
+          for (std::int64_t i = i0; i < i1; ++i) akm[i] = g1[i] * zkm[i] + g2[i] * zk[i] * zm[i];
+        }
+    }
     tape.pre.push_back(z);
     tape.d1.push_back(d1);
     tape.d2.push_back(d2);
@@ -92,27 +97,31 @@ at::Tensor activation_backward(const Slots& s, const at::Tensor& a_bar, const at
   at::Tensor z_bar = at::empty_like(a_bar);
   const T *Ab = a_bar.data_ptr<T>(), *Z = pre.data_ptr<T>(), *g1 = d1.data_ptr<T>(), *g2 = d2.data_ptr<T>(), *g3 = d3.data_ptr<T>();
   T* Zb = z_bar.data_ptr<T>();
-  for (std::int64_t i = 0; i < n; ++i) Zb[i] = g1[i] * Ab[i];
-  for (std::int64_t k = 0; k < s.K; ++k) {
-    const T *abk = Ab + s.tangent(k) * n, *zk = Z + s.tangent(k) * n;
-    T* zbk = Zb + s.tangent(k) * n;
-    for (std::int64_t i = 0; i < n; ++i) {
-      Zb[i] += g2[i] * abk[i] * zk[i];
-      zbk[i] = g1[i] * abk[i];
-    }
-  }
-  for (std::int64_t k = 0; k < s.K; ++k)
-    for (std::int64_t m = 0; m < s.K; ++m) {
-      const T *abkm = Ab + s.curvature(k, m) * n, *zk = Z + s.tangent(k) * n, *zm = Z + s.tangent(m) * n;
-      const T* zkm = Z + s.curvature(k, m) * n;
-      T *zbk = Zb + s.tangent(k) * n, *zbm = Zb + s.tangent(m) * n, *zbkm = Zb + s.curvature(k, m) * n;
-      for (std::int64_t i = 0; i < n; ++i) {
-        Zb[i] += abkm[i] * (g2[i] * zkm[i] + g3[i] * zk[i] * zm[i]);
-        zbk[i] += g2[i] * abkm[i] * zm[i];
-        zbm[i] += g2[i] * abkm[i] * zk[i];
-        zbkm[i] = g1[i] * abkm[i];
+  for (std::int64_t i0 = 0; i0 < n; i0 += kBlock) {
+    const std::int64_t i1 = std::min(n, i0 + kBlock);
+    for (std::int64_t i = i0; i < i1; ++i) Zb[i] = g1[i] * Ab[i];
+    for (std::int64_t k = 0; k < s.K; ++k) {
+      const T *abk = Ab + s.tangent(k) * n, *zk = Z + s.tangent(k) * n;
+      T* zbk = Zb + s.tangent(k) * n;
+      for (std::int64_t i = i0; i < i1; ++i) {
+        Zb[i] += g2[i] * abk[i] * zk[i];
+        zbk[i] = g1[i] * abk[i];
       }
     }
+    for (std::int64_t k = 0; k < s.K; ++k)
+      for (std::int64_t m = 0; m < s.K; ++m) {
+        const T *abkm = Ab + s.curvature(k, m) * n, *zk = Z + s.tangent(k) * n, *zm = Z + s.tangent(m) * n;
+        const T* zkm = Z + s.curvature(k, m) * n;
+        T *zbk = Zb + s.tangent(k) * n, *zbm = Zb + s.tangent(m) * n, *zbkm = Zb + s.curvature(k, m) * n;
+        for (std::int64_t i = i0; i < i1; ++i) {
+          const T w = g2[i] * abkm[i];
+          Zb[i] += abkm[i] * g2[i] * zkm[i] + abkm[i] * g3[i] * zk[i] * zm[i];
+          zbk[i] += w * zm[i];
+          zbm[i] += w * zk[i];  // k = m: the square's derivative, twice
+          zbkm[i] = g1[i] * abkm[i];
+        }
+      }
+  }
   return z_bar;
 }
 
