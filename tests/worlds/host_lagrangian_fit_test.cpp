@@ -178,3 +178,28 @@ TEST_CASE("LNNc's host step gives the autograd step's prediction and its gradien
         }
   }
 }
+
+TEST_CASE("LNNc's predictions without a graph run on the host kernels and equal the reference path", "[worlds][lnnc][host]") {
+  // Planning's steps and the planning gate's measurement: x' = f(x, u, π) with no gradient, on
+  // the host kernels (`training.host_kernels`) against the ATen path, float64.
+  for (const std::string id : {"Pendulum-v1", "CartPole-v1", "Acrobot-v1"}) {
+    auto env = make_env("{type: " + id + ", num_envs: 16}");
+    const Transitions batch = random_transitions(*env, 4, 13);  // 64 rows
+    const auto nets = steep_policy(*env, 7, at::kDouble);
+    const PolicyActor actor(*nets);
+    for (const std::string mode : {"partial", "full"})
+      for (const std::string activation : {"softplus", "tanh"})
+        for (const std::string integrator : {"semi_implicit_euler", "euler"}) {
+          const std::string common = "{type: LNNc, mode: " + mode + ", architecture: mlp, hidden: [32, 24], activation: " + activation +
+                                     ", integrator: " + integrator + ", velocity_regularizer: 0.05, training: {precision: float64, host_kernels: ";
+          INFO(id << ": " << common);
+          auto host = make_model(common + "true}}", *env, 3), reference = make_model(common + "false}}", *env, 3);
+          for (auto* m : {&host, &reference}) REQUIRE(dynamic_cast<LearnedWorld&>(**m).dynamics_gradient(batch, &actor, false));
+          torch::NoGradGuard no_grad;
+          const at::Tensor y_host = host->dynamics(batch.x, batch.u, &actor), y_ref = reference->dynamics(batch.x, batch.u, &actor);
+          INFO("x' " << relative(y_host, y_ref));
+          CHECK(relative(y_host, y_ref) <= 1e-10);
+          CHECK(relative(y_host, batch.x) > 1e-6);  // it moved
+        }
+  }
+}

@@ -168,8 +168,16 @@ class LNNc final : public LearnedWorld {
   at::Tensor predict(const at::Tensor& x, const at::Tensor& u, const Actor* actor, const ForwardMode& mode) const override {
     if (full_mode() && !actor)
       throw std::invalid_argument(spec_.id + ": LNNc in full mode needs the acting policy (the actor is inside its Lagrangian), and none was handed to it");
+    if (!mode.training && !at::GradMode::is_enabled() && forwards_on_host(x))
+      if (std::optional<at::Tensor> x_next = host_forward(x, u, actor)) return *x_next;
     if (!mode.training && predicts_on_host(x)) return host_predict(x, u, actor);
     return integrate(x, dt_, integrator_, [&](const at::Tensor& s) { return accelerations(s, u, actor, mode); });
+  }
+
+  // Predictions without a graph on the host kernels, as the fit (`training.host_kernels`).
+  bool forwards_on_host(const at::Tensor& x) const {
+    return training_.host_kernels && fits_on_host() && x.is_cpu() && x.scalar_type() == options_.dtype().toScalarType() &&
+           (x.scalar_type() == at::kFloat || x.scalar_type() == at::kDouble);
   }
 
   // Predictions (dreaming, planning, measurements) on the host kernels where asked for
@@ -220,15 +228,16 @@ class LNNc final : public LearnedWorld {
            config_.derivatives == DerivativePath::closed_form && HostLagrangianProblem::supported(shape.activation, integrator_);
   }
 
-  std::optional<HostStep> host_dynamics_step(const Transitions& batch, const Actor* actor, at::Tensor& gradient) const override {
-    if (full_mode() && !actor)
-      throw std::invalid_argument(spec_.id + ": LNNc in full mode needs the acting policy (the actor is inside its Lagrangian), and none was handed to it");
+  // What the parameters do not change: the network input's jet (features, the action and in
+  // full mode the actor's derivatives) in the N + 1 directions, on the host (no graph).
+  struct HostInputs {
+    at::Tensor x, values, tangents, curvatures, jacobian_q;
+  };
+  HostInputs host_inputs(const at::Tensor& x_in, const at::Tensor& u, const Actor* actor) const {
     torch::NoGradGuard no_grad;
-    // What the parameters do not change: the network input's jet (features, the action and in
-    // full mode the actor's derivatives) in the N + 1 directions, on the host.
-    const at::Tensor x = batch.x.contiguous();
+    const at::Tensor x = x_in.contiguous();
     const std::int64_t B = x.size(0), K = n_ + 1, F = encoding_.size() + u_dim_;
-    at::Tensor action = batch.u, action_jacobian, action_hessian;
+    at::Tensor action = u, action_jacobian, action_hessian;
     if (full_mode()) {
       // The actor's jet (closed form for PPO's actor, autograd's otherwise): only its numbers are kept.
       const Jet a = actor->physical_input_jet(Jet::variable(x));
@@ -238,38 +247,75 @@ class LNNc final : public LearnedWorld {
     }
     action = (action / u_scale_).contiguous();
     const at::Tensor inverse_scale = (1.0 / u_scale_).contiguous();
-    const at::Tensor values = at::empty({B, F}, x.options()), tangents = at::empty({B, K, F}, x.options());
-    const at::Tensor curvatures = at::empty({B, F, K, K}, x.options()), jacobian_q = at::empty({B, F, n_}, x.options());
+    HostInputs in{x, at::empty({B, F}, x.options()), at::empty({B, K, F}, x.options()), at::empty({B, F, K, K}, x.options()),
+                  at::empty({B, F, n_}, x.options())};
     const at::Tensor mean = features_.mean.defined() ? features_.mean.contiguous() : at::Tensor();
     const at::Tensor inv_std = features_.inv_std.defined() ? features_.inv_std.contiguous() : at::Tensor();
+    auto run = [&](auto zero) {
+      using T = decltype(zero);
+      HostActionJet<T> a{u_dim_, action.data_ptr<T>(), action_jacobian.defined() ? action_jacobian.data_ptr<T>() : nullptr,
+                         action_hessian.defined() ? action_hessian.data_ptr<T>() : nullptr, inverse_scale.data_ptr<T>()};
+      host_lagrangian_inputs<T>(encoding_, mean.defined() ? mean.data_ptr<T>() : nullptr,
+                                inv_std.defined() ? inv_std.data_ptr<T>() : nullptr, x.data_ptr<T>(), B, a, in.values.data_ptr<T>(),
+                                in.tangents.data_ptr<T>(), in.curvatures.data_ptr<T>(), in.jacobian_q.data_ptr<T>());
+    };
+    x.scalar_type() == at::kDouble ? run(0.0) : run(0.0f);
+    return in;
+  }
+
+  template <class T>
+  std::vector<HostLagrangianLayer<T>> host_layers(T* gradient) const {
+    const Mlp& net = lagrangian_.mlps().front();
+    std::vector<HostLagrangianLayer<T>> hidden;
+    for (std::size_t l = 0; l + 1 < net.layers.size(); ++l) {
+      const Dense& d = net.layers[l];
+      hidden.push_back({d.W.data_ptr<T>(), d.b.data_ptr<T>(), d.W.size(0), d.W.size(1),
+                        gradient ? gradient + flat_offset(d.W) : nullptr, gradient ? gradient + flat_offset(d.b) : nullptr});
+    }
+    return hidden;
+  }
+
+  // A prediction without a graph (planning, the planning gate's measurement) on the host kernels:
+  // no ATen operator per layer or per jet. nullopt where a row's q̈ is not finite: the reference
+  // path then gives NaN in that row only.
+  std::optional<at::Tensor> host_forward(const at::Tensor& x, const at::Tensor& u, const Actor* actor) const {
+    const HostInputs in = host_inputs(x, u, actor);
+    HostLagrangianProblem problem = host_problem();
+    problem.rows = x.size(0);
+    problem.features = in.values.size(1);
+    const at::Tensor head = lagrangian_.mlps().front().layers.back().W.sum(0).contiguous();
+    at::Tensor x_next = at::empty_like(in.x);
+    auto run = [&](auto zero) {
+      using T = decltype(zero);
+      const HostLagrangianInputs<T> hin{in.values.data_ptr<T>(), in.tangents.data_ptr<T>(), in.curvatures.data_ptr<T>(),
+                                        in.jacobian_q.data_ptr<T>(), in.x.data_ptr<T>(), nullptr, nullptr, nullptr};
+      return host_lagrangian_step<T>(problem, hin, host_layers<T>(nullptr), head.data_ptr<T>(), x_next.data_ptr<T>());
+    };
+    if (!(x.scalar_type() == at::kDouble ? run(0.0) : run(0.0f))) return std::nullopt;
+    return x_next;
+  }
+
+  std::optional<HostStep> host_dynamics_step(const Transitions& batch, const Actor* actor, at::Tensor& gradient) const override {
+    if (full_mode() && !actor)
+      throw std::invalid_argument(spec_.id + ": LNNc in full mode needs the acting policy (the actor is inside its Lagrangian), and none was handed to it");
+    torch::NoGradGuard no_grad;
+    const HostInputs in = host_inputs(batch.x, batch.u, actor);
     const at::Tensor x_next = batch.x_next.contiguous(), scale = delta_scale_.contiguous();
     const at::Tensor angles = angle_mask_.cpu().contiguous();
-    const Mlp& net = lagrangian_.mlps().front();
-    const Dense& out = net.layers.back();
+    const Dense& out = lagrangian_.mlps().front().layers.back();
     const at::Tensor head = out.W.sum(0).contiguous(), grad_head = at::zeros_like(head);
 
     HostLagrangianProblem problem = host_problem();
-    problem.rows = x.size(0);
-    problem.features = values.size(1);
+    problem.rows = in.x.size(0);
+    problem.features = in.values.size(1);
     problem.mass_penalty = config_.mass_penalty;
     problem.huber_delta = training_.huber_delta;
     auto run = [&](auto zero) -> HostLagrangianResult {
       using T = decltype(zero);
-      std::vector<HostLagrangianLayer<T>> hidden;
-      for (std::size_t l = 0; l + 1 < net.layers.size(); ++l) {
-        const Dense& d = net.layers[l];
-        hidden.push_back({d.W.data_ptr<T>(), d.b.data_ptr<T>(), d.W.size(0), d.W.size(1),
-                          gradient.data_ptr<T>() + flat_offset(d.W), gradient.data_ptr<T>() + flat_offset(d.b)});
-      }
-      HostActionJet<T> a{u_dim_, action.data_ptr<T>(), action_jacobian.defined() ? action_jacobian.data_ptr<T>() : nullptr,
-                         action_hessian.defined() ? action_hessian.data_ptr<T>() : nullptr, inverse_scale.data_ptr<T>()};
-      host_lagrangian_inputs<T>(encoding_, mean.defined() ? mean.data_ptr<T>() : nullptr,
-                                inv_std.defined() ? inv_std.data_ptr<T>() : nullptr, x.data_ptr<T>(), B, a, values.data_ptr<T>(),
-                                tangents.data_ptr<T>(), curvatures.data_ptr<T>(), jacobian_q.data_ptr<T>());
-      const HostLagrangianInputs<T> in{values.data_ptr<T>(), tangents.data_ptr<T>(), curvatures.data_ptr<T>(),
-                                       jacobian_q.data_ptr<T>(), x.data_ptr<T>(), x_next.data_ptr<T>(),
-                                       scale.data_ptr<T>(), angles.data_ptr<bool>()};
-      return host_lagrangian_fit<T>(problem, in, hidden, head.data_ptr<T>(), grad_head.data_ptr<T>());
+      const HostLagrangianInputs<T> hin{in.values.data_ptr<T>(), in.tangents.data_ptr<T>(), in.curvatures.data_ptr<T>(),
+                                        in.jacobian_q.data_ptr<T>(), in.x.data_ptr<T>(), x_next.data_ptr<T>(),
+                                        scale.data_ptr<T>(), angles.data_ptr<bool>()};
+      return host_lagrangian_fit<T>(problem, hin, host_layers<T>(gradient.data_ptr<T>()), head.data_ptr<T>(), grad_head.data_ptr<T>());
     };
     const HostLagrangianResult r = gradient.scalar_type() == at::kDouble ? run(0.0) : run(0.0f);
     if (!r.finite) return std::nullopt;
