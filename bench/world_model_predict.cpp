@@ -93,6 +93,7 @@ int main(int argc, char** argv) {
         (x_next * weights).nan_to_num(0.0, 0.0, 0.0).sum().backward();
       });
     };
+    if (std::getenv("ONLY_DREAM")) { for (int k = 0; k < 3; ++k) std::printf("%f\n", dream(*host_agent)); continue; }
     std::printf("%-10s %10.3f %10.3f %10.3f %10.3f  %s\n", argv[1], plan(*host_agent), plan(*aten_agent), dream(*host_agent),
                 dream(*aten_agent), argv[i]);
   }

@@ -103,4 +103,30 @@ ATHLETES_VECTOR_CLONES void adamw(float* p, float* m, float* v, const float* g, 
   }
 }
 
+// The jet kernels' passes (host_mlp_jet.cpp). Restrict: the operands are distinct slots.
+ATHLETES_VECTOR_CLONES void multiply(const float* __restrict a, const float* __restrict b, float* __restrict out, std::int64_t n) {
+  for (std::int64_t i = 0; i < n; ++i) out[i] = a[i] * b[i];
+}
+
+ATHLETES_VECTOR_CLONES void add_product(const float* __restrict a, const float* __restrict b, float* __restrict out, std::int64_t n) {
+  for (std::int64_t i = 0; i < n; ++i) out[i] += a[i] * b[i];
+}
+
+ATHLETES_VECTOR_CLONES void add_triple(const float* __restrict a, const float* __restrict b, const float* __restrict c,
+                                       float* __restrict out, std::int64_t n) {
+  for (std::int64_t i = 0; i < n; ++i) out[i] += a[i] * b[i] * c[i];
+}
+
+ATHLETES_VECTOR_CLONES void product_plus_triple(const float* __restrict a, const float* __restrict b, const float* __restrict c,
+                                                const float* __restrict d, const float* __restrict e, float* __restrict out,
+                                                std::int64_t n) {
+  for (std::int64_t i = 0; i < n; ++i) out[i] = a[i] * b[i] + c[i] * d[i] * e[i];
+}
+
+ATHLETES_VECTOR_CLONES void add_curvature_term(const float* __restrict a, const float* __restrict b, const float* __restrict c,
+                                               const float* __restrict d, const float* __restrict e, const float* __restrict f,
+                                               float* __restrict out, std::int64_t n) {
+  for (std::int64_t i = 0; i < n; ++i) out[i] += a[i] * (b[i] * c[i] + d[i] * e[i] * f[i]);
+}
+
 }  // namespace athletes::vec

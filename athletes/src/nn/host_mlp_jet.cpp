@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "athletes/nn/host_layer_kernels.hpp"
+#include "athletes/nn/vector_kernels.hpp"
 
 namespace athletes {
 namespace {
@@ -38,6 +39,40 @@ struct Tape {
   std::vector<at::Tensor> inputs, pre, d1, d2, d3;
 };
 
+// Elementwise passes over one block of distinct slots: float through the vectorised kernels
+// (vector_kernels.hpp: AVX2/AVX-512 clones; inlined loops here did not vectorise, measured 8 % of
+// a dreaming step), double (the parity tests) as plain loops of the same formulas.
+template <class T>
+void multiply(std::int64_t n, const T* a, const T* b, T* out) {
+  for (std::int64_t i = 0; i < n; ++i) out[i] = a[i] * b[i];
+}
+template <class T>
+void add_product(std::int64_t n, const T* a, const T* b, T* out) {
+  for (std::int64_t i = 0; i < n; ++i) out[i] += a[i] * b[i];
+}
+template <class T>
+void add_triple(std::int64_t n, const T* a, const T* b, const T* c, T* out) {
+  for (std::int64_t i = 0; i < n; ++i) out[i] += a[i] * b[i] * c[i];
+}
+template <class T>
+void product_plus_triple(std::int64_t n, const T* a, const T* b, const T* c, const T* d, const T* e, T* out) {
+  for (std::int64_t i = 0; i < n; ++i) out[i] = a[i] * b[i] + c[i] * d[i] * e[i];
+}
+template <class T>
+void add_curvature_term(std::int64_t n, const T* a, const T* b, const T* c, const T* d, const T* e, const T* f, T* out) {
+  for (std::int64_t i = 0; i < n; ++i) out[i] += a[i] * (b[i] * c[i] + d[i] * e[i] * f[i]);
+}
+void multiply(std::int64_t n, const float* a, const float* b, float* out) { vec::multiply(a, b, out, n); }
+void add_product(std::int64_t n, const float* a, const float* b, float* out) { vec::add_product(a, b, out, n); }
+void add_triple(std::int64_t n, const float* a, const float* b, const float* c, float* out) { vec::add_triple(a, b, c, out, n); }
+void product_plus_triple(std::int64_t n, const float* a, const float* b, const float* c, const float* d, const float* e, float* out) {
+  vec::product_plus_triple(a, b, c, d, e, out, n);
+}
+void add_curvature_term(std::int64_t n, const float* a, const float* b, const float* c, const float* d, const float* e, const float* f,
+                        float* out) {
+  vec::add_curvature_term(a, b, c, d, e, f, out, n);
+}
+
 template <class T>
 at::Tensor forward_pass(const at::Tensor& stacked, const MlpJetLayers& net, Tape& tape) {
   const Slots s = slots_of(stacked);
@@ -62,20 +97,15 @@ at::Tensor forward_pass(const at::Tensor& stacked, const MlpJetLayers& net, Tape
     std::copy(Z, Z + n, A);
     activation_derivatives<T>(net.activation, net.negative_slope, net.biases[l].data_ptr<T>(), s.B, out, true, A,
                               d1.data_ptr<T>(), d2.data_ptr<T>(), d3.data_ptr<T>());
-    // J' = σ' J,  H'_kl = σ' H_kl + σ'' J_k J_l, in blocks that stay in the L1 cache across slots.
+    // J' = σ' J,  H'_kl = σ' H_kl + σ'' J_k J_l, in blocks that stay in the cache across slots.
     for (std::int64_t i0 = 0; i0 < n; i0 += kBlock) {
-      const std::int64_t i1 = std::min(n, i0 + kBlock);
-      for (std::int64_t k = 0; k < s.K; ++k) {
-        const T* zk = Z + s.tangent(k) * n;
-        T* ak = A + s.tangent(k) * n;
-        for (std::int64_t i = i0; i < i1; ++i) ak[i] = g1[i] * zk[i];
-      }
+      const std::int64_t len = std::min(kBlock, n - i0);
+      auto in = [&](std::int64_t slot) { return Z + slot * n + i0; };
+      auto out = [&](std::int64_t slot) { return A + slot * n + i0; };
+      for (std::int64_t k = 0; k < s.K; ++k) multiply(len, g1 + i0, in(s.tangent(k)), out(s.tangent(k)));
       for (std::int64_t k = 0; k < s.K; ++k)
-        for (std::int64_t m = 0; m < s.K; ++m) {
-          const T *zk = Z + s.tangent(k) * n, *zm = Z + s.tangent(m) * n, *zkm = Z + s.curvature(k, m) * n;
-          T* akm = A + s.curvature(k, m) * n;
-          for (std::int64_t i = i0; i < i1; ++i) akm[i] = g1[i] * zkm[i] + g2[i] * zk[i] * zm[i];
-        }
+        for (std::int64_t m = 0; m < s.K; ++m)
+          product_plus_triple(len, g1 + i0, in(s.curvature(k, m)), g2 + i0, in(s.tangent(k)), in(s.tangent(m)), out(s.curvature(k, m)));
     }
     tape.pre.push_back(z);
     tape.d1.push_back(d1);
@@ -95,31 +125,28 @@ at::Tensor activation_backward(const Slots& s, const at::Tensor& a_bar, const at
                                const at::Tensor& d2, const at::Tensor& d3) {
   const std::int64_t n = d1.numel();
   at::Tensor z_bar = at::empty_like(a_bar);
-  const T *Ab = a_bar.data_ptr<T>(), *Z = pre.data_ptr<T>(), *g1 = d1.data_ptr<T>(), *g2 = d2.data_ptr<T>(), *g3 = d3.data_ptr<T>();
+  const T *Ab = a_bar.data_ptr<T>(), *Z = pre.data_ptr<T>(), *G1 = d1.data_ptr<T>(), *G2 = d2.data_ptr<T>(), *G3 = d3.data_ptr<T>();
   T* Zb = z_bar.data_ptr<T>();
+  std::vector<T> weight(static_cast<std::size_t>(kBlock));
   for (std::int64_t i0 = 0; i0 < n; i0 += kBlock) {
-    const std::int64_t i1 = std::min(n, i0 + kBlock);
-    for (std::int64_t i = i0; i < i1; ++i) Zb[i] = g1[i] * Ab[i];
+    const std::int64_t len = std::min(kBlock, n - i0);
+    const T *g1 = G1 + i0, *g2 = G2 + i0, *g3 = G3 + i0;
+    auto in = [&](const T* base, std::int64_t slot) { return base + slot * n + i0; };
+    auto out = [&](std::int64_t slot) { return Zb + slot * n + i0; };
+    multiply(len, g1, in(Ab, 0), out(0));
     for (std::int64_t k = 0; k < s.K; ++k) {
-      const T *abk = Ab + s.tangent(k) * n, *zk = Z + s.tangent(k) * n;
-      T* zbk = Zb + s.tangent(k) * n;
-      for (std::int64_t i = i0; i < i1; ++i) {
-        Zb[i] += g2[i] * abk[i] * zk[i];
-        zbk[i] = g1[i] * abk[i];
-      }
+      add_triple(len, g2, in(Ab, s.tangent(k)), in(Z, s.tangent(k)), out(0));
+      multiply(len, g1, in(Ab, s.tangent(k)), out(s.tangent(k)));
     }
     for (std::int64_t k = 0; k < s.K; ++k)
       for (std::int64_t m = 0; m < s.K; ++m) {
-        const T *abkm = Ab + s.curvature(k, m) * n, *zk = Z + s.tangent(k) * n, *zm = Z + s.tangent(m) * n;
-        const T* zkm = Z + s.curvature(k, m) * n;
-        T *zbk = Zb + s.tangent(k) * n, *zbm = Zb + s.tangent(m) * n, *zbkm = Zb + s.curvature(k, m) * n;
-        for (std::int64_t i = i0; i < i1; ++i) {
-          const T w = g2[i] * abkm[i];
-          Zb[i] += abkm[i] * g2[i] * zkm[i] + abkm[i] * g3[i] * zk[i] * zm[i];
-          zbk[i] += w * zm[i];
-          zbm[i] += w * zk[i];  // k = m: the square's derivative, twice
-          zbkm[i] = g1[i] * abkm[i];
-        }
+        const T* abkm = in(Ab, s.curvature(k, m));
+        // z̄ += ā_kl (σ'' H_kl + σ''' J_k J_l)
+        add_curvature_term(len, abkm, g2, in(Z, s.curvature(k, m)), g3, in(Z, s.tangent(k)), in(Z, s.tangent(m)), out(0));
+        multiply(len, g2, abkm, weight.data());
+        add_product(len, weight.data(), in(Z, s.tangent(m)), out(s.tangent(k)));
+        add_product(len, weight.data(), in(Z, s.tangent(k)), out(s.tangent(m)));  // k = m: the square's, twice
+        multiply(len, g1, abkm, out(s.curvature(k, m)));
       }
   }
   return z_bar;

@@ -32,6 +32,15 @@ struct AdamWStep {
 /// p += step · m / (√v / √bias2 + ε).
 void adamw(float* p, float* m, float* v, const float* g, std::int64_t n, const AdamWStep& c);
 
+/// The jet kernels' elementwise passes over distinct arrays (host_mlp_jet.cpp):
+/// out = a·b;  out += a·b;  out += a·b·c;  out = a·b + c·d·e;  out += a·(b·c + d·e·f).
+void multiply(const float* a, const float* b, float* out, std::int64_t n);
+void add_product(const float* a, const float* b, float* out, std::int64_t n);
+void add_triple(const float* a, const float* b, const float* c, float* out, std::int64_t n);
+void product_plus_triple(const float* a, const float* b, const float* c, const float* d, const float* e, float* out, std::int64_t n);
+void add_curvature_term(const float* a, const float* b, const float* c, const float* d, const float* e, const float* f, float* out,
+                        std::int64_t n);
+
 /// tanh to ~1e-7 relative (Taylor polynomial near 0, 1 − 2/(e^{2|x|} + 1) beyond; NaN stays NaN).
 float tanh_approx(float x);
 
