@@ -33,10 +33,13 @@ Slots slots_of(const at::Tensor& stacked) {
   return {K, S, stacked.size(1)};
 }
 
-// What the forward pass keeps: per layer its input slots (inputs[0]: the jet's), and per hidden
-// layer the pre-activation slots and σ', σ'', σ''' [B, H].
+// What the forward pass keeps: the input slots, and per hidden layer the pre-activation slots,
+// σ', σ'', σ''' [B, H] and σ's value [B, H]. A hidden layer's derivative slots are rebuilt from
+// these in the backward (one pass) rather than kept: dreaming holds a tape per imagined step,
+// and keeping them raised the default run's peak memory by ~45 MB (measured 389-392 MB).
 struct Tape {
-  std::vector<at::Tensor> inputs, pre, d1, d2, d3;
+  at::Tensor input;
+  std::vector<at::Tensor> pre, d1, d2, d3, values;
 };
 
 // Elementwise passes over one block of distinct slots: float through the vectorised kernels
@@ -73,16 +76,43 @@ void add_curvature_term(std::int64_t n, const float* a, const float* b, const fl
   vec::add_curvature_term(a, b, c, d, e, f, out, n);
 }
 
+// A hidden layer's output slots from its pre-activation slots z: J' = σ' J and
+// H'_kl = σ' H_kl + σ'' J_k J_l (the value slot, σ(z), is the caller's), in blocks that stay in
+// the cache across slots.
+template <class T>
+void activate_derivative_slots(const Slots& s, std::int64_t n, const T* Z, const T* g1, const T* g2, T* A) {
+  for (std::int64_t i0 = 0; i0 < n; i0 += kBlock) {
+    const std::int64_t len = std::min(kBlock, n - i0);
+    auto in = [&](std::int64_t slot) { return Z + slot * n + i0; };
+    auto out = [&](std::int64_t slot) { return A + slot * n + i0; };
+    for (std::int64_t k = 0; k < s.K; ++k) multiply(len, g1 + i0, in(s.tangent(k)), out(s.tangent(k)));
+    for (std::int64_t k = 0; k < s.K; ++k)
+      for (std::int64_t m = 0; m < s.K; ++m)
+        product_plus_triple(len, g1 + i0, in(s.curvature(k, m)), g2 + i0, in(s.tangent(k)), in(s.tangent(m)), out(s.curvature(k, m)));
+  }
+}
+
+// Hidden layer l's output slots again, from the tape.
+template <class T>
+at::Tensor hidden_output(const Slots& s, const Tape& tape, std::size_t l) {
+  const at::Tensor& z = tape.pre[l];
+  at::Tensor a = at::empty_like(z);
+  a.select(0, 0).copy_(tape.values[l]);
+  activate_derivative_slots<T>(s, tape.d1[l].numel(), z.data_ptr<T>(), tape.d1[l].data_ptr<T>(), tape.d2[l].data_ptr<T>(),
+                               a.data_ptr<T>());
+  return a;
+}
+
 template <class T>
 at::Tensor forward_pass(const at::Tensor& stacked, const MlpJetLayers& net, Tape& tape) {
   const Slots s = slots_of(stacked);
   const std::int64_t rows = s.S * s.B;
   const std::size_t L = net.weights.size();
+  tape.input = stacked;
   at::Tensor x = stacked;
   for (std::size_t l = 0; l < L; ++l) {
     const at::Tensor& W = net.weights[l];
     const std::int64_t out = W.size(0), in = W.size(1);
-    tape.inputs.push_back(x);
     at::Tensor z = at::empty({s.S, s.B, out}, x.options());
     row_major_gemm<T>(false, true, rows, out, in, x.data_ptr<T>(), W.data_ptr<T>(), false, z.data_ptr<T>());
     if (l + 1 == L) {  // no activation after the last layer
@@ -93,24 +123,15 @@ at::Tensor forward_pass(const at::Tensor& stacked, const MlpJetLayers& net, Tape
     at::Tensor a = at::empty_like(z), d1 = at::empty({s.B, out}, x.options()), d2 = at::empty_like(d1), d3 = at::empty_like(d1);
     T* A = a.data_ptr<T>();
     const T* Z = z.data_ptr<T>();
-    const T *g1 = d1.data_ptr<T>(), *g2 = d2.data_ptr<T>();
     std::copy(Z, Z + n, A);
     activation_derivatives<T>(net.activation, net.negative_slope, net.biases[l].data_ptr<T>(), s.B, out, true, A,
                               d1.data_ptr<T>(), d2.data_ptr<T>(), d3.data_ptr<T>());
-    // J' = σ' J,  H'_kl = σ' H_kl + σ'' J_k J_l, in blocks that stay in the cache across slots.
-    for (std::int64_t i0 = 0; i0 < n; i0 += kBlock) {
-      const std::int64_t len = std::min(kBlock, n - i0);
-      auto in = [&](std::int64_t slot) { return Z + slot * n + i0; };
-      auto out = [&](std::int64_t slot) { return A + slot * n + i0; };
-      for (std::int64_t k = 0; k < s.K; ++k) multiply(len, g1 + i0, in(s.tangent(k)), out(s.tangent(k)));
-      for (std::int64_t k = 0; k < s.K; ++k)
-        for (std::int64_t m = 0; m < s.K; ++m)
-          product_plus_triple(len, g1 + i0, in(s.curvature(k, m)), g2 + i0, in(s.tangent(k)), in(s.tangent(m)), out(s.curvature(k, m)));
-    }
+    activate_derivative_slots<T>(s, n, Z, d1.data_ptr<T>(), d2.data_ptr<T>(), A);
     tape.pre.push_back(z);
     tape.d1.push_back(d1);
     tape.d2.push_back(d2);
     tape.d3.push_back(d3);
+    tape.values.push_back(a.select(0, 0).clone());
     x = a;
   }
   throw std::logic_error("host_mlp_jet: a network without layers");
@@ -164,7 +185,7 @@ at::Tensor backward_pass(const at::Tensor& output_bar, const MlpJetLayers& net, 
   at::Tensor g = output_bar;  // the adjoint of layer l's output before its activation
   for (std::size_t l = L; l-- > 0;) {
     const at::Tensor& W = net.weights[l];
-    const at::Tensor& x = tape.inputs[l];
+    const at::Tensor x = l == 0 ? tape.input : hidden_output<T>(s, tape, l - 1);
     const std::int64_t out = W.size(0), in = W.size(1);
     grad_W[l] = at::empty_like(W);
     row_major_gemm<T>(true, false, out, in, rows, g.data_ptr<T>(), x.data_ptr<T>(), false, grad_W[l].data_ptr<T>());
@@ -194,7 +215,8 @@ struct HostMlpJet : torch::autograd::Function<HostMlpJet> {
     ctx->saved_data["slope"] = slope;
     ctx->saved_data["layers"] = static_cast<std::int64_t>(weights.size());
     // The tape is made here (no graph of its own); the parameters are saved as inputs.
-    ctx->saved_data["inputs"] = tape.inputs;
+    ctx->saved_data["input"] = tape.input;
+    ctx->saved_data["values"] = tape.values;
     ctx->saved_data["pre"] = tape.pre;
     ctx->saved_data["d1"] = tape.d1;
     ctx->saved_data["d2"] = tape.d2;
@@ -211,7 +233,8 @@ struct HostMlpJet : torch::autograd::Function<HostMlpJet> {
     const MlpJetLayers net = layers_of(variable_list(saved.begin(), saved.begin() + L), variable_list(saved.begin() + L, saved.end()),
                                        ctx->saved_data["activation"].toInt(), ctx->saved_data["slope"].toDouble());
     Tape tape;
-    tape.inputs = ctx->saved_data["inputs"].toTensorVector();
+    tape.input = ctx->saved_data["input"].toTensor();
+    tape.values = ctx->saved_data["values"].toTensorVector();
     tape.pre = ctx->saved_data["pre"].toTensorVector();
     tape.d1 = ctx->saved_data["d1"].toTensorVector();
     tape.d2 = ctx->saved_data["d2"].toTensorVector();
