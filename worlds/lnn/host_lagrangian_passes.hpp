@@ -183,25 +183,41 @@ void row_backward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>&
       for (std::int64_t i = 0; i < N; ++i) jacobian_q_bar[(b * F + f) * N + i] = static_cast<T>(dz[b * F + f] * r_bar[i]);
     dz_bar[b * F + f] = static_cast<T>(sum);
   }
+  // t̄_i = c ⊙ Σ_k P_ik t_k and c̄ = Σ_ik G_ik t_i ⊙ t_k, unit-contiguous so that the loops over
+  // the units vectorise (K terms a unit, in T: the scalar double loop was ~20 % of a Pendulum-size
+  // fit step, perf).
   for (std::size_t l = 0; l < hidden.size(); ++l) {
     const std::int64_t H = hidden[l].out;
     const T* tb = tape.t[l].data() + b * K * H;
     const T* cb = tape.c[l].data() + b * H;
     T* tbar = t_bar[l].data() + b * K * H;
     T* cbar = c_bar[l].data() + b * H;
-    for (std::int64_t j = 0; j < H; ++j) {
-      R quad = 0;
-      for (std::int64_t i = 0; i < K; ++i) {
-        R Pt = 0, Gt = 0;
-        for (std::int64_t k = 0; k < K; ++k) {
-          Pt += P[i * K + k] * tb[k * H + j];
-          Gt += G[i * K + k] * tb[k * H + j];
+    std::fill(cbar, cbar + H, T(0));
+    for (std::int64_t i = 0; i < K; ++i) {
+      T* out = tbar + i * H;
+      std::fill(out, out + H, T(0));
+      for (std::int64_t k = 0; k < K; ++k) {
+        const T pk = static_cast<T>(P[i * K + k]), gk = static_cast<T>(G[i * K + k]);
+        const T *ti = tb + i * H, *tk = tb + k * H;
+        for (std::int64_t j = 0; j < H; ++j) {
+          out[j] += pk * tk[j];
+          cbar[j] += gk * ti[j] * tk[j];
         }
-        tbar[i * H + j] = static_cast<T>(cb[j] * Pt);
-        quad += tb[i * H + j] * Gt;
       }
-      cbar[j] = static_cast<T>(quad);
+      for (std::int64_t j = 0; j < H; ++j) out[j] *= cb[j];
     }
+  }
+}
+
+// above = Ē ⊙ σ' + c̄ ⊙ σ'' and ā = (Ē ⊙ σ'' + c̄ ⊙ σ''') ⊙ δ over a layer: distinct arrays
+// (restrict), so that the loop vectorises (inline it stayed scalar: ~20 % of the fit's own time).
+template <class T>
+void chain_adjoints(std::int64_t n, const T* __restrict e_bar, const T* __restrict c_bar, const T* __restrict g1,
+                    const T* __restrict g2, const T* __restrict g3, const T* __restrict delta, T* __restrict above,
+                    T* __restrict a_bar) {
+  for (std::int64_t i = 0; i < n; ++i) {
+    above[i] = e_bar[i] * g1[i] + c_bar[i] * g2[i];
+    a_bar[i] = (e_bar[i] * g2[i] + c_bar[i] * g3[i]) * delta[i];
   }
 }
 
@@ -224,12 +240,10 @@ void reverse_layers(const HostLagrangianProblem& p, const HostLagrangianInputs<T
     E_bar.resize(B * H);
     row_major_gemm(false, true, B, H, layer.in, below_bar.data(), layer.W, false, E_bar.data());
     if (parameters) row_major_gemm(true, false, H, layer.in, B, E[l].data(), below_bar.data(), true, layer.grad_W);
-    a_bar[l].assign(B * H, T(0));
+    a_bar[l].resize(B * H);
     std::vector<T> above_bar(B * H);
-    for (std::int64_t i = 0; i < B * H; ++i) {
-      above_bar[i] = E_bar[i] * d1[l][i] + c_bar[l][i] * d2[l][i];
-      a_bar[l][i] = (E_bar[i] * d2[l][i] + c_bar[l][i] * d3[l][i]) * delta[l + 1][i];
-    }
+    chain_adjoints<T>(B * H, E_bar.data(), c_bar[l].data(), d1[l].data(), d2[l].data(), d3[l].data(), delta[l + 1].data(),
+                      above_bar.data(), a_bar[l].data());
     below_bar.swap(above_bar);
   }
   const std::int64_t width = hidden.back().out;
@@ -245,16 +259,22 @@ void reverse_layers(const HostLagrangianProblem& p, const HostLagrangianInputs<T
     std::vector<T>& tbar = t_bar[l];
     std::vector<T>& abar = a_bar[l];
     if (l + 1 < layers) {
-      for (std::int64_t b = 0; b < B; ++b)
-        for (std::int64_t j = 0; j < H; ++j) {
-          T st = 0;
-          for (std::int64_t k = 0; k < K; ++k) {
-            const std::int64_t i = (b * K + k) * H + j;
-            tbar[i] += d1[l][b * H + j] * s_bar[i];
-            st += s_bar[i] * t[l][i];
+      std::vector<T> st(H);  // Σ_k s̄_k ⊙ t_k of a row
+      for (std::int64_t b = 0; b < B; ++b) {
+        const T *g1 = d1[l].data() + b * H, *g2 = d2[l].data() + b * H, *hb = h_bar.data() + b * H;
+        std::fill(st.begin(), st.end(), T(0));
+        for (std::int64_t k = 0; k < K; ++k) {
+          const std::int64_t row = (b * K + k) * H;
+          const T *sb = s_bar.data() + row, *tk = t[l].data() + row;
+          T* out = tbar.data() + row;
+          for (std::int64_t j = 0; j < H; ++j) {
+            out[j] += g1[j] * sb[j];
+            st[j] += sb[j] * tk[j];
           }
-          abar[b * H + j] += d2[l][b * H + j] * st + d1[l][b * H + j] * h_bar[b * H + j];
         }
+        T* ab = abar.data() + b * H;
+        for (std::int64_t j = 0; j < H; ++j) ab[j] += g2[j] * st[j] + g1[j] * hb[j];
+      }
     }
     if (parameters) {
       const T* h_below = l == 0 ? in.z : h[l - 1].data();
