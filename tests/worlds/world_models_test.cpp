@@ -202,3 +202,31 @@ TEST_CASE("a long fit's resident size stays bounded (free pages are released wit
   INFO("resident MB after the first fit " << after_first << ", after the second " << after_second);
   CHECK(after_second - after_first < 200);
 }
+
+TEST_CASE("the reward and continue heads train on the host kernels as through autograd", "[worlds][host]") {
+  // The same batches (one seed), the heads' SGD steps on HostMlp or through autograd (float32):
+  // after an update both predict the same rewards and continue probabilities.
+  for (const std::string id : {"Pendulum-v1", "CartPole-v1"}) {
+    INFO(id);
+    auto env = make_env("{type: " + id + ", num_envs: 16}");
+    TransitionBuffer data;
+    data.append(random_transitions(*env, 8, 21));
+    const std::string common = "{type: MLP, hidden: [32, 32], training: {num_sgd_iters: 25, batch_size: 64, lr_reward: 1.0e-2, host_kernels: ";
+    auto host = make_model(common + "true}}", *env, 4), reference = make_model(common + "false}}", *env, 4);
+    const Metrics mh = host->update(data, nullptr), mr = reference->update(data, nullptr);
+    const Transitions all = data.all();
+    torch::NoGradGuard no_grad;
+    const at::Tensor r_host = host->reward(all.x, all.u, all.x_next), r_ref = reference->reward(all.x, all.u, all.x_next);
+    const at::Tensor c_host = host->continues(all.x_next), c_ref = reference->continues(all.x_next);
+    const double reward_error = ((r_host - r_ref).abs().max() / r_ref.abs().max()).item<double>();
+    const double continue_error = (c_host - c_ref).abs().max().item<double>();
+    INFO("reward " << reward_error << " continue " << continue_error);
+    CHECK(reward_error <= 1e-4);
+    CHECK(continue_error <= 1e-4);
+    CHECK(mh.at("reward_loss") == Approx(mr.at("reward_loss")).epsilon(1e-4));
+    CHECK(mh.at("continue_loss") == Approx(mr.at("continue_loss")).epsilon(1e-4));
+    // and they learned: the heads moved from their initial predictions
+    auto fresh = make_model(common + "true}}", *env, 4);
+    CHECK((fresh->reward(all.x, all.u, all.x_next) - r_host).abs().max().item<double>() > 1e-2);
+  }
+}

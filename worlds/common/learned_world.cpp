@@ -3,11 +3,13 @@
 #include <ATen/CPUGeneratorImpl.h>
 #include <torch/torch.h>
 
+#include <cmath>
 #include <stdexcept>
 
 #include "athletes/allocator.hpp"
 #include "athletes/interrupt.hpp"
 #include "athletes/nn/module_state.hpp"
+#include "athletes/nn/vector_kernels.hpp"
 #include "athletes/transition_buffer.hpp"
 
 namespace athletes {
@@ -57,6 +59,58 @@ void LearnedWorld::finish_construction() {
   heads_->to(options_.device(), options_.dtype().toScalarType());
   optimizer_ = std::make_unique<FlatAdamW>(net_->in_order(), training_.lr, training_.weight_decay);
   head_optimizer_ = std::make_unique<FlatAdamW>(heads_->in_order(), training_.lr_reward, training_.weight_decay);
+  if (training_.host_kernels && head_optimizer_->on_host()) {
+    auto widths = [&](const Mlp& m) {
+      std::vector<std::int64_t> w{m.layers.front().W.size(1)};
+      for (const Dense& d : m.layers) w.push_back(d.W.size(0));
+      return w;
+    };
+    reward_host_ = std::make_unique<HostMlp>(widths(reward_head_), reward_head_.activation);
+    continue_host_ = std::make_unique<HostMlp>(widths(continue_head_), continue_head_.activation);
+    if (reward_host_->parameter_count() + continue_host_->parameter_count() != head_optimizer_->size())
+      throw std::logic_error(spec_.id + ": the heads' parameters are not the layout HostMlp computes");
+    head_gradient_.resize(static_cast<std::size_t>(head_optimizer_->size()));
+  }
+}
+
+void LearnedWorld::host_heads_step(const Transitions& batch, double& reward_loss, double& continue_loss) {
+  torch::NoGradGuard no_grad;
+  const std::int64_t B = batch.size();
+  const float* params = head_optimizer_->data();
+  const std::int64_t reward_size = reward_host_->parameter_count();
+  std::fill(head_gradient_.begin(), head_gradient_.end(), 0.0f);
+  std::vector<float> output_bar(static_cast<std::size_t>(B));
+  // mean (r − y)² of the reward head's output r
+  if (training_.learn_reward) {
+    const at::Tensor input = head_input(batch.x, batch.u, batch.x_next).contiguous();
+    const at::Tensor target = batch.reward.to(at::kFloat).contiguous();
+    const float* r = reward_host_->forward(params, input.data_ptr<float>(), B);
+    const float* y = target.data_ptr<float>();
+    double loss = 0;
+    for (std::int64_t b = 0; b < B; ++b) {
+      const float d = r[b] - y[b];
+      loss += static_cast<double>(d) * d;
+      output_bar[b] = 2.0f * d / static_cast<float>(B);
+    }
+    reward_loss += loss / static_cast<double>(B);
+    reward_host_->backward(params, output_bar.data(), head_gradient_.data());
+  }
+  // mean (σ(o) − y)² of the continue head's logit o
+  if (training_.learn_continue) {
+    const at::Tensor input = features_(encoding_.features(batch.x_next)).contiguous();
+    const at::Tensor target = batch.continues.to(at::kFloat).contiguous();
+    const float* o = continue_host_->forward(params + reward_size, input.data_ptr<float>(), B);
+    const float* y = target.data_ptr<float>();
+    double loss = 0;
+    for (std::int64_t b = 0; b < B; ++b) {
+      const float c = 1.0f / (1.0f + std::exp(-o[b])), d = c - y[b];
+      loss += static_cast<double>(d) * d;
+      output_bar[b] = 2.0f * d / static_cast<float>(B) * c * (1.0f - c);
+    }
+    continue_loss += loss / static_cast<double>(B);
+    continue_host_->backward(params + reward_size, output_bar.data(), head_gradient_.data() + reward_size);
+  }
+  if (std::isfinite(vec::sum_squares(head_gradient_.data(), static_cast<std::int64_t>(head_gradient_.size())))) head_optimizer_->step_host(head_gradient_.data(), training_.max_grad_norm);  // else refused, as step_if_finite
 }
 
 at::Tensor LearnedWorld::state_difference(const at::Tensor& a, const at::Tensor& b) const {
@@ -216,7 +270,9 @@ Metrics LearnedWorld::update(const TransitionBuffer& data, const Actor* actor) {
         ++skipped;
       }
     }
-    if (training_.learn_reward || training_.learn_continue) {
+    if ((training_.learn_reward || training_.learn_continue) && reward_host_) {
+      host_heads_step(batch, reward_loss, continue_loss);
+    } else if (training_.learn_reward || training_.learn_continue) {
       at::Tensor head_loss = at::zeros({}, options_);
       if (training_.learn_reward) {
         auto r = reward_head_(head_input(batch.x, batch.u, batch.x_next)).squeeze(1);

@@ -15,6 +15,7 @@
 #include "athletes/build_context.hpp"
 #include "athletes/config/types.hpp"
 #include "athletes/environment.hpp"
+#include "athletes/nn/host_mlp.hpp"
 #include "athletes/optim/flat_adamw.hpp"
 #include "athletes/physics.hpp"
 #include "athletes/precision.hpp"
@@ -39,7 +40,8 @@ struct WorldTraining {
   std::vector<std::int64_t> reward_hidden{64, 64};
   bool normalize = true;
   // CPU float32: fit the dynamics with the model's hand-written host kernels where it has them
-  // (LNNc: a plain-MLP Lagrangian with a one-stage integrator); autograd otherwise.
+  // (LNNc: a plain-MLP Lagrangian with a one-stage integrator), and the reward and continue heads
+  // with HostMlp's; autograd otherwise.
   bool host_kernels = true;
   // Predictions (dreaming's backward, planning) through the same kernels as an autograd function
   // (LNNc: host_lagrangian_function.hpp; tested equal to autograd's). Off: measured slower than
@@ -149,7 +151,12 @@ class LearnedWorld : public WorldModel {
   /// when no row is finite.
   at::Tensor autograd_dynamics_loss(Transitions& batch, const Actor* actor, TrainingDiagnostics& diagnostics, Metrics& extra,
                                     std::int64_t& non_finite_rows) const;
+  /// One SGD step of the reward and continue heads on the host kernels (HostMlp, PPO's): the
+  /// autograd path's losses and AdamW step, without its graph; adds the losses to the sums.
+  void host_heads_step(const Transitions& batch, double& reward_loss, double& continue_loss);
   Mlp reward_head_, continue_head_;
+  std::unique_ptr<HostMlp> reward_host_, continue_host_;  // CPU float32 heads with training.host_kernels
+  std::vector<float> head_gradient_;
   std::unique_ptr<FlatAdamW> optimizer_, head_optimizer_;
   std::int64_t updates_ = 0;
 };
