@@ -27,6 +27,20 @@ T wrap_angle(T d) {
   return a - period * std::floor(a / period) - T(M_PI);
 }
 
+// Σ_j c_j a_j b_j in double, in eight running sums so that the loop vectorises without
+// reassociating one sum (as one sum it ran scalar: ~14 % of a Hopper-size fit step, perf).
+template <class T>
+double weighted_dot(std::int64_t n, const T* __restrict c, const T* __restrict a, const T* __restrict b) {
+  double lanes[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  std::int64_t j = 0;
+  for (; j + 8 <= n; j += 8)
+    for (int q = 0; q < 8; ++q) lanes[q] += static_cast<double>(c[j + q]) * a[j + q] * b[j + q];
+  double sum = 0;
+  for (; j < n; ++j) sum += static_cast<double>(c[j]) * a[j] * b[j];
+  for (const double lane : lanes) sum += lane;
+  return sum;
+}
+
 // What the forward pass keeps for the reverse pass. Layer buffers are [B, H] or [B, K, H].
 template <class T>
 struct Tape {
@@ -107,11 +121,7 @@ bool forward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in, 
       const T* tb = t[l].data() + b * K * H;
       const T* cb = c[l].data() + b * H;
       for (std::int64_t i = 0; i < K; ++i)
-        for (std::int64_t k = i; k < K; ++k) {
-          R sum = 0;
-          for (std::int64_t j = 0; j < H; ++j) sum += static_cast<R>(cb[j]) * tb[i * H + j] * tb[k * H + j];
-          hess[i * K + k] += sum;
-        }
+        for (std::int64_t k = i; k < K; ++k) hess[i * K + k] += weighted_dot(H, cb, tb + i * H, tb + k * H);
     }
     for (std::int64_t i = 0; i < K; ++i)
       for (std::int64_t k = 0; k < i; ++k) hess[i * K + k] = hess[k * K + i];
