@@ -25,11 +25,11 @@ HostLagrangianResult host_lagrangian_fit(const HostLagrangianProblem& p, const H
   // ---- per row: the prediction, the loss and its adjoint, the mass penalty ----
   using R = double;
   std::vector<R> qdd_bar(N), penalty_G(K * K), eig;
-  std::vector<T> dz_bar(B * F, T(0));
-  std::vector<std::vector<T>> t_bar(layers), c_bar(layers);
+  Buffer<T> dz_bar(B * F, T(0));
+  std::vector<Buffer<T>> t_bar(layers), c_bar(layers);
   for (std::size_t l = 0; l < layers; ++l) {
-    t_bar[l].assign(B * K * hidden[l].out, T(0));
-    c_bar[l].assign(B * hidden[l].out, T(0));
+    t_bar[l].resize(B * K * hidden[l].out);  // every row's written by row_backward
+    c_bar[l].resize(B * hidden[l].out);
   }
   const double count = static_cast<double>(B * D);
   double state_loss = 0, penalty = 0;

@@ -8,6 +8,8 @@
 #include <limits>
 #include <stdexcept>
 #include <type_traits>
+#include <memory>
+#include <utility>
 #include <vector>
 
 #include <ATen/ATen.h>
@@ -27,6 +29,29 @@ T wrap_angle(T d) {
   return a - period * std::floor(a / period) - T(M_PI);
 }
 
+// Buffers every pass writes in full before reading: resize() leaves them uninitialised (zero-
+// filling the tape's buffers took ~10 % of a Hopper-size fit step, perf).
+template <class T>
+struct UninitialisedAllocator : std::allocator<T> {
+  template <class U>
+  struct rebind {
+    using other = UninitialisedAllocator<U>;
+  };
+  UninitialisedAllocator() = default;
+  template <class U>
+  UninitialisedAllocator(const UninitialisedAllocator<U>&) noexcept {}
+  template <class U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+template <class T>
+using Buffer = std::vector<T, UninitialisedAllocator<T>>;
+
 // Σ_j c_j a_j b_j in double, in eight running sums so that the loop vectorises without
 // reassociating one sum (as one sum it ran scalar: ~14 % of a Hopper-size fit step, perf).
 template <class T>
@@ -44,8 +69,8 @@ double weighted_dot(std::int64_t n, const T* __restrict c, const T* __restrict a
 // What the forward pass keeps for the reverse pass. Layer buffers are [B, H] or [B, K, H].
 template <class T>
 struct Tape {
-  std::vector<std::vector<T>> h, d1, d2, d3, t, s, E, c;
-  std::vector<std::vector<T>> delta;  // delta[l]: ∂L/∂(input of layer l); delta[layers] = head
+  std::vector<Buffer<T>> h, d1, d2, d3, t, s, E, c;
+  std::vector<Buffer<T>> delta;  // delta[l]: ∂L/∂(input of layer l); delta[layers] = head
   // Per row, in double: the regularised mass matrix A = M + εI [B, N, N], M [B, N, N], q̈ [B, N].
   std::vector<double> A, M, qdd;
   std::int64_t indefinite = 0;
@@ -104,7 +129,7 @@ bool forward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in, 
     delta[l].resize(B * hidden[l].in);
     row_major_gemm(false, false, B, hidden[l].in, H, E[l].data(), hidden[l].W, false, delta[l].data());
   }
-  const std::vector<T>& dz = delta[0];  // ∂L/∂z [B, F]
+  const Buffer<T>& dz = delta[0];  // ∂L/∂z [B, F]
 
   // The per-row algebra (a few dozen numbers) runs in double whatever T: the Euler–Lagrange
   // terms cancel (∇_q L − C q̇) and M⁻¹ amplifies, and double costs nothing at this size.
@@ -157,8 +182,8 @@ bool forward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in, 
 // asked, to the adjoints of the row's input curvatures and ∂z/∂q.
 template <class T>
 void row_backward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in, const std::vector<HostLagrangianLayer<T>>& hidden,
-                  const Tape<T>& tape, std::int64_t b, const double* qdd_bar, const double* extra_G, std::vector<T>& dz_bar,
-                  std::vector<std::vector<T>>& t_bar, std::vector<std::vector<T>>& c_bar, T* curvatures_bar, T* jacobian_q_bar) {
+                  const Tape<T>& tape, std::int64_t b, const double* qdd_bar, const double* extra_G, Buffer<T>& dz_bar,
+                  std::vector<Buffer<T>>& t_bar, std::vector<Buffer<T>>& c_bar, T* curvatures_bar, T* jacobian_q_bar) {
   using R = double;
   const std::int64_t F = p.features, N = p.coordinates, K = N + 1;
   const R* A = tape.A.data() + b * N * N;
@@ -177,7 +202,7 @@ void row_backward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>&
     for (std::int64_t k = 0; k < K; ++k) P[i * K + k] = G[i * K + k] + G[k * K + i];
 
   // Ḡ back to ∂L/∂z (through Σ_f ∂L/∂z_f Vᵀ∇²z_f V and ∇_q L) and to the layers' t_l and c_l.
-  const std::vector<T>& dz = tape.delta[0];
+  const Buffer<T>& dz = tape.delta[0];
   for (std::int64_t f = 0; f < F; ++f) {
     R sum = 0;
     if (in.curvatures) {
@@ -235,15 +260,15 @@ void chain_adjoints(std::int64_t n, const T* __restrict e_bar, const T* __restri
 // parameters (where `parameters`) and to the network input's value and tangents (where given).
 template <class T>
 void reverse_layers(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in, const std::vector<HostLagrangianLayer<T>>& hidden,
-                    const Tape<T>& tape, std::vector<T> below_bar, std::vector<std::vector<T>>& t_bar,
-                    const std::vector<std::vector<T>>& c_bar, bool parameters, T* grad_head, T* z_bar, T* tangents_bar) {
+                    const Tape<T>& tape, Buffer<T> below_bar, std::vector<Buffer<T>>& t_bar,
+                    const std::vector<Buffer<T>>& c_bar, bool parameters, T* grad_head, T* z_bar, T* tangents_bar) {
   const std::int64_t B = p.rows, K = p.coordinates + 1;
   const std::size_t layers = hidden.size();
   const auto& [h, d1, d2, d3, t, s, E, c, delta, A_all, M_all, qdd_all, indefinite] = tape;
   // (1) The adjoint chain δ (computed top-down) is reversed bottom-up: δ_l = E_{l} W_l with
   // E = δ_{l+1} ⊙ σ', c = δ_{l+1} ⊙ σ''.
-  std::vector<std::vector<T>> a_bar(layers);
-  std::vector<T> E_bar;
+  std::vector<Buffer<T>> a_bar(layers);
+  Buffer<T> E_bar;
   for (std::size_t l = 0; l < layers; ++l) {
     const auto& layer = hidden[l];
     const std::int64_t H = layer.out;
@@ -251,7 +276,7 @@ void reverse_layers(const HostLagrangianProblem& p, const HostLagrangianInputs<T
     row_major_gemm(false, true, B, H, layer.in, below_bar.data(), layer.W, false, E_bar.data());
     if (parameters) row_major_gemm(true, false, H, layer.in, B, E[l].data(), below_bar.data(), true, layer.grad_W);
     a_bar[l].resize(B * H);
-    std::vector<T> above_bar(B * H);
+    Buffer<T> above_bar(B * H);
     chain_adjoints<T>(B * H, E_bar.data(), c_bar[l].data(), d1[l].data(), d2[l].data(), d3[l].data(), delta[l + 1].data(),
                       above_bar.data(), a_bar[l].data());
     below_bar.swap(above_bar);
@@ -262,14 +287,14 @@ void reverse_layers(const HostLagrangianProblem& p, const HostLagrangianInputs<T
       for (std::int64_t j = 0; j < width; ++j) grad_head[j] += below_bar[b * width + j];
 
   // (2) Tangents and values (computed bottom-up) are reversed top-down.
-  std::vector<T> s_bar, h_bar;  // from the layer above
+  Buffer<T> s_bar, h_bar;  // from the layer above
   for (std::size_t l = layers; l-- > 0;) {
     const auto& layer = hidden[l];
     const std::int64_t H = layer.out;
-    std::vector<T>& tbar = t_bar[l];
-    std::vector<T>& abar = a_bar[l];
+    Buffer<T>& tbar = t_bar[l];
+    Buffer<T>& abar = a_bar[l];
     if (l + 1 < layers) {
-      std::vector<T> st(H);  // Σ_k s̄_k ⊙ t_k of a row
+      Buffer<T> st(H);  // Σ_k s̄_k ⊙ t_k of a row
       for (std::int64_t b = 0; b < B; ++b) {
         const T *g1 = d1[l].data() + b * H, *g2 = d2[l].data() + b * H, *hb = h_bar.data() + b * H;
         std::fill(st.begin(), st.end(), T(0));

@@ -35,11 +35,11 @@ bool host_lagrangian_step_backward(const HostLagrangianProblem& p, const HostLag
   Tape<T> tape;
   if (!forward(p, in, hidden, head, tape)) return false;
   std::vector<double> qdd_bar(N);
-  std::vector<T> dz_bar(B * F, T(0));
-  std::vector<std::vector<T>> t_bar(layers), c_bar(layers);
+  Buffer<T> dz_bar(B * F, T(0));
+  std::vector<Buffer<T>> t_bar(layers), c_bar(layers);
   for (std::size_t l = 0; l < layers; ++l) {
-    t_bar[l].assign(B * K * hidden[l].out, T(0));
-    c_bar[l].assign(B * hidden[l].out, T(0));
+    t_bar[l].resize(B * K * hidden[l].out);  // every row's written by row_backward
+    c_bar[l].resize(B * hidden[l].out);
   }
   for (std::int64_t b = 0; b < B; ++b) {
     // q' = q + dt v' (semi-implicit) or q + dt v (explicit), v' = v + dt q̈.
