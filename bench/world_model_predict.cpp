@@ -7,7 +7,6 @@
 // medians of 5 repetitions of 20 calls each. Usage:
 //   world_model_predict ENV YAML [YAML...]
 //   world_model_predict Pendulum-v1 "{type: LNNc, mode: full, hidden: [64, 64], num_lagrangians: 1000, polynomial_degree: 2}"
-#include <sys/resource.h>
 #include <torch/torch.h>
 
 #include <algorithm>
@@ -26,18 +25,13 @@
 #include "athletes/spec.hpp"
 #include "athletes/transition_buffer.hpp"
 #include "athletes/world_model.hpp"
-#include "worlds/common/random_transitions.hpp"
+#include "world_model_bench.hpp"
 
 using namespace athletes;
+using athletes::bench::cpu_ms;
 
 namespace {
 
-double cpu_ms() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return 1e3 * static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
-         1e-3 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
 
 // Median over 5 repetitions of the CPU-ms per call of `f`, 20 calls each.
 double median_ms(const std::function<void()>& f) {
@@ -59,14 +53,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: world_model_predict ENV YAML [YAML...]\n");
     return 2;
   }
-  apply_thread_count(1);
-  BuildContext ctx;
-  ctx.logger = logger();
-  auto env = Spec<Environment>::from_node(config::parse_yaml(std::string("{type: ") + argv[1] + ", num_envs: 32}", "<bench>"), "env").build(ctx);
-  TransitionBuffer buffer;
-  buffer.append(random_transitions(*env, 64, 1));
-  ctx.env = std::make_shared<EnvironmentSpec>(env->spec());
-  ctx.physics = physics_of(*env);
+  bench::WorldModelBench setup = bench::world_model_bench(argv[1]);
+  BuildContext& ctx = setup.ctx;
+  const TransitionBuffer& buffer = setup.buffer;
   auto host_agent = Spec<Agent>::from_node(config::parse_yaml("{type: PPO}", "<bench>"), "agent").build(ctx);
   auto aten_agent = Spec<Agent>::from_node(config::parse_yaml("{type: PPO, host_kernels: false}", "<bench>"), "agent").build(ctx);
   const Transitions all = buffer.all();
@@ -93,7 +82,6 @@ int main(int argc, char** argv) {
         (x_next * weights).nan_to_num(0.0, 0.0, 0.0).sum().backward();
       });
     };
-    if (std::getenv("ONLY_DREAM")) { for (int k = 0; k < 3; ++k) std::printf("%f\n", dream(*host_agent)); continue; }
     std::printf("%-10s %10.3f %10.3f %10.3f %10.3f  %s\n", argv[1], plan(*host_agent), plan(*aten_agent), dream(*host_agent),
                 dream(*aten_agent), argv[i]);
   }

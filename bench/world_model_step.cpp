@@ -5,7 +5,6 @@
 // of 3 updates of 20 steps each (the config's training.num_sgd_iters is set to 20, or N). Usage:
 //   world_model_step [--steps N] ENV YAML [YAML...]
 //   world_model_step Acrobot-v1 "{type: LNNc, mode: full, architecture: mlp, hidden: [256, 256]}"
-#include <sys/resource.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -23,18 +22,10 @@
 #include "athletes/spec.hpp"
 #include "athletes/transition_buffer.hpp"
 #include "athletes/world_model.hpp"
-#include "worlds/common/random_transitions.hpp"
+#include "world_model_bench.hpp"
 
 using namespace athletes;
-
-namespace {
-double cpu_ms() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return 1e3 * static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
-         1e-3 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
-}  // namespace
+using athletes::bench::cpu_ms;
 
 int main(int argc, char** argv) {
   int steps = 20;
@@ -47,14 +38,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: world_model_step [--steps N] ENV YAML [YAML...]\n");
     return 2;
   }
-  apply_thread_count(1);
-  BuildContext ctx;
-  ctx.logger = logger();
-  auto env = Spec<Environment>::from_node(config::parse_yaml(std::string("{type: ") + argv[1] + ", num_envs: 32}", "<bench>"), "env").build(ctx);
-  TransitionBuffer buffer;
-  buffer.append(random_transitions(*env, 64, 1));
-  ctx.env = std::make_shared<EnvironmentSpec>(env->spec());
-  ctx.physics = physics_of(*env);
+  bench::WorldModelBench setup = bench::world_model_bench(argv[1]);
+  BuildContext& ctx = setup.ctx;
+  const TransitionBuffer& buffer = setup.buffer;
   auto agent = Spec<Agent>::from_node(config::parse_yaml("{type: PPO}", "<bench>"), "agent").build(ctx);
   for (int i = 2; i < argc; ++i) {
     auto node = config::parse_yaml(argv[i], "<argument>");

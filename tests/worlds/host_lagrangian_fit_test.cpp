@@ -139,67 +139,72 @@ TEST_CASE("the host fit step covers what it can and leaves the rest to autograd"
   }
 }
 
-TEST_CASE("LNNc's host step gives the autograd step's prediction and its gradients in x, u and the actor", "[worlds][lnnc][host][dreaming]") {
-  // What dreaming backpropagates through (and planning steps with): x' = f(x, u, π) on the host
-  // kernels against the same model's autograd path, float64, every mode, activation and
-  // one-stage integrator, on N = 1 and N = 2.
+namespace {
+
+// Every configuration the host kernels serve (partial and full mode, softplus and tanh, both
+// one-stage integrators) on N = 1 and N = 2, float64: `check` gets the environment's name, a
+// 64-row batch, the actor and two models fitted to the batch's normalisation that differ only in
+// `training.<switch_key>` (true: host, false: the reference path).
+template <class Check>
+void for_each_host_configuration(const std::string& switch_key, std::uint64_t data_seed, std::uint64_t policy_seed, Check check) {
   for (const std::string id : {"Pendulum-v1", "CartPole-v1", "Acrobot-v1"}) {
     auto env = make_env("{type: " + id + ", num_envs: 16}");
-    const Transitions batch = random_transitions(*env, 4, 12);  // 64 rows
-    const auto nets = steep_policy(*env, 6, at::kDouble);
+    const Transitions batch = random_transitions(*env, 4, data_seed);  // 64 rows
+    const auto nets = steep_policy(*env, policy_seed, at::kDouble);
     const PolicyActor actor(*nets);
     for (const std::string mode : {"partial", "full"})
       for (const std::string activation : {"softplus", "tanh"})
         for (const std::string integrator : {"semi_implicit_euler", "euler"}) {
           const std::string common = "{type: LNNc, mode: " + mode + ", architecture: mlp, hidden: [32, 24], activation: " + activation +
-                                     ", integrator: " + integrator + ", velocity_regularizer: 0.05, training: {precision: float64, host_predictions: ";
+                                     ", integrator: " + integrator + ", velocity_regularizer: 0.05, training: {precision: float64, " +
+                                     switch_key + ": ";
           INFO(id << ": " << common);
           auto host = make_model(common + "true}}", *env, 3), reference = make_model(common + "false}}", *env, 3);
           for (auto* m : {&host, &reference}) REQUIRE(dynamic_cast<LearnedWorld&>(**m).dynamics_gradient(batch, &actor, false));
+          check(batch, actor, *nets, *host, *reference);
+        }
+  }
+}
+
+}  // namespace
+
+TEST_CASE("LNNc's host step gives the autograd step's prediction and its gradients in x, u and the actor", "[worlds][lnnc][host][dreaming]") {
+  // What dreaming backpropagates through (and planning steps with): x' = f(x, u, π) on the host
+  // kernels against the same model's autograd path, float64, every mode, activation and
+  // one-stage integrator, on N = 1 and N = 2.
+  for_each_host_configuration("host_predictions", 12, 6, [](const Transitions& batch, const PolicyActor& actor, const ActorCritic& nets,
+                                                         const WorldModel& host, const WorldModel& reference) {
           const at::Tensor weights = at::randn({batch.size(), batch.x.size(1)}, at::kDouble);
           auto evaluate = [&](const WorldModel& m) {
             const at::Tensor x = batch.x.clone().requires_grad_(true), u = batch.u.clone().requires_grad_(true);
             const at::Tensor y = m.dynamics(x, u, &actor);
             std::vector<at::Tensor> wrt{x, u};
-            for (const auto& p : nets->actor->net->parameters()) wrt.push_back(p);
+            for (const auto& p : nets.actor->net->parameters()) wrt.push_back(p);
             const auto grads = torch::autograd::grad({(y * weights).sum()}, wrt, {}, false, false, /*allow_unused=*/true);
             std::vector<at::Tensor> flat;
             for (std::size_t i = 0; i < grads.size(); ++i)
               flat.push_back(grads[i].defined() ? grads[i].reshape({-1}) : at::zeros({wrt[i].numel()}, at::kDouble));
             return std::make_pair(y.detach(), at::cat(flat));
           };
-          const auto [y_host, g_host] = evaluate(*host);
-          const auto [y_ref, g_ref] = evaluate(*reference);
+          const auto [y_host, g_host] = evaluate(host);
+          const auto [y_ref, g_ref] = evaluate(reference);
           const double value_error = relative(y_host, y_ref), gradient_error = relative(g_host, g_ref);
           INFO("x' " << value_error << ", gradient " << gradient_error << " of " << g_ref.norm().item<double>());
           CHECK(value_error <= 1e-10);
           CHECK(gradient_error <= 1e-9);
           CHECK(g_ref.norm().item<double>() > 0);
-        }
-  }
+  });
 }
 
 TEST_CASE("LNNc's predictions without a graph run on the host kernels and equal the reference path", "[worlds][lnnc][host]") {
   // Planning's steps and the planning gate's measurement: x' = f(x, u, π) with no gradient, on
   // the host kernels (`training.host_kernels`) against the ATen path, float64.
-  for (const std::string id : {"Pendulum-v1", "CartPole-v1", "Acrobot-v1"}) {
-    auto env = make_env("{type: " + id + ", num_envs: 16}");
-    const Transitions batch = random_transitions(*env, 4, 13);  // 64 rows
-    const auto nets = steep_policy(*env, 7, at::kDouble);
-    const PolicyActor actor(*nets);
-    for (const std::string mode : {"partial", "full"})
-      for (const std::string activation : {"softplus", "tanh"})
-        for (const std::string integrator : {"semi_implicit_euler", "euler"}) {
-          const std::string common = "{type: LNNc, mode: " + mode + ", architecture: mlp, hidden: [32, 24], activation: " + activation +
-                                     ", integrator: " + integrator + ", velocity_regularizer: 0.05, training: {precision: float64, host_kernels: ";
-          INFO(id << ": " << common);
-          auto host = make_model(common + "true}}", *env, 3), reference = make_model(common + "false}}", *env, 3);
-          for (auto* m : {&host, &reference}) REQUIRE(dynamic_cast<LearnedWorld&>(**m).dynamics_gradient(batch, &actor, false));
+  for_each_host_configuration("host_kernels", 13, 7, [](const Transitions& batch, const PolicyActor& actor, const ActorCritic&,
+                                                     const WorldModel& host, const WorldModel& reference) {
           torch::NoGradGuard no_grad;
-          const at::Tensor y_host = host->dynamics(batch.x, batch.u, &actor), y_ref = reference->dynamics(batch.x, batch.u, &actor);
+          const at::Tensor y_host = host.dynamics(batch.x, batch.u, &actor), y_ref = reference.dynamics(batch.x, batch.u, &actor);
           INFO("x' " << relative(y_host, y_ref));
           CHECK(relative(y_host, y_ref) <= 1e-10);
           CHECK(relative(y_host, batch.x) > 1e-6);  // it moved
-        }
-  }
+  });
 }

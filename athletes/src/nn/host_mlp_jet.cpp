@@ -231,7 +231,7 @@ struct HostMlpJet : torch::autograd::Function<HostMlpJet> {
     const variable_list saved = ctx->get_saved_variables();
     const auto L = static_cast<std::ptrdiff_t>(ctx->saved_data["layers"].toInt());
     const MlpJetLayers net = layers_of(variable_list(saved.begin(), saved.begin() + L), variable_list(saved.begin() + L, saved.end()),
-                                       ctx->saved_data["activation"].toInt(), ctx->saved_data["slope"].toDouble());
+                                       ctx->saved_data["activation"].toInt(), ctx->saved_data["slope"].to<double>());
     Tape tape;
     tape.input = ctx->saved_data["input"].toTensor();
     tape.values = ctx->saved_data["values"].toTensorVector();
