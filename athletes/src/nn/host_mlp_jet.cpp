@@ -36,7 +36,7 @@ Slots slots_of(const at::Tensor& stacked) {
 // What the forward pass keeps: the input slots, and per hidden layer the pre-activation slots,
 // σ', σ'', σ''' [B, H] and σ's value [B, H]. A hidden layer's derivative slots are rebuilt from
 // these in the backward (one pass) rather than kept: dreaming holds a tape per imagined step,
-// and keeping them raised the default run's peak memory by ~45 MB (measured 389-392 MB).
+// and keeping them raised the default run's peak memory from 343 to 387-415 MB (four seeds).
 struct Tape {
   at::Tensor input;
   std::vector<at::Tensor> pre, d1, d2, d3, values;
