@@ -2,8 +2,10 @@
 // runs it, for any environment and world-model config: a PPO agent's actor is handed over (full
 // mode differentiates through it), the data is 64 × 32 random transitions. CPU seconds
 // (getrusage) are printed, not wall time, so a loaded machine changes the figures less; medians
-// of 3 updates of 20 steps each (the config's training.num_sgd_iters is set to 20, or N). Usage:
-//   world_model_step [--steps N] ENV YAML [YAML...]
+// of 3 updates of 20 steps each (the config's training.num_sgd_iters is set to 20, or N). The
+// agent is PPO's defaults, or --agent's config (`{type: PPO, host_kernels: false}`: the actor's
+// jets through autograd). Usage:
+//   world_model_step [--steps N] [--agent YAML] ENV YAML [YAML...]
 //   world_model_step Acrobot-v1 "{type: LNNc, mode: full, architecture: mlp, hidden: [256, 256]}"
 
 #include <algorithm>
@@ -29,19 +31,21 @@ using athletes::bench::cpu_ms;
 
 int main(int argc, char** argv) {
   int steps = 20;
-  if (argc >= 3 && std::string(argv[1]) == "--steps") {
-    steps = std::atoi(argv[2]);
+  std::string agent_yaml = "{type: PPO}";
+  while (argc >= 3 && (std::string(argv[1]) == "--steps" || std::string(argv[1]) == "--agent")) {
+    if (std::string(argv[1]) == "--steps") steps = std::atoi(argv[2]);
+    else agent_yaml = argv[2];
     argv += 2;
     argc -= 2;
   }
   if (argc < 3 || steps <= 0) {
-    std::fprintf(stderr, "usage: world_model_step [--steps N] ENV YAML [YAML...]\n");
+    std::fprintf(stderr, "usage: world_model_step [--steps N] [--agent YAML] ENV YAML [YAML...]\n");
     return 2;
   }
   bench::WorldModelBench setup = bench::world_model_bench(argv[1]);
   BuildContext& ctx = setup.ctx;
   const TransitionBuffer& buffer = setup.buffer;
-  auto agent = Spec<Agent>::from_node(config::parse_yaml("{type: PPO}", "<bench>"), "agent").build(ctx);
+  auto agent = Spec<Agent>::from_node(config::parse_yaml(agent_yaml, "<agent>"), "agent").build(ctx);
   for (int i = 2; i < argc; ++i) {
     auto node = config::parse_yaml(argv[i], "<argument>");
     config::apply_override(node, "++training.num_sgd_iters=" + std::to_string(steps));  // what is divided by

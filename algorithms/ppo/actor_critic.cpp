@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "athletes/nn/host_mlp_hessian.hpp"
 #include "athletes/nn/host_mlp_jet.hpp"
 #include "athletes/physics.hpp"
 #include "athletes/rollout.hpp"
@@ -144,16 +145,22 @@ Jet ActorCritic::observe_states(const Jet& x) const {
 
 namespace {
 
+// A make_mlp network's layers as the host kernels take them.
+MlpJetLayers jet_layers(const torch::nn::Sequential& net, Activation activation) {
+  MlpJetLayers layers{{}, {}, activation, torch::nn::LeakyReLUOptions().negative_slope()};
+  for (const auto& m : net->children())
+    if (const auto linear = std::dynamic_pointer_cast<torch::nn::LinearImpl>(m)) {
+      layers.weights.push_back(linear->weight);
+      layers.biases.push_back(linear->bias);
+    }
+  return layers;
+}
+
 // A make_mlp network's forward pass on jets (Linear layers and the activations make_mlp builds):
 // on the host kernels where they serve (`host`), else composed of the jet ops, the reference.
 Jet mlp_jet(const torch::nn::Sequential& net, Jet h, Activation activation, bool host) {
   if (host) {
-    MlpJetLayers layers{{}, {}, activation, torch::nn::LeakyReLUOptions().negative_slope()};
-    for (const auto& m : net->children())
-      if (const auto linear = std::dynamic_pointer_cast<torch::nn::LinearImpl>(m)) {
-        layers.weights.push_back(linear->weight);
-        layers.biases.push_back(linear->bias);
-      }
+    const MlpJetLayers layers = jet_layers(net, activation);
     if (host_mlp_jet_serves(h, layers)) return host_mlp_jet(h, layers);
   }
   for (const auto& m : net->children()) {
@@ -174,9 +181,28 @@ Jet PolicyActor::physical_input_jet(const Jet& x) const {
   // Measured (athletes train, default LBPO and lbpo/cartpole): with two inputs the closed form
   // costs autograd's CPU time and half its memory; with four (CartPole's actor, its Categorical
   // jet in closed form) 1.6x its CPU time — the Hessian jets grow as K² per unit, autograd's
-  // passes as K. So it serves K ≤ 2 (Pendulum, MountainCarContinuous).
-  if (n_.discrete || x.inputs() > 2) return Actor::physical_input_jet(x);
-  return closed_form_jet(x);
+  // passes as K. So it serves K ≤ 2 (Pendulum, MountainCarContinuous). Beyond, a jet wanted
+  // without a gradient (the fit's, planning's) is forward-over-reverse on the host kernels,
+  // whose passes grow as K too; dreaming's, differentiated in the actor, is autograd's.
+  if (!n_.discrete && x.inputs() <= 2) return closed_form_jet(x);
+  if (auto jet = host_hessian_jet(x)) return *jet;
+  return Actor::physical_input_jet(x);
+}
+
+std::optional<Jet> PolicyActor::host_hessian_jet(const Jet& x) const {
+  if (!n_.config.host_kernels || at::GradMode::is_enabled()) return std::nullopt;
+  MlpOutputMap map;
+  if (n_.discrete) {
+    map.kind = MlpOutputMap::Kind::expected_input;  // physical_input(spec, softmax(logits))
+    map.forces = n_.spec.action_forces;
+  } else {
+    map.low = n_.spec.action_space.low;  // clip_to_box(mean)
+    map.high = n_.spec.action_space.high;
+  }
+  const Jet s = n_.observe_states(x);
+  const MlpJetLayers layers = jet_layers(n_.actor->net, n_.config.actor_activation);
+  if (!host_mlp_hessian_serves(s, layers, map)) return std::nullopt;
+  return host_mlp_hessian(s, layers, map).to(x.value.scalar_type());
 }
 
 Jet PolicyActor::closed_form_jet(const Jet& x) const {

@@ -5,6 +5,8 @@
 #include <torch/nn/modules/container/sequential.h>
 #include <torch/nn/pimpl.h>
 
+#include <optional>
+
 #include "algorithms/ppo/action_distribution.hpp"
 #include "algorithms/ppo/host_networks.hpp"
 #include "algorithms/ppo/ppo.hpp"
@@ -83,12 +85,16 @@ class PolicyActor final : public Actor {
  public:
   explicit PolicyActor(const ActorCritic& n) : n_(n) {}
   at::Tensor physical_input(const at::Tensor& x) const override;
-  /// closed_form_jet() where it is the faster (a Gaussian policy, at most two inputs), else the
-  /// default (autograd's derivatives).
+  /// closed_form_jet() where it is the faster (a Gaussian policy, at most two inputs), else
+  /// host_hessian_jet() where it serves, else the default (autograd's derivatives).
   Jet physical_input_jet(const Jet& x) const override;
   /// Gaussian: the jet propagated through the observation and the policy's layers in closed form
   /// (one forward pass of jet ops, whose backward is first order), then through the clip.
   Jet closed_form_jet(const Jet& x) const;
+  /// Either policy, without a gradient (gradient mode off) and with host_kernels on: the jet by
+  /// forward-over-reverse passes on the host kernels (host_mlp_hessian.hpp); nullopt where
+  /// those do not serve (another device or dtype).
+  std::optional<Jet> host_hessian_jet(const Jet& x) const;
 
  private:
   const ActorCritic& n_;

@@ -93,6 +93,9 @@ TEST_CASE("a full-mode LNNc refuses to predict without the acting policy", "[lag
 TEST_CASE("planning rollouts through the collector step a full-mode surrogate with the agent's actor", "[dyna][full]") {
   for (const std::string id : {"Pendulum-v1", "CartPole-v1"}) {
     INFO(id);
+    // PPO initialises its networks from the global generator (a run seeds it first: training.cpp);
+    // unseeded, the actor and with it the gap between full and partial changed from run to run.
+    at::manual_seed(0);
     auto env = make_env("{type: " + id + ", num_envs: 8}");
     auto agent = make_agent("{type: PPO}", *env);
     const std::string common = "integrator: euler, architecture: mlp, hidden: [32, 32], training: {precision: float64}";
@@ -146,6 +149,18 @@ double relative(const at::Tensor& a, const at::Tensor& b) {
   return ((a - b).abs().max() / b.abs().max().clamp_min(1e-300)).item<double>();
 }
 
+// PPO's default networks for `env` with the actor in float64 and its parameters scaled by
+// `steepness`.
+std::unique_ptr<ActorCritic> float64_nets(const Environment& env, Activation activation, double steepness) {
+  PPO::Config ppo;
+  ppo.actor_activation = activation;
+  auto nets = std::make_unique<ActorCritic>(ppo, env.spec(), at::kCPU, physics_of(env));
+  nets->actor->to(at::kDouble);
+  torch::NoGradGuard no_grad;
+  for (auto& p : nets->actor->parameters()) p.mul_(steepness);
+  return nets;
+}
+
 }  // namespace
 
 TEST_CASE("the classic observations' jets equal autograd's derivatives", "[lagrangian][full][jets]") {
@@ -171,14 +186,8 @@ TEST_CASE("PPO's Gaussian actor jet in closed form equals autograd's, values and
     const auto& spec = env->spec();
     for (const Activation activation : {Activation::tanh, Activation::softplus, Activation::elu}) {
       INFO(config::name_of(activation));
-      PPO::Config ppo;
-      ppo.actor_activation = activation;
-      ActorCritic nets(ppo, spec, at::kCPU, physics_of(*env));
-      nets.actor->to(at::kDouble);
-      {
-        torch::NoGradGuard no_grad;
-        for (auto& p : nets.actor->parameters()) p.mul_(3.0);  // steep
-      }
+      const auto owned = float64_nets(*env, activation, 3.0);  // steep
+      ActorCritic& nets = *owned;
       const PolicyActor actor(nets);
       const std::int64_t D = 2 * static_cast<std::int64_t>(spec.coordinates.size());
       const at::Tensor z = at::randn({32, D}, at::kDouble).requires_grad_(true);
@@ -216,6 +225,41 @@ TEST_CASE("PPO's Gaussian actor jet in closed form equals autograd's, values and
       const double g = relative(gradient(closed), gradient(reference));
       INFO("gradient " << g);
       CHECK(g <= 1e-10);
+    }
+  }
+}
+
+TEST_CASE("PPO's actor jets without a gradient (the fit's, planning's) run forward-over-reverse on the host, as autograd's", "[lagrangian][full][jets]") {
+  at::manual_seed(5);
+  for (const std::string id : {"CartPole-v1", "Acrobot-v1", "InvertedPendulum-v4", "Pendulum-v1"}) {
+    INFO(id);
+    auto env = make_env("{type: " + id + ", num_envs: 8}");
+    const auto& spec = env->spec();
+    for (const Activation activation : {Activation::tanh, Activation::softplus}) {
+      INFO(config::name_of(activation));
+      // Steep, and the logits far from uniform; not so steep that a pre-activation passes
+      // Softplus's threshold (20), beyond which autograd differentiates the linear branch and the
+      // jets the smooth one (~1e-9 apart).
+      const auto nets = float64_nets(*env, activation, 2.0);
+      const PolicyActor actor(*nets);
+      const std::int64_t D = 2 * static_cast<std::int64_t>(spec.coordinates.size());
+      const Jet x = curved_jet(at::randn({32, D}, at::kDouble));
+      const Jet reference = actor.Actor::physical_input_jet(x);
+      CHECK_FALSE(actor.host_hessian_jet(x));  // gradient mode on: dreaming's jet stays differentiable
+      torch::NoGradGuard no_grad;
+      const Jet used = actor.physical_input_jet(x);
+      if (spec.action_space.is_discrete() || D > 2) {
+        const std::optional<Jet> host = actor.host_hessian_jet(x);
+        REQUIRE(host);
+        CHECK(relative(used.hessian_or_zeros(), host->hessian) == 0);  // what full mode uses without a gradient
+      } else {
+        CHECK(relative(used.hessian_or_zeros(), actor.closed_form_jet(x).hessian_or_zeros()) == 0);
+      }
+      INFO("value " << relative(used.value, reference.value) << " jacobian " << relative(used.jacobian, reference.jacobian)
+                    << " hessian " << relative(used.hessian_or_zeros(), reference.hessian_or_zeros()));
+      CHECK(relative(used.value, reference.value) <= 1e-13);
+      CHECK(relative(used.jacobian, reference.jacobian) <= 1e-11);
+      CHECK(relative(used.hessian_or_zeros(), reference.hessian_or_zeros()) <= 1e-10);
     }
   }
 }

@@ -1,11 +1,14 @@
 // The MLP jet on the host kernels (host_mlp_jet.hpp) against the jet ops' composition, the
 // reference: values, derivatives and the gradient of a functional of the output jet in every
-// parameter and every part of the input jet.
+// parameter and every part of the input jet. The forward-over-reverse Hessian of an MLP and its
+// output map (host_mlp_hessian.hpp) against autograd's double backward of the same function.
 #include <catch2/catch.hpp>
 #include <torch/torch.h>
 
 #include "athletes/config/types.hpp"
+#include "athletes/derivatives.hpp"
 #include "athletes/jet.hpp"
+#include "athletes/nn/host_mlp_hessian.hpp"
 #include "athletes/nn/host_mlp_jet.hpp"
 
 using namespace athletes;
@@ -122,4 +125,102 @@ TEST_CASE("the MLP jet's host kernels refuse what they do not serve", "[jets][ho
   const Jet float32 = in.jet(true).to(at::kFloat);
   CHECK_FALSE(host_mlp_jet_serves(float32, net));  // parameters in float64
   CHECK_THROWS_WITH(host_mlp_jet(float32, net), Catch::Contains("does not serve"));
+}
+
+namespace {
+
+// y = φ(MLP(s)) as plain ATen ops, for autograd to differentiate.
+at::Tensor mlp_then_map(const at::Tensor& s, const MlpJetLayers& net, const MlpOutputMap& map) {
+  at::Tensor h = s;
+  for (std::size_t l = 0; l < net.weights.size(); ++l) {
+    h = at::linear(h, net.weights[l], net.biases[l]);
+    if (l + 1 == net.weights.size()) break;
+    switch (net.activation) {
+      case Activation::tanh: h = at::tanh(h); break;
+      case Activation::relu: h = at::relu(h); break;
+      case Activation::leaky_relu: h = at::leaky_relu(h, net.negative_slope); break;
+      case Activation::softplus: h = at::softplus(h); break;
+      case Activation::elu: h = at::elu(h); break;
+    }
+  }
+  if (map.kind == MlpOutputMap::Kind::expected_input) return at::softmax(h, 1).matmul(at::tensor(map.forces, h.options())).unsqueeze(1);
+  return at::max(at::min(h, at::tensor(map.high, h.options())), at::tensor(map.low, h.options()));
+}
+
+}  // namespace
+
+TEST_CASE("the forward-over-reverse MLP Hessian on the host kernels equals autograd's (float64)", "[jets][host]") {
+  at::manual_seed(13);
+  for (const Activation activation : {Activation::tanh, Activation::softplus, Activation::elu, Activation::relu, Activation::leaky_relu}) {
+    for (const std::int64_t K : {1, 3, 4, 6}) {
+      for (const bool with_hessian : {true, false}) {
+        for (const std::int64_t A : {1, 2, 3}) {
+          for (const auto kind : {MlpOutputMap::Kind::clamp, MlpOutputMap::Kind::expected_input}) {
+            const bool categorical = kind == MlpOutputMap::Kind::expected_input;
+            if (categorical && A == 1) continue;
+            INFO(config::name_of(activation) << " K " << K << " input hessian " << with_hessian << " outputs " << A
+                                             << (categorical ? " expected input" : " clamp"));
+            const MlpJetLayers net = random_mlp({5, 16, 12, A}, activation, at::kDouble);
+            const InputJet in = random_input(48, 5, K, at::kDouble);
+            MlpOutputMap map;
+            map.kind = kind;
+            if (categorical) {
+              for (std::int64_t a = 0; a < A; ++a) map.forces.push_back(3.0 * static_cast<double>(a) - 2.0);
+            }
+            const Jet input = in.jet(with_hessian);
+            if (!categorical) {  // bounds at the outputs' 20 % and 80 % quantiles: some rows clipped on either side
+              const at::Tensor o = reference_jet(input, net).value.detach();
+              for (std::int64_t a = 0; a < A; ++a) {
+                map.low.push_back(o.select(1, a).quantile(0.2).item<double>());
+                map.high.push_back(o.select(1, a).quantile(0.8).item<double>());
+              }
+            }
+            const Jet reference = jet_by_autograd([&](const at::Tensor& s) { return mlp_then_map(s, net, map); }, input);
+            if (!categorical) {
+              const double clipped = (reference.jacobian.abs().sum(2) == 0).to(at::kDouble).mean().item<double>();
+              INFO("clipped " << clipped);
+              REQUIRE(clipped > 0.05);
+              REQUIRE(clipped < 0.95);
+            }
+            torch::NoGradGuard no_grad;
+            REQUIRE(host_mlp_hessian_serves(input, net, map));
+            const Jet host = host_mlp_hessian(input, net, map);
+            CHECK(relative(host.value, reference.value) <= 1e-13);
+            CHECK(relative(host.jacobian, reference.jacobian) <= 1e-12);
+            CHECK(relative(host.hessian, reference.hessian_or_zeros()) <= 1e-11);
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST_CASE("the forward-over-reverse MLP Hessian in float32 agrees with the float64 reference", "[jets][host]") {
+  at::manual_seed(14);
+  const MlpJetLayers net64 = random_mlp({6, 64, 64, 3}, Activation::tanh, at::kDouble);
+  MlpJetLayers net32 = net64;
+  for (auto* list : {&net32.weights, &net32.biases})
+    for (auto& p : *list) p = p.detach().to(at::kFloat);
+  MlpOutputMap map{MlpOutputMap::Kind::expected_input, {}, {}, {-1.0, 0.0, 1.0}};
+  const InputJet in = random_input(256, 6, 4, at::kDouble);
+  const Jet reference = jet_by_autograd([&](const at::Tensor& s) { return mlp_then_map(s, net64, map); }, in.jet(true));
+  torch::NoGradGuard no_grad;
+  const Jet host = host_mlp_hessian(in.jet(true).to(at::kFloat), net32, map);
+  CHECK(host.value.scalar_type() == at::kFloat);
+  CHECK(relative(host.value.to(at::kDouble), reference.value) <= 1e-5);
+  CHECK(relative(host.jacobian.to(at::kDouble), reference.jacobian) <= 1e-5);
+  CHECK(relative(host.hessian.to(at::kDouble), reference.hessian) <= 1e-4);
+}
+
+TEST_CASE("the forward-over-reverse MLP Hessian refuses a gradient and maps that do not fit", "[jets][host]") {
+  const MlpJetLayers net = random_mlp({3, 8, 2}, Activation::tanh, at::kDouble);
+  const InputJet in = random_input(4, 3, 2, at::kDouble);
+  const MlpOutputMap map{MlpOutputMap::Kind::clamp, {-1.0, -1.0}, {1.0, 1.0}, {}};
+  CHECK_FALSE(host_mlp_hessian_serves(in.jet(true), net, map));  // gradient mode on: nothing here is differentiable
+  CHECK_THROWS_WITH(host_mlp_hessian(in.jet(true), net, map), Catch::Contains("does not serve"));
+  torch::NoGradGuard no_grad;
+  CHECK(host_mlp_hessian_serves(in.jet(true), net, map));
+  CHECK_FALSE(host_mlp_hessian_serves(in.jet(true), net, {MlpOutputMap::Kind::clamp, {-1.0}, {1.0}, {}}));
+  CHECK_FALSE(host_mlp_hessian_serves(in.jet(true), net, {MlpOutputMap::Kind::expected_input, {}, {}, {-1.0, 0.0, 1.0}}));
+  CHECK_FALSE(host_mlp_hessian_serves(in.jet(true).to(at::kFloat), net, map));
 }

@@ -5,13 +5,13 @@
 #include <stdexcept>
 
 #include "athletes/nn/host_layer_kernels.hpp"
-#include "athletes/nn/vector_kernels.hpp"
 
 namespace athletes {
 namespace {
 
 using torch::autograd::AutogradContext;
 using torch::autograd::variable_list;
+using namespace elementwise;
 
 // A jet's rows stacked slot-major, [S, B, W] with S = 1 + K + K²: the values, then the tangents
 // in each of the K directions, then the curvatures (k, l) row-major. A Linear layer is one
@@ -41,40 +41,6 @@ struct Tape {
   at::Tensor input;
   std::vector<at::Tensor> pre, d1, d2, d3, values;
 };
-
-// Elementwise passes over one block of distinct slots: float through the vectorised kernels
-// (vector_kernels.hpp: AVX2/AVX-512 clones; inlined loops here did not vectorise, measured 8 % of
-// a dreaming step), double (the parity tests) as plain loops of the same formulas.
-template <class T>
-void multiply(std::int64_t n, const T* a, const T* b, T* out) {
-  for (std::int64_t i = 0; i < n; ++i) out[i] = a[i] * b[i];
-}
-template <class T>
-void add_product(std::int64_t n, const T* a, const T* b, T* out) {
-  for (std::int64_t i = 0; i < n; ++i) out[i] += a[i] * b[i];
-}
-template <class T>
-void add_triple(std::int64_t n, const T* a, const T* b, const T* c, T* out) {
-  for (std::int64_t i = 0; i < n; ++i) out[i] += a[i] * b[i] * c[i];
-}
-template <class T>
-void product_plus_triple(std::int64_t n, const T* a, const T* b, const T* c, const T* d, const T* e, T* out) {
-  for (std::int64_t i = 0; i < n; ++i) out[i] = a[i] * b[i] + c[i] * d[i] * e[i];
-}
-template <class T>
-void add_curvature_term(std::int64_t n, const T* a, const T* b, const T* c, const T* d, const T* e, const T* f, T* out) {
-  for (std::int64_t i = 0; i < n; ++i) out[i] += a[i] * (b[i] * c[i] + d[i] * e[i] * f[i]);
-}
-void multiply(std::int64_t n, const float* a, const float* b, float* out) { vec::multiply(a, b, out, n); }
-void add_product(std::int64_t n, const float* a, const float* b, float* out) { vec::add_product(a, b, out, n); }
-void add_triple(std::int64_t n, const float* a, const float* b, const float* c, float* out) { vec::add_triple(a, b, c, out, n); }
-void product_plus_triple(std::int64_t n, const float* a, const float* b, const float* c, const float* d, const float* e, float* out) {
-  vec::product_plus_triple(a, b, c, d, e, out, n);
-}
-void add_curvature_term(std::int64_t n, const float* a, const float* b, const float* c, const float* d, const float* e, const float* f,
-                        float* out) {
-  vec::add_curvature_term(a, b, c, d, e, f, out, n);
-}
 
 // A hidden layer's output slots from its pre-activation slots z: J' = σ' J and
 // H'_kl = σ' H_kl + σ'' J_k J_l (the value slot, σ(z), is the caller's), in blocks that stay in

@@ -11,6 +11,7 @@
 
 #include "athletes/nn/activation.hpp"
 #include "athletes/nn/host_mlp.hpp"
+#include "athletes/nn/vector_kernels.hpp"
 
 // Float32 products through host_mlp's host_gemm; float64 through Fortran BLAS.
 extern "C" void dgemm_(const char* transa, const char* transb, const int* m, const int* n, const int* k,
@@ -112,5 +113,44 @@ void activation_derivatives(Activation act, double slope, const T* bias, std::in
     }
   }
 }
+
+namespace elementwise {
+
+/// The jet kernels' elementwise passes over distinct arrays (restrict: no output may alias an
+/// input): float through the vectorised kernels (vector_kernels.hpp: AVX2/AVX-512 clones; inlined
+/// loops did not vectorise, measured 8 % of a dreaming step), double (the parity tests) as plain
+/// loops of the same formulas.
+template <class T>
+void multiply(std::int64_t n, const T* a, const T* b, T* out) {
+  for (std::int64_t i = 0; i < n; ++i) out[i] = a[i] * b[i];
+}
+template <class T>
+void add_product(std::int64_t n, const T* a, const T* b, T* out) {
+  for (std::int64_t i = 0; i < n; ++i) out[i] += a[i] * b[i];
+}
+template <class T>
+void add_triple(std::int64_t n, const T* a, const T* b, const T* c, T* out) {
+  for (std::int64_t i = 0; i < n; ++i) out[i] += a[i] * b[i] * c[i];
+}
+template <class T>
+void product_plus_triple(std::int64_t n, const T* a, const T* b, const T* c, const T* d, const T* e, T* out) {
+  for (std::int64_t i = 0; i < n; ++i) out[i] = a[i] * b[i] + c[i] * d[i] * e[i];
+}
+template <class T>
+void add_curvature_term(std::int64_t n, const T* a, const T* b, const T* c, const T* d, const T* e, const T* f, T* out) {
+  for (std::int64_t i = 0; i < n; ++i) out[i] += a[i] * (b[i] * c[i] + d[i] * e[i] * f[i]);
+}
+inline void multiply(std::int64_t n, const float* a, const float* b, float* out) { vec::multiply(a, b, out, n); }
+inline void add_product(std::int64_t n, const float* a, const float* b, float* out) { vec::add_product(a, b, out, n); }
+inline void add_triple(std::int64_t n, const float* a, const float* b, const float* c, float* out) { vec::add_triple(a, b, c, out, n); }
+inline void product_plus_triple(std::int64_t n, const float* a, const float* b, const float* c, const float* d, const float* e, float* out) {
+  vec::product_plus_triple(a, b, c, d, e, out, n);
+}
+inline void add_curvature_term(std::int64_t n, const float* a, const float* b, const float* c, const float* d, const float* e, const float* f,
+                        float* out) {
+  vec::add_curvature_term(a, b, c, d, e, f, out, n);
+}
+
+}  // namespace elementwise
 
 }  // namespace athletes
