@@ -181,16 +181,16 @@ Jet PolicyActor::physical_input_jet(const Jet& x) const {
   // Measured (athletes train, default LBPO and lbpo/cartpole): with two inputs the closed form
   // costs autograd's CPU time and half its memory; with four (CartPole's actor, its Categorical
   // jet in closed form) 1.6x its CPU time — the Hessian jets grow as K² per unit, autograd's
-  // passes as K. So it serves K ≤ 2 (Pendulum, MountainCarContinuous). Beyond, a jet wanted
-  // without a gradient (the fit's, planning's) is forward-over-reverse on the host kernels,
-  // whose passes grow as K too; dreaming's, differentiated in the actor, is autograd's.
+  // passes as K. So it serves K ≤ 2 (Pendulum, MountainCarContinuous). Beyond, and for
+  // Categorical actors, the jet is forward-over-reverse on the host kernels, whose passes grow as
+  // K too (host_mlp_hessian.hpp).
   if (!n_.discrete && x.inputs() <= 2) return closed_form_jet(x);
   if (auto jet = host_hessian_jet(x)) return *jet;
   return Actor::physical_input_jet(x);
 }
 
 std::optional<Jet> PolicyActor::host_hessian_jet(const Jet& x) const {
-  if (!n_.config.host_kernels || at::GradMode::is_enabled()) return std::nullopt;
+  if (!n_.config.host_kernels) return std::nullopt;
   MlpOutputMap map;
   if (n_.discrete) {
     map.kind = MlpOutputMap::Kind::expected_input;  // physical_input(spec, softmax(logits))

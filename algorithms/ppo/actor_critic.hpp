@@ -91,9 +91,9 @@ class PolicyActor final : public Actor {
   /// Gaussian: the jet propagated through the observation and the policy's layers in closed form
   /// (one forward pass of jet ops, whose backward is first order), then through the clip.
   Jet closed_form_jet(const Jet& x) const;
-  /// Either policy, without a gradient (gradient mode off) and with host_kernels on: the jet by
-  /// forward-over-reverse passes on the host kernels (host_mlp_hessian.hpp); nullopt where
-  /// those do not serve (another device or dtype).
+  /// Either policy, with host_kernels on: the jet by forward-over-reverse passes on the host
+  /// kernels (host_mlp_hessian.hpp), differentiable in x's jet and the actor's parameters;
+  /// nullopt where those do not serve (another device or dtype).
   std::optional<Jet> host_hessian_jet(const Jet& x) const;
 
  private:

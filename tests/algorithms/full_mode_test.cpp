@@ -203,8 +203,9 @@ TEST_CASE("PPO's Gaussian actor jet in closed form equals autograd's, values and
         REQUIRE(clipped < 0.9);
       }
       const Jet closed = actor.closed_form_jet(x), reference = actor.Actor::physical_input_jet(x);
-      // The closed form is what full mode uses where it is the faster (at most two inputs).
-      CHECK(relative(actor.physical_input_jet(x).hessian_or_zeros(), (D <= 2 ? closed : reference).hessian_or_zeros()) == 0);
+      // The closed form is what full mode uses where it is the faster (at most two inputs), the
+      // forward-over-reverse jet beyond.
+      CHECK(relative(actor.physical_input_jet(x).hessian_or_zeros(), (D <= 2 ? closed : *actor.host_hessian_jet(x)).hessian_or_zeros()) == 0);
       INFO("value " << relative(closed.value, reference.value) << " jacobian " << relative(closed.jacobian, reference.jacobian)
                     << " hessian " << relative(closed.hessian_or_zeros(), reference.hessian_or_zeros()));
       CHECK(relative(closed.value, reference.value) <= 1e-13);
@@ -229,7 +230,7 @@ TEST_CASE("PPO's Gaussian actor jet in closed form equals autograd's, values and
   }
 }
 
-TEST_CASE("PPO's actor jets without a gradient (the fit's, planning's) run forward-over-reverse on the host, as autograd's", "[lagrangian][full][jets]") {
+TEST_CASE("PPO's actor jets beyond two inputs and Categorical run forward-over-reverse on the host, as autograd's", "[lagrangian][full][jets]") {
   at::manual_seed(5);
   for (const std::string id : {"CartPole-v1", "Acrobot-v1", "InvertedPendulum-v4", "Pendulum-v1"}) {
     INFO(id);
@@ -243,10 +244,25 @@ TEST_CASE("PPO's actor jets without a gradient (the fit's, planning's) run forwa
       const auto nets = float64_nets(*env, activation, 2.0);
       const PolicyActor actor(*nets);
       const std::int64_t D = 2 * static_cast<std::int64_t>(spec.coordinates.size());
-      const Jet x = curved_jet(at::randn({32, D}, at::kDouble));
+      const at::Tensor z = at::randn({32, D}, at::kDouble).requires_grad_(true);
+      const Jet x = curved_jet(z);
       const Jet reference = actor.Actor::physical_input_jet(x);
-      CHECK_FALSE(actor.host_hessian_jet(x));  // gradient mode on: dreaming's jet stays differentiable
-      torch::NoGradGuard no_grad;
+      if (spec.action_space.is_discrete() || D > 2) {  // dreaming's jet: the gradient in the actor and in z
+        const Jet host = *actor.host_hessian_jet(x);
+        const at::Tensor wv = at::randn_like(host.value), wj = at::randn_like(host.jacobian), wh = at::randn_like(host.hessian);
+        auto gradient = [&](const Jet& j) {
+          const at::Tensor s = (j.value * wv).sum() + (j.jacobian * wj).sum() + (j.hessian_or_zeros() * wh).sum();
+          std::vector<at::Tensor> wrt = nets->actor->net->parameters();
+          wrt.push_back(z);
+          std::vector<at::Tensor> flat;
+          for (auto& g : torch::autograd::grad({s}, wrt, {}, true)) flat.push_back(g.reshape({-1}));
+          return at::cat(flat);
+        };
+        const double g = relative(gradient(host), gradient(reference));
+        INFO("gradient " << g);
+        CHECK(g <= 1e-10);
+      }
+      torch::NoGradGuard no_grad;  // the fit's and planning's jet
       const Jet used = actor.physical_input_jet(x);
       if (spec.action_space.is_discrete() || D > 2) {
         const std::optional<Jet> host = actor.host_hessian_jet(x);

@@ -61,6 +61,30 @@ InputJet random_input(std::int64_t B, std::int64_t I, std::int64_t K, at::Scalar
           at::randn({B, I, K, K}, dtype).requires_grad_(true)};
 }
 
+// A random linear functional of a jet's value, Jacobian and Hessian.
+struct Functional {
+  at::Tensor value, jacobian, hessian;
+};
+Functional random_functional(const Jet& like) {
+  return {at::randn_like(like.value), at::randn_like(like.jacobian), at::randn_like(like.hessian_or_zeros())};
+}
+
+// Its gradient at j in every weight, every bias and every part of the input jet (zero where j
+// does not depend on one: a ReLU network's output on the input's curvature, for instance).
+at::Tensor gradient(const Jet& j, const Functional& w, const MlpJetLayers& net, const InputJet& in, bool with_hessian) {
+  const at::Tensor s = (j.value * w.value).sum() + (j.jacobian * w.jacobian).sum() + (j.hessian_or_zeros() * w.hessian).sum();
+  std::vector<at::Tensor> wrt = net.weights;
+  wrt.insert(wrt.end(), net.biases.begin(), net.biases.end());
+  wrt.push_back(in.value);
+  wrt.push_back(in.jacobian);
+  if (with_hessian) wrt.push_back(in.hessian);
+  const std::vector<at::Tensor> grads = torch::autograd::grad({s}, wrt, {}, true, false, /*allow_unused=*/true);
+  std::vector<at::Tensor> flat;
+  for (std::size_t i = 0; i < grads.size(); ++i)
+    flat.push_back(grads[i].defined() ? grads[i].reshape({-1}) : at::zeros({wrt[i].numel()}, wrt[i].options()));
+  return at::cat(flat);
+}
+
 }  // namespace
 
 TEST_CASE("the MLP jet on the host kernels equals the jet ops' composition, values and gradients (float64)", "[jets][host]") {
@@ -76,19 +100,8 @@ TEST_CASE("the MLP jet on the host kernels equals the jet ops' composition, valu
         CHECK(relative(host.value, reference.value) <= 1e-13);
         CHECK(relative(host.jacobian, reference.jacobian) <= 1e-12);
         CHECK(relative(host.hessian, reference.hessian_or_zeros()) <= 1e-12);
-        const at::Tensor wv = at::randn_like(host.value), wj = at::randn_like(host.jacobian), wh = at::randn_like(host.hessian);
-        auto gradient = [&](const Jet& j) {
-          const at::Tensor s = (j.value * wv).sum() + (j.jacobian * wj).sum() + (j.hessian_or_zeros() * wh).sum();
-          std::vector<at::Tensor> wrt = net.weights;
-          wrt.insert(wrt.end(), net.biases.begin(), net.biases.end());
-          wrt.push_back(in.value);
-          wrt.push_back(in.jacobian);
-          if (with_hessian) wrt.push_back(in.hessian);
-          std::vector<at::Tensor> flat;
-          for (auto& g : torch::autograd::grad({s}, wrt, {}, true)) flat.push_back(g.reshape({-1}));
-          return at::cat(flat);
-        };
-        const double g = relative(gradient(host), gradient(reference));
+        const Functional w = random_functional(host);
+        const double g = relative(gradient(host, w, net, in, with_hessian), gradient(reference, w, net, in, with_hessian));
         INFO("gradient " << g);
         CHECK(g <= 1e-11);
       }
@@ -182,12 +195,22 @@ TEST_CASE("the forward-over-reverse MLP Hessian on the host kernels equals autog
               REQUIRE(clipped > 0.05);
               REQUIRE(clipped < 0.95);
             }
-            torch::NoGradGuard no_grad;
             REQUIRE(host_mlp_hessian_serves(input, net, map));
+            {
+              torch::NoGradGuard no_grad;  // the fit's and planning's: no tape
+              const Jet host = host_mlp_hessian(input, net, map);
+              CHECK(relative(host.value, reference.value) <= 1e-13);
+              CHECK(relative(host.jacobian, reference.jacobian) <= 1e-12);
+              CHECK(relative(host.hessian, reference.hessian_or_zeros()) <= 1e-11);
+            }
+            // Dreaming's: the same numbers, and the gradient of a functional of the output jet in
+            // every weight, every bias and every part of the input jet.
             const Jet host = host_mlp_hessian(input, net, map);
-            CHECK(relative(host.value, reference.value) <= 1e-13);
-            CHECK(relative(host.jacobian, reference.jacobian) <= 1e-12);
             CHECK(relative(host.hessian, reference.hessian_or_zeros()) <= 1e-11);
+            const Functional w = random_functional(host);
+            const double g = relative(gradient(host, w, net, in, with_hessian), gradient(reference, w, net, in, with_hessian));
+            INFO("gradient " << g);
+            CHECK(g <= 1e-10);
           }
         }
       }
@@ -212,14 +235,12 @@ TEST_CASE("the forward-over-reverse MLP Hessian in float32 agrees with the float
   CHECK(relative(host.hessian.to(at::kDouble), reference.hessian) <= 1e-4);
 }
 
-TEST_CASE("the forward-over-reverse MLP Hessian refuses a gradient and maps that do not fit", "[jets][host]") {
+TEST_CASE("the forward-over-reverse MLP Hessian refuses maps and inputs that do not fit", "[jets][host]") {
   const MlpJetLayers net = random_mlp({3, 8, 2}, Activation::tanh, at::kDouble);
   const InputJet in = random_input(4, 3, 2, at::kDouble);
   const MlpOutputMap map{MlpOutputMap::Kind::clamp, {-1.0, -1.0}, {1.0, 1.0}, {}};
-  CHECK_FALSE(host_mlp_hessian_serves(in.jet(true), net, map));  // gradient mode on: nothing here is differentiable
-  CHECK_THROWS_WITH(host_mlp_hessian(in.jet(true), net, map), Catch::Contains("does not serve"));
-  torch::NoGradGuard no_grad;
   CHECK(host_mlp_hessian_serves(in.jet(true), net, map));
+  CHECK_THROWS_WITH(host_mlp_hessian(in.jet(true), net, {MlpOutputMap::Kind::clamp, {-1.0}, {1.0}, {}}), Catch::Contains("does not serve"));
   CHECK_FALSE(host_mlp_hessian_serves(in.jet(true), net, {MlpOutputMap::Kind::clamp, {-1.0}, {1.0}, {}}));
   CHECK_FALSE(host_mlp_hessian_serves(in.jet(true), net, {MlpOutputMap::Kind::expected_input, {}, {}, {-1.0, 0.0, 1.0}}));
   CHECK_FALSE(host_mlp_hessian_serves(in.jet(true).to(at::kFloat), net, map));

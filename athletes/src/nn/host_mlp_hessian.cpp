@@ -1,32 +1,17 @@
 #include "athletes/nn/host_mlp_hessian.hpp"
 
-#include <ATen/ATen.h>
-#include <c10/core/GradMode.h>
+#include <torch/torch.h>
 
-#include <cmath>
 #include <stdexcept>
 
 #include "athletes/nn/host_layer_kernels.hpp"
+#include "host_mlp_hessian_tape.hpp"
 
 namespace athletes {
+namespace host_mlp_hessian_detail {
 namespace {
 
 using namespace elementwise;
-
-// Rows are stacked slot-major, [1 + K, B, width]: slot 0 the values (forward) or the adjoints
-// (reverse), slot 1 + k their tangents in direction k. A layer is one product over all of them.
-//
-// Forward, per hidden layer: a = W h + b, ȧ_k = W ḣ_k; h' = σ(a), ḣ'_k = σ'(a) ȧ_k.
-// Reverse, from an output's adjoint δ_L = ∂φ_u/∂o and its tangents δ̇_L,k = ∇²φ_u ȯ_k:
-//   g = Wᵀ δ, ġ_k = Wᵀ δ̇_k (W is constant), then through the activation below
-//   δ = σ' g, δ̇_k = σ' ġ_k + σ'' ȧ_k g.
-// At the input, g = ∂y_u/∂s and ġ_k = ∇²_s y_u J_s e_k, so
-//   J_y = gᵀ J_s,   H_y = J_sᵀ ∇²_s y_u J_s + Σ_d g_d H_s[d] = (ġ)ᵀ J_s + Σ_d g_d H_s[d].
-struct Forward {
-  std::vector<at::Tensor> pre;     // per hidden layer [1 + K, B, H]: the pre-activation's tangents (slots 1..K)
-  std::vector<at::Tensor> d1, d2;  // per hidden layer σ', σ'' [B, H]
-  at::Tensor output;               // [1 + K, B, A]: o and its tangents
-};
 
 template <class T>
 Forward forward(const at::Tensor& stacked, const MlpJetLayers& net) {
@@ -37,6 +22,7 @@ Forward forward(const at::Tensor& stacked, const MlpJetLayers& net) {
   for (std::size_t l = 0; l < L; ++l) {
     const at::Tensor& W = net.weights[l];
     const std::int64_t out = W.size(0), in = W.size(1);
+    f.inputs.push_back(x);
     at::Tensor z = at::empty({S, B, out}, x.options());
     row_major_gemm<T>(false, true, rows, out, in, x.data_ptr<T>(), W.data_ptr<T>(), false, z.data_ptr<T>());
     if (l + 1 == L) {  // no activation after the last layer
@@ -55,21 +41,26 @@ Forward forward(const at::Tensor& stacked, const MlpJetLayers& net) {
     f.pre.push_back(z);
     f.d1.push_back(d1);
     f.d2.push_back(d2);
+    f.d3.push_back(d3);
     x = a;
   }
   throw std::logic_error("host_mlp_hessian: a network without layers");
 }
 
-// The adjoint slots at the input from an output's adjoint slots G [1 + K, B, A].
+// The reverse pass of one output from its adjoint slots G [1 + K, B, A].
 template <class T>
-at::Tensor reverse(at::Tensor G, const MlpJetLayers& net, const Forward& f) {
+Reverse reverse(const at::Tensor& G, const MlpJetLayers& net, const Forward& f) {
+  const std::size_t L = net.weights.size();
   const std::int64_t S = G.size(0), B = G.size(1), rows = S * B;
-  for (std::size_t l = net.weights.size(); l-- > 0;) {
+  Reverse r{std::vector<at::Tensor>(L), std::vector<at::Tensor>(L)};
+  r.delta[L - 1] = G;
+  for (std::size_t l = L; l-- > 0;) {
     const at::Tensor& W = net.weights[l];
     const std::int64_t out = W.size(0), in = W.size(1);
     at::Tensor g = at::empty({S, B, in}, G.options());
-    row_major_gemm<T>(false, false, rows, in, out, G.data_ptr<T>(), W.data_ptr<T>(), false, g.data_ptr<T>());
-    if (l == 0) return g;
+    row_major_gemm<T>(false, false, rows, in, out, r.delta[l].data_ptr<T>(), W.data_ptr<T>(), false, g.data_ptr<T>());
+    r.adjoint[l] = g;
+    if (l == 0) break;
     const std::int64_t n = B * in;
     const T *g1 = f.d1[l - 1].data_ptr<T>(), *g2 = f.d2[l - 1].data_ptr<T>(), *tangents = f.pre[l - 1].data_ptr<T>(),
             *adjoint = g.data_ptr<T>();
@@ -77,50 +68,29 @@ at::Tensor reverse(at::Tensor G, const MlpJetLayers& net, const Forward& f) {
     T* D = delta.data_ptr<T>();
     multiply(n, g1, adjoint, D);
     for (std::int64_t k = 1; k < S; ++k) product_plus_triple(n, g1, adjoint + k * n, g2, tangents + k * n, adjoint, D + k * n);
-    G = delta;
+    r.delta[l - 1] = delta;
   }
-  throw std::logic_error("host_mlp_hessian: a network without layers");
+  return r;
 }
 
-// φ_u at one row's o [A]: its value, gradient [A] and Hessian [A, A].
-template <class T>
-T output_map(const MlpOutputMap& map, const T* o, std::int64_t A, std::int64_t u, T* grad, T* hess) {
-  std::fill(hess, hess + A * A, T(0));
-  if (map.kind == MlpOutputMap::Kind::clamp) {
-    const T low = static_cast<T>(map.low[u]), high = static_cast<T>(map.high[u]);
-    std::fill(grad, grad + A, T(0));
-    grad[u] = o[u] > low && o[u] < high ? T(1) : T(0);
-    return std::max(std::min(o[u], high), low);
-  }
-  // p = softmax(o), y = Σ f_a p_a: ∂y/∂o_a = p_a (f_a − y), ∂²y/∂o_a∂o_b = δ_ab g_a − p_b g_a − p_a g_b.
-  T top = o[0];
-  for (std::int64_t a = 1; a < A; ++a) top = std::max(top, o[a]);
-  T total = 0, y = 0;
-  for (std::int64_t a = 0; a < A; ++a) total += (grad[a] = std::exp(o[a] - top));
-  for (std::int64_t a = 0; a < A; ++a) y += static_cast<T>(map.forces[a]) * (grad[a] /= total);
-  std::vector<T> p(grad, grad + A);
-  for (std::int64_t a = 0; a < A; ++a) grad[a] = p[a] * (static_cast<T>(map.forces[a]) - y);
-  for (std::int64_t a = 0; a < A; ++a)
-    for (std::int64_t b = 0; b < A; ++b) hess[a * A + b] = (a == b ? grad[a] : T(0)) - p[b] * grad[a] - p[a] * grad[b];
-  return y;
-}
+}  // namespace
 
 template <class T>
-Jet hessian_jet(const Jet& input, const MlpJetLayers& net, const MlpOutputMap& map) {
-  const std::int64_t B = input.value.size(0), I = input.width(), K = input.inputs(), S = 1 + K;
-  const at::Tensor J = input.jacobian.contiguous();
-  const Forward f = forward<T>(at::cat({input.value.unsqueeze(0), J.permute({2, 0, 1})}, 0).contiguous(), net);
-  const std::int64_t A = f.output.size(2), U = map.kind == MlpOutputMap::Kind::clamp ? A : 1, slot = B * A;
-  const auto options = input.value.options();
-  Jet y{at::empty({B, U}, options), at::empty({B, U, K}, options), at::empty({B, U, K, K}, options)};
-  at::Tensor seeds = at::empty({S, B, A}, options);
-  const T* O = f.output.data_ptr<T>();
-  T* value = y.value.data_ptr<T>();
+Evaluation evaluate(const at::Tensor& stacked, const at::Tensor& input_hessian, const MlpJetLayers& net, const MlpOutputMap& map) {
+  const std::int64_t S = stacked.size(0), K = S - 1, B = stacked.size(1), I = stacked.size(2);
+  const at::Tensor J = stacked.narrow(0, 1, K).permute({1, 2, 0});  // [B, I, K]
+  Evaluation e{{}, forward<T>(stacked, net), {}};
+  const std::int64_t A = e.f.output.size(2), U = map.kind == MlpOutputMap::Kind::clamp ? A : 1, slot = B * A;
+  const auto options = stacked.options();
+  e.y = {at::empty({B, U}, options), at::empty({B, U, K}, options), at::empty({B, U, K, K}, options)};
+  const T* O = e.f.output.data_ptr<T>();
+  T* value = e.y.value.data_ptr<T>();
   std::vector<T> grad(static_cast<std::size_t>(A)), hess(static_cast<std::size_t>(A * A));
   for (std::int64_t u = 0; u < U; ++u) {
+    at::Tensor seeds = at::empty({S, B, A}, options);
     T* G = seeds.data_ptr<T>();
     for (std::int64_t b = 0; b < B; ++b) {
-      value[b * U + u] = output_map<T>(map, O + b * A, A, u, grad.data(), hess.data());
+      value[b * U + u] = output_map<T>(map, O + b * A, A, u, grad.data(), hess.data(), nullptr);
       for (std::int64_t a = 0; a < A; ++a) G[b * A + a] = grad[a];
       for (std::int64_t k = 1; k < S; ++k)
         for (std::int64_t a = 0; a < A; ++a) {
@@ -129,20 +99,106 @@ Jet hessian_jet(const Jet& input, const MlpJetLayers& net, const MlpOutputMap& m
           G[k * slot + b * A + a] = s;
         }
     }
-    const at::Tensor g = reverse<T>(seeds, net, f);
+    e.reverses.push_back(reverse<T>(seeds, net, e.f));
+    const at::Tensor& g = e.reverses.back().adjoint[0];
     const at::Tensor g0 = g.select(0, 0).unsqueeze(1);  // [B, 1, I]
-    y.jacobian.select(1, u).copy_(at::bmm(g0, J).squeeze(1));
+    e.y.jacobian.select(1, u).copy_(at::bmm(g0, J).squeeze(1));
     at::Tensor h = at::bmm(g.narrow(0, 1, K).permute({1, 0, 2}), J);  // [B, K, K]
-    if (input.hessian.defined()) h += at::bmm(g0, input.hessian.reshape({B, I, K * K})).view({B, K, K});
-    y.hessian.select(1, u).copy_(h);
+    if (input_hessian.defined()) h += at::bmm(g0, input_hessian.reshape({B, I, K * K})).view({B, K, K});
+    e.y.hessian.select(1, u).copy_(h);
   }
-  return y;
+  return e;
 }
 
+template Evaluation evaluate<float>(const at::Tensor&, const at::Tensor&, const MlpJetLayers&, const MlpOutputMap&);
+template Evaluation evaluate<double>(const at::Tensor&, const at::Tensor&, const MlpJetLayers&, const MlpOutputMap&);
+
+namespace {
+
+using torch::autograd::AutogradContext;
+using torch::autograd::variable_list;
+
+// The evaluation as an autograd function of the input jet and the parameters. The tape (the
+// forward pass and every output's reverse pass) is kept for the backward.
+struct HostMlpHessian : torch::autograd::Function<HostMlpHessian> {
+  static variable_list forward(AutogradContext* ctx, at::Tensor stacked, at::Tensor input_hessian, at::TensorList weight_list,
+                               at::TensorList bias_list, std::int64_t activation, double slope, const MlpOutputMap& map) {
+    const MlpJetLayers net{weight_list.vec(), bias_list.vec(), static_cast<Activation>(activation), slope};
+    const at::Tensor hessian = input_hessian.numel() ? input_hessian : at::Tensor();
+    const Evaluation e = stacked.scalar_type() == at::kDouble ? evaluate<double>(stacked, hessian, net, map)
+                                                              : evaluate<float>(stacked, hessian, net, map);
+    ctx->saved_data["activation"] = activation;
+    ctx->saved_data["slope"] = slope;
+    ctx->saved_data["kind"] = static_cast<std::int64_t>(map.kind);
+    ctx->saved_data["low"] = map.low;
+    ctx->saved_data["high"] = map.high;
+    ctx->saved_data["forces"] = map.forces;
+    ctx->saved_data["layers"] = static_cast<std::int64_t>(net.weights.size());
+    ctx->saved_data["inputs"] = e.f.inputs;
+    ctx->saved_data["pre"] = e.f.pre;
+    ctx->saved_data["d1"] = e.f.d1;
+    ctx->saved_data["d2"] = e.f.d2;
+    ctx->saved_data["d3"] = e.f.d3;
+    ctx->saved_data["output"] = e.f.output;
+    std::vector<at::Tensor> deltas, adjoints;
+    for (const Reverse& r : e.reverses) {
+      deltas.insert(deltas.end(), r.delta.begin(), r.delta.end());
+      adjoints.insert(adjoints.end(), r.adjoint.begin(), r.adjoint.end());
+    }
+    ctx->saved_data["deltas"] = deltas;
+    ctx->saved_data["adjoints"] = adjoints;
+    ctx->saved_data["outputs"] = e.y.value.size(1);
+    variable_list saved{stacked, input_hessian};
+    saved.insert(saved.end(), net.weights.begin(), net.weights.end());
+    saved.insert(saved.end(), net.biases.begin(), net.biases.end());
+    ctx->save_for_backward(saved);
+    return {e.y.value, e.y.jacobian, e.y.hessian};
+  }
+
+  static variable_list backward(AutogradContext* ctx, variable_list grad_outputs) {
+    const variable_list saved = ctx->get_saved_variables();
+    const auto L = static_cast<std::ptrdiff_t>(ctx->saved_data["layers"].toInt());
+    const MlpJetLayers net{variable_list(saved.begin() + 2, saved.begin() + 2 + L), variable_list(saved.begin() + 2 + L, saved.end()),
+                           static_cast<Activation>(ctx->saved_data["activation"].toInt()), ctx->saved_data["slope"].to<double>()};
+    const MlpOutputMap map{static_cast<MlpOutputMap::Kind>(ctx->saved_data["kind"].toInt()), ctx->saved_data["low"].toDoubleVector(),
+                           ctx->saved_data["high"].toDoubleVector(), ctx->saved_data["forces"].toDoubleVector()};
+    const at::Tensor& stacked = saved[0];
+    const at::Tensor hessian = saved[1].numel() ? saved[1] : at::Tensor();
+    Evaluation e;
+    e.f = {ctx->saved_data["inputs"].toTensorVector(), ctx->saved_data["pre"].toTensorVector(), ctx->saved_data["d1"].toTensorVector(),
+           ctx->saved_data["d2"].toTensorVector(), ctx->saved_data["d3"].toTensorVector(), ctx->saved_data["output"].toTensor()};
+    const std::vector<at::Tensor> deltas = ctx->saved_data["deltas"].toTensorVector();
+    const std::vector<at::Tensor> adjoints = ctx->saved_data["adjoints"].toTensorVector();
+    const std::int64_t U = ctx->saved_data["outputs"].toInt(), B = stacked.size(1), K = stacked.size(0) - 1;
+    for (std::int64_t u = 0; u < U; ++u)
+      e.reverses.push_back({std::vector<at::Tensor>(deltas.begin() + u * L, deltas.begin() + (u + 1) * L),
+                            std::vector<at::Tensor>(adjoints.begin() + u * L, adjoints.begin() + (u + 1) * L)});
+    auto bar = [&](std::size_t i, at::IntArrayRef shape) {
+      return grad_outputs[i].defined() ? grad_outputs[i].contiguous() : at::zeros(shape, stacked.options());
+    };
+    const at::Tensor value_bar = bar(0, {B, U}), jacobian_bar = bar(1, {B, U, K}), hessian_bar = bar(2, {B, U, K, K});
+    const Adjoints a = stacked.scalar_type() == at::kDouble
+                           ? host_mlp_hessian_detail::backward<double>(stacked, hessian, net, map, e, value_bar, jacobian_bar, hessian_bar)
+                           : host_mlp_hessian_detail::backward<float>(stacked, hessian, net, map, e, value_bar, jacobian_bar, hessian_bar);
+    // One per forward argument: the stacked jet, the input Hessian, each weight, each bias, then
+    // the activation, the slope and the map.
+    variable_list grads{a.stacked, a.input_hessian};
+    grads.insert(grads.end(), a.weights.begin(), a.weights.end());
+    grads.insert(grads.end(), a.biases.begin(), a.biases.end());
+    grads.resize(grads.size() + 3);
+    return grads;
+  }
+};
+
+at::Tensor stack_slots(const Jet& x) { return at::cat({x.value.unsqueeze(0), x.jacobian.permute({2, 0, 1})}, 0).contiguous(); }
+
 }  // namespace
+}  // namespace host_mlp_hessian_detail
+
+using namespace host_mlp_hessian_detail;
 
 bool host_mlp_hessian_serves(const Jet& input, const MlpJetLayers& layers, const MlpOutputMap& map) {
-  if (at::GradMode::is_enabled() || !host_mlp_jet_serves(input, layers)) return false;
+  if (!host_mlp_jet_serves(input, layers)) return false;
   const auto dtype = input.value.scalar_type();
   if (input.jacobian.scalar_type() != dtype || !input.jacobian.device().is_cpu()) return false;
   if (input.hessian.defined() && (input.hessian.scalar_type() != dtype || !input.hessian.device().is_cpu())) return false;
@@ -154,7 +210,15 @@ bool host_mlp_hessian_serves(const Jet& input, const MlpJetLayers& layers, const
 Jet host_mlp_hessian(const Jet& input, const MlpJetLayers& layers, const MlpOutputMap& map) {
   if (!host_mlp_hessian_serves(input, layers, map))
     throw std::invalid_argument("host_mlp_hessian: inputs it does not serve (host_mlp_hessian_serves)");
-  return input.value.scalar_type() == at::kDouble ? hessian_jet<double>(input, layers, map) : hessian_jet<float>(input, layers, map);
+  const at::Tensor stacked = stack_slots(input);
+  const at::Tensor hessian = input.hessian.defined() ? input.hessian.contiguous() : at::Tensor();
+  if (!at::GradMode::is_enabled())  // no tape, no graph
+    return (stacked.scalar_type() == at::kDouble ? evaluate<double>(stacked, hessian, layers, map)
+                                                 : evaluate<float>(stacked, hessian, layers, map)).y;
+  const variable_list y = HostMlpHessian::apply(stacked, hessian.defined() ? hessian : at::empty({0}, stacked.options()),
+                                                at::TensorList(layers.weights), at::TensorList(layers.biases),
+                                                static_cast<std::int64_t>(layers.activation), layers.negative_slope, map);
+  return {y[0], y[1], y[2]};
 }
 
 }  // namespace athletes

@@ -5,9 +5,10 @@
 // adjoint of each output and its K tangents (another 1 + K slots), so the cost grows as K. The
 // stacked jet (host_mlp_jet.hpp) carries 1 + K + K² slots and autograd's double backward runs
 // K + 1 backward graphs of small ops: measured on InvertedPendulum (K = 4), the stacked jet cost
-// 1.6× autograd's fit step. What full mode needs without a gradient — the actor's jet in the
-// world model's fit and in planning — is served here; dreaming differentiates the actor's jet in
-// its parameters and keeps the autograd paths.
+// 1.6× autograd's fit step. Full mode needs the actor's jet in the world model's fit and in
+// planning (without a gradient: no tape is kept) and in dreaming, which differentiates it in the
+// actor's parameters: with gradient mode on, this is an autograd function whose backward runs
+// the passes in reverse (host_mlp_hessian_backward.cpp).
 #include <vector>
 
 #include "athletes/jet.hpp"
@@ -27,12 +28,13 @@ struct MlpOutputMap {
   std::vector<double> forces;     // expected_input: one per action
 };
 
-/// Whether host_mlp_hessian serves these: host_mlp_jet_serves, gradient mode off (nothing here
-/// is differentiable), and a map that fits the last layer's width.
+/// Whether host_mlp_hessian serves these: host_mlp_jet_serves, and a map that fits the last
+/// layer's width.
 bool host_mlp_hessian_serves(const Jet& input, const MlpJetLayers& layers, const MlpOutputMap& map);
 
 /// y's jet in the input jet's K inputs: value [B, U], Jacobian [B, U, K], Hessian [B, U, K, K]
-/// (always defined), in the input's dtype.
+/// (always defined), in the input's dtype; differentiable (first order) in every part of the
+/// input jet and in the layers' parameters when gradient mode is on.
 Jet host_mlp_hessian(const Jet& input, const MlpJetLayers& layers, const MlpOutputMap& map);
 
 }  // namespace athletes
