@@ -118,8 +118,9 @@ namespace {
 using torch::autograd::AutogradContext;
 using torch::autograd::variable_list;
 
-// The evaluation as an autograd function of the input jet and the parameters. The tape (the
-// forward pass and every output's reverse pass) is kept for the backward.
+// The evaluation as an autograd function of the input jet and the parameters. The backward
+// evaluates again rather than keeping the tape: dreaming holds one call per imagined step and
+// stage, and keeping the tapes raised lbpo/acrobot's peak from 1.9 to 2.4 GB.
 struct HostMlpHessian : torch::autograd::Function<HostMlpHessian> {
   static variable_list forward(AutogradContext* ctx, at::Tensor stacked, at::Tensor input_hessian, at::TensorList weight_list,
                                at::TensorList bias_list, std::int64_t activation, double slope, const MlpOutputMap& map) {
@@ -134,20 +135,6 @@ struct HostMlpHessian : torch::autograd::Function<HostMlpHessian> {
     ctx->saved_data["high"] = map.high;
     ctx->saved_data["forces"] = map.forces;
     ctx->saved_data["layers"] = static_cast<std::int64_t>(net.weights.size());
-    ctx->saved_data["inputs"] = e.f.inputs;
-    ctx->saved_data["pre"] = e.f.pre;
-    ctx->saved_data["d1"] = e.f.d1;
-    ctx->saved_data["d2"] = e.f.d2;
-    ctx->saved_data["d3"] = e.f.d3;
-    ctx->saved_data["output"] = e.f.output;
-    std::vector<at::Tensor> deltas, adjoints;
-    for (const Reverse& r : e.reverses) {
-      deltas.insert(deltas.end(), r.delta.begin(), r.delta.end());
-      adjoints.insert(adjoints.end(), r.adjoint.begin(), r.adjoint.end());
-    }
-    ctx->saved_data["deltas"] = deltas;
-    ctx->saved_data["adjoints"] = adjoints;
-    ctx->saved_data["outputs"] = e.y.value.size(1);
     variable_list saved{stacked, input_hessian};
     saved.insert(saved.end(), net.weights.begin(), net.weights.end());
     saved.insert(saved.end(), net.biases.begin(), net.biases.end());
@@ -164,22 +151,16 @@ struct HostMlpHessian : torch::autograd::Function<HostMlpHessian> {
                            ctx->saved_data["high"].toDoubleVector(), ctx->saved_data["forces"].toDoubleVector()};
     const at::Tensor& stacked = saved[0];
     const at::Tensor hessian = saved[1].numel() ? saved[1] : at::Tensor();
-    Evaluation e;
-    e.f = {ctx->saved_data["inputs"].toTensorVector(), ctx->saved_data["pre"].toTensorVector(), ctx->saved_data["d1"].toTensorVector(),
-           ctx->saved_data["d2"].toTensorVector(), ctx->saved_data["d3"].toTensorVector(), ctx->saved_data["output"].toTensor()};
-    const std::vector<at::Tensor> deltas = ctx->saved_data["deltas"].toTensorVector();
-    const std::vector<at::Tensor> adjoints = ctx->saved_data["adjoints"].toTensorVector();
-    const std::int64_t U = ctx->saved_data["outputs"].toInt(), B = stacked.size(1), K = stacked.size(0) - 1;
-    for (std::int64_t u = 0; u < U; ++u)
-      e.reverses.push_back({std::vector<at::Tensor>(deltas.begin() + u * L, deltas.begin() + (u + 1) * L),
-                            std::vector<at::Tensor>(adjoints.begin() + u * L, adjoints.begin() + (u + 1) * L)});
-    auto bar = [&](std::size_t i, at::IntArrayRef shape) {
-      return grad_outputs[i].defined() ? grad_outputs[i].contiguous() : at::zeros(shape, stacked.options());
+    auto run = [&](auto zero) {
+      using T = decltype(zero);
+      const Evaluation e = evaluate<T>(stacked, hessian, net, map);
+      auto bar = [&](std::size_t i, const at::Tensor& like) {
+        return grad_outputs[i].defined() ? grad_outputs[i].contiguous() : at::zeros_like(like);
+      };
+      return host_mlp_hessian_detail::backward<T>(stacked, hessian, net, map, e, bar(0, e.y.value), bar(1, e.y.jacobian),
+                                                  bar(2, e.y.hessian));
     };
-    const at::Tensor value_bar = bar(0, {B, U}), jacobian_bar = bar(1, {B, U, K}), hessian_bar = bar(2, {B, U, K, K});
-    const Adjoints a = stacked.scalar_type() == at::kDouble
-                           ? host_mlp_hessian_detail::backward<double>(stacked, hessian, net, map, e, value_bar, jacobian_bar, hessian_bar)
-                           : host_mlp_hessian_detail::backward<float>(stacked, hessian, net, map, e, value_bar, jacobian_bar, hessian_bar);
+    const Adjoints a = stacked.scalar_type() == at::kDouble ? run(0.0) : run(0.0f);
     // One per forward argument: the stacked jet, the input Hessian, each weight, each bias, then
     // the activation, the slope and the map.
     variable_list grads{a.stacked, a.input_hessian};

@@ -11,8 +11,9 @@
 //   δ = σ' g, δ̇_k = σ' ġ_k + σ'' ż_k g.
 // At the input, g = ∂y_u/∂s and ġ_k = ∇²_s y_u J_s e_k, so
 //   J_y = gᵀ J_s,   H_y = J_sᵀ ∇²_s y_u J_s + Σ_d g_d H_s[d] = (ġ)ᵀ J_s + Σ_d g_d H_s[d].
-// The backward (dreaming differentiates the actor's jet in its parameters) runs all of this in
-// reverse: the assembly, the reverse passes bottom-up, then the forward pass top-down.
+// The backward (dreaming differentiates the actor's jet in its parameters) evaluates again and
+// runs all of this in reverse: the assembly, the reverse passes bottom-up, then the forward pass
+// top-down.
 #include <ATen/ATen.h>
 
 #include <algorithm>
