@@ -48,6 +48,14 @@ MlpJetLayers random_mlp(const std::vector<std::int64_t>& widths, Activation acti
   return net;
 }
 
+// The same network in float32, its parameters leaves of their own.
+MlpJetLayers to_float32(const MlpJetLayers& net) {
+  MlpJetLayers copy = net;
+  for (auto* list : {&copy.weights, &copy.biases})
+    for (auto& p : *list) p = p.detach().to(at::kFloat).requires_grad_(true);
+  return copy;
+}
+
 // An input jet whose parts are leaves of their own (any tangents, symmetric curvatures).
 struct InputJet {
   at::Tensor value, jacobian, hessian;
@@ -111,10 +119,7 @@ TEST_CASE("the MLP jet on the host kernels equals the jet ops' composition, valu
 
 TEST_CASE("the MLP jet on the host kernels in float32 agrees with the float64 reference", "[jets][host]") {
   at::manual_seed(12);
-  const MlpJetLayers net64 = random_mlp({3, 64, 64, 1}, Activation::tanh, at::kDouble);
-  MlpJetLayers net32 = net64;
-  for (auto* list : {&net32.weights, &net32.biases})
-    for (auto& p : *list) p = p.detach().to(at::kFloat).requires_grad_(true);
+  const MlpJetLayers net64 = random_mlp({3, 64, 64, 1}, Activation::tanh, at::kDouble), net32 = to_float32(net64);
   const InputJet in = random_input(256, 3, 2, at::kDouble);
   const Jet j64 = reference_jet(in.jet(true), net64);
   const Jet in32{in.value.detach().to(at::kFloat), in.jacobian.detach().to(at::kFloat), in.jet(true).hessian.detach().to(at::kFloat)};
@@ -220,10 +225,7 @@ TEST_CASE("the forward-over-reverse MLP Hessian on the host kernels equals autog
 
 TEST_CASE("the forward-over-reverse MLP Hessian in float32 agrees with the float64 reference", "[jets][host]") {
   at::manual_seed(14);
-  const MlpJetLayers net64 = random_mlp({6, 64, 64, 3}, Activation::tanh, at::kDouble);
-  MlpJetLayers net32 = net64;
-  for (auto* list : {&net32.weights, &net32.biases})
-    for (auto& p : *list) p = p.detach().to(at::kFloat);
+  const MlpJetLayers net64 = random_mlp({6, 64, 64, 3}, Activation::tanh, at::kDouble), net32 = to_float32(net64);
   MlpOutputMap map{MlpOutputMap::Kind::expected_input, {}, {}, {-1.0, 0.0, 1.0}};
   const InputJet in = random_input(256, 6, 4, at::kDouble);
   const Jet reference = jet_by_autograd([&](const at::Tensor& s) { return mlp_then_map(s, net64, map); }, in.jet(true));

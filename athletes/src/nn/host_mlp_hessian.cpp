@@ -131,9 +131,9 @@ struct HostMlpHessian : torch::autograd::Function<HostMlpHessian> {
     ctx->saved_data["activation"] = activation;
     ctx->saved_data["slope"] = slope;
     ctx->saved_data["kind"] = static_cast<std::int64_t>(map.kind);
-    ctx->saved_data["low"] = map.low;
-    ctx->saved_data["high"] = map.high;
-    ctx->saved_data["forces"] = map.forces;
+    ctx->saved_data["low"] = at::tensor(map.low, at::kDouble);
+    ctx->saved_data["high"] = at::tensor(map.high, at::kDouble);
+    ctx->saved_data["forces"] = at::tensor(map.forces, at::kDouble);
     ctx->saved_data["layers"] = static_cast<std::int64_t>(net.weights.size());
     variable_list saved{stacked, input_hessian};
     saved.insert(saved.end(), net.weights.begin(), net.weights.end());
@@ -147,8 +147,12 @@ struct HostMlpHessian : torch::autograd::Function<HostMlpHessian> {
     const auto L = static_cast<std::ptrdiff_t>(ctx->saved_data["layers"].toInt());
     const MlpJetLayers net{variable_list(saved.begin() + 2, saved.begin() + 2 + L), variable_list(saved.begin() + 2 + L, saved.end()),
                            static_cast<Activation>(ctx->saved_data["activation"].toInt()), ctx->saved_data["slope"].to<double>()};
-    const MlpOutputMap map{static_cast<MlpOutputMap::Kind>(ctx->saved_data["kind"].toInt()), ctx->saved_data["low"].toDoubleVector(),
-                           ctx->saved_data["high"].toDoubleVector(), ctx->saved_data["forces"].toDoubleVector()};
+    auto numbers = [&](const char* key) {
+      const at::Tensor t = ctx->saved_data[key].toTensor();
+      return std::vector<double>(t.data_ptr<double>(), t.data_ptr<double>() + t.numel());
+    };
+    const MlpOutputMap map{static_cast<MlpOutputMap::Kind>(ctx->saved_data["kind"].toInt()), numbers("low"), numbers("high"),
+                           numbers("forces")};
     const at::Tensor& stacked = saved[0];
     const at::Tensor hessian = saved[1].numel() ? saved[1] : at::Tensor();
     auto run = [&](auto zero) {
