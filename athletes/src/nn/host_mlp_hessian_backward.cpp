@@ -7,6 +7,51 @@
 #include "host_mlp_hessian_tape.hpp"
 
 namespace athletes::host_mlp_hessian_detail {
+namespace {
+
+// The elementwise passes, each over n units and S slots of distinct arrays (restrict: they
+// vectorise without runtime alias checks).
+//
+// The reverse pass's activation, δ⁰ = σ' g⁰ and δ_k = σ' g_k + σ'' ż_k g⁰, in reverse: from δ̄ to
+// ḡ (`g_bar`), accumulated into σ̄', σ̄'' and the tangents' ż̄.
+template <class T>
+void activation_pass_backward(std::int64_t n, std::int64_t S, const T* __restrict delta_bar, const T* __restrict g,
+                              const T* __restrict z, const T* __restrict g1, const T* __restrict g2, T* __restrict g_bar,
+                              T* __restrict d1_bar, T* __restrict d2_bar, T* __restrict z_bar) {
+  for (std::int64_t i = 0; i < n; ++i) {
+    g_bar[i] = g1[i] * delta_bar[i];
+    d1_bar[i] += delta_bar[i] * g[i];
+  }
+  for (std::int64_t k = 1; k < S; ++k) {
+    const std::int64_t o = k * n;
+    for (std::int64_t i = 0; i < n; ++i) {
+      const T d = delta_bar[o + i];
+      g_bar[i] += g2[i] * z[o + i] * d;
+      g_bar[o + i] = g1[i] * d;
+      d1_bar[i] += d * g[o + i];
+      d2_bar[i] += d * z[o + i] * g[i];
+      z_bar[o + i] += d * g2[i] * g[i];
+    }
+  }
+}
+
+// The forward pass's activation, x⁰ = σ(z⁰) and x_k = σ' ż_k, in reverse:
+// z̄_k = σ' x̄_k + ż̄_k, z̄⁰ = σ' x̄⁰ + Σ_k σ'' ż_k x̄_k + σ'' σ̄' + σ''' σ̄''.
+template <class T>
+void layer_pass_backward(std::int64_t n, std::int64_t S, const T* __restrict x_bar, const T* __restrict z, const T* __restrict g1,
+                         const T* __restrict g2, const T* __restrict g3, const T* __restrict d1_bar, const T* __restrict d2_bar,
+                         const T* __restrict tangents_bar, T* __restrict z_bar) {
+  for (std::int64_t i = 0; i < n; ++i) z_bar[i] = g1[i] * x_bar[i] + g2[i] * d1_bar[i] + g3[i] * d2_bar[i];
+  for (std::int64_t k = 1; k < S; ++k) {
+    const std::int64_t o = k * n;
+    for (std::int64_t i = 0; i < n; ++i) {
+      z_bar[i] += g2[i] * z[o + i] * x_bar[o + i];
+      z_bar[o + i] = g1[i] * x_bar[o + i] + tangents_bar[o + i];
+    }
+  }
+}
+
+}  // namespace
 
 template <class T>
 Adjoints backward(const at::Tensor& stacked, const at::Tensor& input_hessian, const MlpJetLayers& net, const MlpOutputMap& map,
@@ -55,26 +100,10 @@ Adjoints backward(const at::Tensor& stacked, const at::Tensor& input_hessian, co
       row_major_gemm<T>(false, true, rows, o, in, g_bar.data_ptr<T>(), W.data_ptr<T>(), false, delta_bar.data_ptr<T>());
       const T* Db = delta_bar.data_ptr<T>();
       if (l + 1 < L) {  // δ⁰ = σ' g⁰, δ_k = σ' g_k + σ'' ż_k g⁰, g the adjoint of layer l + 1's input
-        const T *g = r.adjoint[l + 1].data_ptr<T>(), *z = e.f.pre[l].data_ptr<T>(), *g1 = e.f.d1[l].data_ptr<T>(),
-                *g2 = e.f.d2[l].data_ptr<T>();
-        T *d1b = d1_bar[l].data_ptr<T>(), *d2b = d2_bar[l].data_ptr<T>(), *zb = pre_bar[l].data_ptr<T>();
         at::Tensor next = at::empty_like(delta_bar);
-        T* Gb = next.data_ptr<T>();
-        for (std::int64_t i = 0; i < n; ++i) {
-          Gb[i] = g1[i] * Db[i];
-          d1b[i] += Db[i] * g[i];
-        }
-        for (std::int64_t k = 1; k < S; ++k) {
-          const T *dk = Db + k * n, *zk = z + k * n, *gk_ = g + k * n;
-          T *Gk = Gb + k * n, *zbk = zb + k * n;
-          for (std::int64_t i = 0; i < n; ++i) {
-            Gb[i] += g2[i] * zk[i] * dk[i];
-            Gk[i] = g1[i] * dk[i];
-            d1b[i] += dk[i] * gk_[i];
-            d2b[i] += dk[i] * zk[i] * g[i];
-            zbk[i] += dk[i] * g2[i] * g[i];
-          }
-        }
+        activation_pass_backward<T>(n, S, Db, r.adjoint[l + 1].data_ptr<T>(), e.f.pre[l].data_ptr<T>(), e.f.d1[l].data_ptr<T>(),
+                                    e.f.d2[l].data_ptr<T>(), next.data_ptr<T>(), d1_bar[l].data_ptr<T>(), d2_bar[l].data_ptr<T>(),
+                                    pre_bar[l].data_ptr<T>());
         g_bar = next;
         continue;
       }
@@ -108,22 +137,12 @@ Adjoints backward(const at::Tensor& stacked, const at::Tensor& input_hessian, co
       out.stacked.add_(x_bar);
       break;
     }
-    // x⁰ = σ(z⁰), x_k = σ' ż_k below: z̄_k = σ' x̄_k + ż̄_k, z̄⁰ = σ' x̄⁰ + Σ_k σ'' ż_k x̄_k + σ'' σ̄' + σ''' σ̄''.
+    // Through the activation of the hidden layer below.
     const std::size_t h = l - 1;
-    const std::int64_t n = B * in;
-    const T *xb = x_bar.data_ptr<T>(), *z = e.f.pre[h].data_ptr<T>(), *g1 = e.f.d1[h].data_ptr<T>(), *g2 = e.f.d2[h].data_ptr<T>(),
-            *g3 = e.f.d3[h].data_ptr<T>(), *d1b = d1_bar[h].data_ptr<T>(), *d2b = d2_bar[h].data_ptr<T>(), *zb = pre_bar[h].data_ptr<T>();
     at::Tensor below = at::empty_like(x_bar);
-    T* Zb = below.data_ptr<T>();
-    for (std::int64_t i = 0; i < n; ++i) Zb[i] = g1[i] * xb[i] + g2[i] * d1b[i] + g3[i] * d2b[i];
-    for (std::int64_t k = 1; k < S; ++k) {
-      const T *xk = xb + k * n, *zk = z + k * n, *zbk = zb + k * n;
-      T* Zk = Zb + k * n;
-      for (std::int64_t i = 0; i < n; ++i) {
-        Zb[i] += g2[i] * zk[i] * xk[i];
-        Zk[i] = g1[i] * xk[i] + zbk[i];
-      }
-    }
+    layer_pass_backward<T>(B * in, S, x_bar.data_ptr<T>(), e.f.pre[h].data_ptr<T>(), e.f.d1[h].data_ptr<T>(), e.f.d2[h].data_ptr<T>(),
+                           e.f.d3[h].data_ptr<T>(), d1_bar[h].data_ptr<T>(), d2_bar[h].data_ptr<T>(), pre_bar[h].data_ptr<T>(),
+                           below.data_ptr<T>());
     z_bar = below;
   }
   return out;
