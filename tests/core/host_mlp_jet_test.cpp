@@ -247,3 +247,33 @@ TEST_CASE("the forward-over-reverse MLP Hessian refuses maps and inputs that do 
   CHECK_FALSE(host_mlp_hessian_serves(in.jet(true), net, {MlpOutputMap::Kind::expected_input, {}, {}, {-1.0, 0.0, 1.0}}));
   CHECK_FALSE(host_mlp_hessian_serves(in.jet(true).to(at::kFloat), net, map));
 }
+
+TEST_CASE("the forward-over-reverse MLP Hessian's float32 gradient is as close to float64 as autograd's float32", "[jets][host]") {
+  at::manual_seed(15);
+  for (const auto kind : {MlpOutputMap::Kind::clamp, MlpOutputMap::Kind::expected_input}) {
+    const bool categorical = kind == MlpOutputMap::Kind::expected_input;
+    INFO((categorical ? "expected input" : "clamp"));
+    // PPO's shapes: 4 observations, 64 × 64 tanh, 2 logits or 1 mean; steep, as a trained policy.
+    MlpJetLayers net64 = random_mlp({4, 64, 64, categorical ? 2 : 1}, Activation::tanh, at::kDouble);
+    {
+      torch::NoGradGuard no_grad;
+      net64.weights.back().mul_(4.0);
+    }
+    const MlpJetLayers net32 = to_float32(net64);
+    const MlpOutputMap map = categorical ? MlpOutputMap{kind, {}, {}, {-10.0, 10.0}} : MlpOutputMap{kind, {-3.0}, {3.0}, {}};
+    const InputJet in = random_input(256, 4, 4, at::kDouble);
+    const InputJet in32{in.value.detach().to(at::kFloat).requires_grad_(true), in.jacobian.detach().to(at::kFloat).requires_grad_(true),
+                        in.hessian.detach().to(at::kFloat).requires_grad_(true)};
+    auto function = [&](const MlpJetLayers& net) { return [&, net](const at::Tensor& s) { return mlp_then_map(s, net, map); }; };
+    const Jet reference = jet_by_autograd(function(net64), in.jet(true));
+    const Functional w = random_functional(reference);
+    const Functional w32{w.value.to(at::kFloat), w.jacobian.to(at::kFloat), w.hessian.to(at::kFloat)};
+    const at::Tensor g64 = gradient(reference, w, net64, in, true);
+    const at::Tensor g_host = gradient(host_mlp_hessian(in32.jet(true), net32, map), w32, net32, in32, true).to(at::kDouble);
+    const at::Tensor g_autograd = gradient(jet_by_autograd(function(net32), in32.jet(true)), w32, net32, in32, true).to(at::kDouble);
+    const double host_error = relative(g_host, g64), autograd_error = relative(g_autograd, g64);
+    INFO("float32 gradient error: host " << host_error << ", autograd " << autograd_error);
+    CHECK(host_error <= 1e-4);
+    CHECK(host_error <= 10 * autograd_error + 1e-6);
+  }
+}
