@@ -2,6 +2,8 @@
 
 #include <torch/torch.h>
 
+#include "worlds/lnn/host_lagrangian_inputs_backward.hpp"
+
 #include <limits>
 
 namespace athletes {
@@ -98,6 +100,71 @@ struct HostLagrangianStep : torch::autograd::Function<HostLagrangianStep> {
   }
 };
 
+// An optional argument: an empty tensor stands for none (autograd functions take defined tensors).
+at::Tensor or_empty(const at::Tensor& t, const at::Tensor& like) { return t.defined() ? t : at::empty({0}, like.options()); }
+at::Tensor or_undefined(const at::Tensor& t) { return t.numel() > 0 ? t : at::Tensor(); }
+
+template <class T>
+T* data_or_null(const at::Tensor& t) {
+  return t.defined() ? t.data_ptr<T>() : nullptr;
+}
+
+struct HostLagrangianInputFunction : torch::autograd::Function<HostLagrangianInputFunction> {
+  static variable_list forward(AutogradContext* ctx, const StateEncoding& encoding, at::Tensor x, at::Tensor value,
+                               at::Tensor jacobian, at::Tensor hessian, at::Tensor mean, at::Tensor inv_std,
+                               at::Tensor inverse_scale) {
+    jacobian = or_undefined(jacobian), hessian = or_undefined(hessian), mean = or_undefined(mean), inv_std = or_undefined(inv_std);
+    ctx->saved_data["n"] = encoding.n;
+    ctx->saved_data["angles"] = encoding.angles;
+    ctx->saved_data["others"] = encoding.others;
+    ctx->saved_data["raw_angles"] = encoding.raw_angles;
+    ctx->saved_data["degree"] = encoding.degree;
+    ctx->save_for_backward({x, value, or_empty(jacobian, x), or_empty(hessian, x), or_empty(mean, x), or_empty(inv_std, x), inverse_scale});
+    const std::int64_t B = x.size(0), N = encoding.n, K = N + 1, F = encoding.size() + value.size(1);
+    at::Tensor z = at::empty({B, F}, x.options()), tangents = at::empty({B, K, F}, x.options());
+    at::Tensor curvatures = at::empty({B, F, K, K}, x.options()), jacobian_q = at::empty({B, F, N}, x.options());
+    auto run = [&](auto zero) {
+      using T = decltype(zero);
+      const HostActionJet<T> a{value.size(1), value.data_ptr<T>(), data_or_null<T>(jacobian), data_or_null<T>(hessian),
+                               inverse_scale.data_ptr<T>()};
+      host_lagrangian_inputs<T>(encoding, data_or_null<T>(mean), data_or_null<T>(inv_std), x.data_ptr<T>(), B, a, z.data_ptr<T>(),
+                                tangents.data_ptr<T>(), curvatures.data_ptr<T>(), jacobian_q.data_ptr<T>());
+    };
+    x.scalar_type() == at::kDouble ? run(0.0) : run(0.0f);
+    return {z, tangents, curvatures, jacobian_q};
+  }
+
+  static variable_list backward(AutogradContext* ctx, variable_list grad_outputs) {
+    StateEncoding encoding;
+    encoding.n = ctx->saved_data["n"].toInt();
+    encoding.angles = ctx->saved_data["angles"].toIntVector();
+    encoding.others = ctx->saved_data["others"].toIntVector();
+    encoding.raw_angles = ctx->saved_data["raw_angles"].toBool();
+    encoding.degree = ctx->saved_data["degree"].toInt();
+    const variable_list saved = ctx->get_saved_variables();
+    const at::Tensor &x = saved[0], &value = saved[1], &inverse_scale = saved[6];
+    const at::Tensor jacobian = or_undefined(saved[2]), hessian = or_undefined(saved[3]);
+    const at::Tensor mean = or_undefined(saved[4]), inv_std = or_undefined(saved[5]);
+    std::vector<at::Tensor> g;
+    for (const auto& o : grad_outputs) g.push_back(o.contiguous());
+    at::Tensor x_bar = at::empty_like(x), value_bar = at::empty_like(value);
+    at::Tensor jacobian_bar = jacobian.defined() ? at::empty_like(jacobian) : at::Tensor();
+    at::Tensor hessian_bar = hessian.defined() ? at::empty_like(hessian) : at::Tensor();
+    auto run = [&](auto zero) {
+      using T = decltype(zero);
+      const HostActionJet<T> a{value.size(1), value.data_ptr<T>(), data_or_null<T>(jacobian), data_or_null<T>(hessian),
+                               inverse_scale.data_ptr<T>()};
+      const HostLagrangianInputsAdjoints<T> bar{g[0].data_ptr<T>(), g[1].data_ptr<T>(), g[2].data_ptr<T>(), g[3].data_ptr<T>()};
+      host_lagrangian_inputs_backward<T>(encoding, data_or_null<T>(mean), data_or_null<T>(inv_std), x.data_ptr<T>(), x.size(0), a, bar,
+                                         x_bar.data_ptr<T>(), value_bar.data_ptr<T>(), data_or_null<T>(jacobian_bar),
+                                         data_or_null<T>(hessian_bar));
+    };
+    x.scalar_type() == at::kDouble ? run(0.0) : run(0.0f);
+    // One per forward argument: none for the encoding, the statistics and the scale (constants).
+    return {at::Tensor(), x_bar, value_bar, jacobian_bar, hessian_bar, at::Tensor(), at::Tensor(), at::Tensor()};
+  }
+};
+
 }  // namespace
 
 at::Tensor host_lagrangian_step(const HostLagrangianProblem& problem, const at::Tensor& z, const at::Tensor& tangents,
@@ -107,6 +174,17 @@ at::Tensor host_lagrangian_step(const HostLagrangianProblem& problem, const at::
   return HostLagrangianStep::apply(problem, z.contiguous(), tangents.contiguous(),
                                    curvatures.defined() ? curvatures.contiguous() : curvatures, jacobian_q.contiguous(),
                                    x.contiguous(), weights, biases, head.contiguous());
+}
+
+HostLagrangianInputJet host_lagrangian_input_jet(const StateEncoding& encoding, const at::Tensor& mean, const at::Tensor& inv_std,
+                                                 const at::Tensor& x, const at::Tensor& value, const at::Tensor& jacobian,
+                                                 const at::Tensor& hessian, const at::Tensor& inverse_scale) {
+  // autograd functions take defined tensors only: an empty one stands for none.
+  auto optional = [&](const at::Tensor& t) { return t.defined() ? t.contiguous() : at::empty({0}, x.options()); };
+  const variable_list out = HostLagrangianInputFunction::apply(encoding, x.contiguous(), value.contiguous(), optional(jacobian),
+                                                               optional(hessian), optional(mean), optional(inv_std),
+                                                               inverse_scale.contiguous());
+  return {out[0], out[1], out[2], out[3]};
 }
 
 }  // namespace athletes

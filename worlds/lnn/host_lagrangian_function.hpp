@@ -2,13 +2,15 @@
 // LNNc's step x -> x' on the host kernels (host_lagrangian_fit.hpp) as an autograd function of
 // the network input's jet and of x: forward and backward are one kernel call each (the backward
 // recomputes the forward), so dreaming and planning run the Lagrangian without its graph of small
-// ATen ops; what builds the jet (features, the actor's derivatives) stays ATen and autograd
-// carries the adjoints on to x, the action and the actor. The parameters are constants here
+// ATen ops. The network input's jet (the features and the actor's derivatives along the
+// directions) is a second such function; autograd carries the adjoints on to x, the action and
+// the actor. The parameters are constants here
 // (dreaming steps only the actor; their gradients are the fit's business).
 #include <ATen/core/Tensor.h>
 
 #include <vector>
 
+#include "worlds/common/state_encoding.hpp"
 #include "worlds/lnn/host_lagrangian_fit.hpp"
 
 namespace athletes {
@@ -20,5 +22,21 @@ at::Tensor host_lagrangian_step(const HostLagrangianProblem& problem, const at::
                                 const at::Tensor& curvatures, const at::Tensor& jacobian_q, const at::Tensor& x,
                                 const std::vector<at::Tensor>& weights, const std::vector<at::Tensor>& biases,
                                 const at::Tensor& head);
+
+/// The network input's jet in the N + 1 Euler–Lagrange directions (host_lagrangian_inputs.hpp)
+/// as an autograd function of x and of the action's jet, with a hand-written backward
+/// (host_lagrangian_inputs_backward.hpp): what host_lagrangian_step takes, without the features'
+/// graph of small ATen operators.
+struct HostLagrangianInputJet {
+  at::Tensor z, tangents, curvatures, jacobian_q;  // [B, F], [B, K, F], [B, F, K, K], [B, F, N]
+};
+
+/// `mean`, `inv_std` [encoding size] standardise the features (undefined: none); the action's
+/// `value` [B, U] is already divided by its scale, `jacobian` [B, U, 2N] and `hessian`
+/// [B, U, 2N, 2N] (undefined: a constant action; no curvature) are not, `inverse_scale` [U]
+/// scales them. CPU, float32 or float64, all of x's dtype.
+HostLagrangianInputJet host_lagrangian_input_jet(const StateEncoding& encoding, const at::Tensor& mean, const at::Tensor& inv_std,
+                                                 const at::Tensor& x, const at::Tensor& value, const at::Tensor& jacobian,
+                                                 const at::Tensor& hessian, const at::Tensor& inverse_scale);
 
 }  // namespace athletes

@@ -15,7 +15,6 @@
 
 #include <optional>
 
-#include "athletes/batched_matmul.hpp"
 #include "athletes/derivatives.hpp"
 #include "athletes/registry.hpp"
 #include "athletes/transition_buffer.hpp"
@@ -186,24 +185,26 @@ class LNNc final : public LearnedWorld {
     return training_.host_predictions && fits_on_host() && x.is_cpu() && (x.scalar_type() == at::kFloat || x.scalar_type() == at::kDouble);
   }
 
-  // The network input's jet in the N + 1 directions from ATen ops (differentiable in x, u and
-  // the actor), the Lagrangian's terms, q̈ and the step on host kernels (host_lagrangian_function.hpp).
+  // The network input's jet in the N + 1 directions (the features and the actor's derivatives),
+  // the Lagrangian's terms, q̈ and the step on host kernels, each an autograd function
+  // (host_lagrangian_function.hpp) differentiable in x, u and the actor's jet.
   at::Tensor host_predict(const at::Tensor& x, const at::Tensor& u, const Actor* actor) const {
-    const Jet X = Jet::variable(x);
-    Jet A = full_mode() ? actor->physical_input_jet(X) : Jet::constant(u, 2 * n_);
-    if (full_mode() && config_.world_action == WorldAction::taken) A = A.with_value(u);
-    const Jet in = lagrangian_input(X, &A);
-    const at::Tensor V = euler_lagrange_directions(x);                          // [B, 2N, K]
-    const at::Tensor tangents = batched_matmul(in.jacobian, V).transpose(1, 2);  // ∂z/∂x V, [B, K, F]
-    at::Tensor curvatures;                                                       // Vᵀ ∇²z_f V, [B, F, K, K]
-    if (in.hessian.defined()) curvatures = batched_matmul(V.transpose(1, 2).unsqueeze(1), batched_matmul(in.hessian, V.unsqueeze(1)));
+    at::Tensor value = u, jacobian, hessian;
+    if (full_mode()) {
+      const Jet a = actor->physical_input_jet(Jet::variable(x));
+      if (config_.world_action == WorldAction::actor) value = a.value.to(x.scalar_type());
+      jacobian = a.jacobian.to(x.scalar_type());
+      if (a.hessian.defined()) hessian = a.hessian.to(x.scalar_type());
+    }
+    const HostLagrangianInputJet in = host_lagrangian_input_jet(encoding_, features_.mean, features_.inv_std, x, value / u_scale_,
+                                                                jacobian, hessian, 1.0 / u_scale_);
     const Mlp& net = lagrangian_.mlps().front();
     std::vector<at::Tensor> weights, biases;
     for (std::size_t l = 0; l + 1 < net.layers.size(); ++l) {
       weights.push_back(net.layers[l].W);
       biases.push_back(net.layers[l].b);
     }
-    return host_lagrangian_step(host_problem(), in.value, tangents, curvatures, in.jacobian.narrow(2, 0, n_), x, weights, biases,
+    return host_lagrangian_step(host_problem(), in.z, in.tangents, in.curvatures, in.jacobian_q, x, weights, biases,
                                 net.layers.back().W.sum(0));
   }
 
