@@ -1,5 +1,6 @@
 // The model's step and its reverse pass to the network input's jet and x (dreaming's backward),
-// built from the fit's passes (host_lagrangian_passes.hpp).
+// built from the fit's passes (host_lagrangian_passes.hpp). The backward reads the forward's tape
+// where the caller kept it, and evaluates the forward again where not.
 #include "worlds/lnn/host_lagrangian_fit.hpp"
 #include "worlds/lnn/host_lagrangian_passes.hpp"
 
@@ -7,13 +8,25 @@ namespace athletes {
 
 using namespace host_lagrangian;
 
+namespace {
+
+template <class T>
+struct TapeRecord final : HostLagrangianStepRecord {
+  Tape<T> tape;
+};
+
+}  // namespace
+
 template <class T>
 bool host_lagrangian_step(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
-                          const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, T* x_next) {
+                          const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, T* x_next,
+                          std::unique_ptr<HostLagrangianStepRecord>* record) {
   check_problem(p, hidden);
   const std::int64_t B = p.rows, N = p.coordinates, D = 2 * N;
-  Tape<T> tape;
+  auto kept = std::make_unique<TapeRecord<T>>();
+  Tape<T>& tape = kept->tape;
   if (!forward(p, in, hidden, head, tape)) return false;
+  if (record) *record = std::move(kept);
   const T dt = static_cast<T>(p.dt);
   for (std::int64_t b = 0; b < B; ++b)
     for (std::int64_t i = 0; i < N; ++i) {
@@ -28,12 +41,14 @@ bool host_lagrangian_step(const HostLagrangianProblem& p, const HostLagrangianIn
 template <class T>
 bool host_lagrangian_step_backward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
                                    const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, const T* x_next_bar,
-                                   const HostLagrangianInputAdjoints<T>& out) {
+                                   const HostLagrangianInputAdjoints<T>& out, const HostLagrangianStepRecord* record) {
   check_problem(p, hidden);
   const std::int64_t B = p.rows, F = p.features, N = p.coordinates, K = N + 1, D = 2 * N;
   const std::size_t layers = hidden.size();
-  Tape<T> tape;
-  if (!forward(p, in, hidden, head, tape)) return false;
+  Tape<T> evaluated;
+  const auto* kept = dynamic_cast<const TapeRecord<T>*>(record);
+  if (!kept && !forward(p, in, hidden, head, evaluated)) return false;
+  const Tape<T>& tape = kept ? kept->tape : evaluated;
   std::vector<double> qdd_bar(N);
   Buffer<T> dz_bar(B * F, T(0));
   std::vector<Buffer<T>> t_bar(layers), c_bar(layers);
@@ -58,14 +73,16 @@ bool host_lagrangian_step_backward(const HostLagrangianProblem& p, const HostLag
 }
 
 template bool host_lagrangian_step<float>(const HostLagrangianProblem&, const HostLagrangianInputs<float>&,
-                                          const std::vector<HostLagrangianLayer<float>>&, const float*, float*);
+                                          const std::vector<HostLagrangianLayer<float>>&, const float*, float*,
+                                          std::unique_ptr<HostLagrangianStepRecord>*);
 template bool host_lagrangian_step<double>(const HostLagrangianProblem&, const HostLagrangianInputs<double>&,
-                                           const std::vector<HostLagrangianLayer<double>>&, const double*, double*);
+                                           const std::vector<HostLagrangianLayer<double>>&, const double*, double*,
+                                           std::unique_ptr<HostLagrangianStepRecord>*);
 template bool host_lagrangian_step_backward<float>(const HostLagrangianProblem&, const HostLagrangianInputs<float>&,
                                                    const std::vector<HostLagrangianLayer<float>>&, const float*, const float*,
-                                                   const HostLagrangianInputAdjoints<float>&);
+                                                   const HostLagrangianInputAdjoints<float>&, const HostLagrangianStepRecord*);
 template bool host_lagrangian_step_backward<double>(const HostLagrangianProblem&, const HostLagrangianInputs<double>&,
                                                     const std::vector<HostLagrangianLayer<double>>&, const double*, const double*,
-                                                    const HostLagrangianInputAdjoints<double>&);
+                                                    const HostLagrangianInputAdjoints<double>&, const HostLagrangianStepRecord*);
 
 }  // namespace athletes
