@@ -43,11 +43,11 @@ struct WorldTraining {
   // (LNNc: a plain-MLP Lagrangian with a one-stage integrator), and the reward and continue heads
   // with HostMlp's; autograd otherwise.
   bool host_kernels = true;
-  // Predictions (dreaming's backward, planning) through the same kernels as an autograd function
-  // (LNNc: host_lagrangian_function.hpp; tested equal to autograd's). Off: measured slower than
-  // the ATen closed form on the default LBPO run (6,144 steps, two alternating pairs: 24.9 / 24.6
-  // CPU-s against 24.5 / 23.0), its backward recomputing the forward and the input jets staying ATen.
-  bool host_predictions = false;
+  // Predictions with a gradient (dreaming) through the same kernels as autograd functions (LNNc:
+  // host_lagrangian_function.hpp, the network input's jet and the step; tested equal to
+  // autograd's). false: the ATen closed form and its graph. Measured (2026-12-18): a Pendulum
+  // dreaming step 8.8–9.1 against 13.6–14.3 CPU-ms, CartPole's 15–17 against 44–49.
+  bool host_predictions = true;
   // true: sin q, cos q and their products standardised by the data's spread too (measured on
   // CartPole: open-loop rollouts of every model then diverged, LNNc's state error 3.7e4 at step 100).
   bool standardize_bounded_features = false;
