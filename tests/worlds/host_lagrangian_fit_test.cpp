@@ -47,6 +47,14 @@ Comparison compare(const std::string& yaml, const Environment& env, const Transi
   const auto host = world.dynamics_gradient(batch, actor, /*on_host=*/true);
   REQUIRE(reference);
   REQUIRE(host);
+  // update()'s way: the actor's jets gathered from a table made once over all rows.
+  const auto gathered = world.dynamics_gradient(batch, actor, /*on_host=*/true, /*row_table=*/true);
+  REQUIRE(gathered);
+  // float32: the rows' order changes the jets' rounding, which these ill-conditioned cases
+  // amplify (see the float32 check below); float64 shows the gathering exact.
+  const double tolerance = host->second.scalar_type() == at::kDouble ? 1e-11 : 1e-2;
+  CHECK(std::abs(gathered->first - host->first) <= tolerance * std::abs(host->first));
+  CHECK(relative(gathered->second.to(at::kDouble), host->second.to(at::kDouble)) <= tolerance);
   const at::Tensor g = reference->second.to(at::kDouble), h = host->second.to(at::kDouble);
   Comparison c{std::abs(host->first - reference->first) / std::abs(reference->first), relative(h, g), g.norm().item<double>()};
   if (!truth_yaml.empty()) {

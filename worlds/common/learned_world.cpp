@@ -181,7 +181,7 @@ std::int64_t LearnedWorld::flat_offset(const at::Tensor& parameter) const {
 }
 
 std::optional<std::pair<double, at::Tensor>> LearnedWorld::dynamics_gradient(const Transitions& data, const Actor* actor,
-                                                                             bool on_host) {
+                                                                             bool on_host, bool row_table) {
   if (!fitted_ && training_.normalize) {
     fit_normalization(data.to(options_));
     fitted_ = true;
@@ -191,7 +191,15 @@ std::optional<std::pair<double, at::Tensor>> LearnedWorld::dynamics_gradient(con
   if (on_host) {
     if (!fits_on_host() || !options_.device().is_cpu()) return std::nullopt;
     at::Tensor gradient = at::zeros({optimizer_->size()}, options_);
-    const auto step = host_dynamics_step(batch, actor, gradient);
+    at::Tensor rows;
+    if (row_table) {
+      // The table made over the batch in reverse order and gathered back, as update() gathers
+      // each batch's rows from the table of all the data.
+      const at::Tensor reverse = at::arange(batch.size() - 1, -1, -1, at::kLong);
+      const at::Tensor table = host_fit_rows(batch.rows(reverse), actor);
+      if (table.defined()) rows = table.index_select(0, reverse);
+    }
+    const auto step = host_dynamics_step(batch, actor, gradient, rows);
     if (!step) return std::nullopt;
     return std::make_pair(step->loss, gradient);
   }
@@ -223,8 +231,11 @@ Metrics LearnedWorld::update(const TransitionBuffer& data, const Actor* actor) {
   TrainingDiagnostics diagnostics;
   // The host kernels take the step where the model has them (CPU float32 parameters).
   at::Tensor host_gradient;
-  if (!closed_form && training_.host_kernels && optimizer_->on_host() && fits_on_host())
+  at::Tensor row_table;  // what the host steps share, one row per stored transition
+  if (!closed_form && training_.host_kernels && optimizer_->on_host() && fits_on_host()) {
     host_gradient = at::zeros({optimizer_->size()}, at::kFloat);
+    row_table = host_fit_rows(data.all().to(options_), actor);
+  }
   for (std::int64_t it = 0; it < training_.num_sgd_iters; ++it) {
     throw_if_interrupted();
     // The freed pages jemalloc keeps (athletes/allocator.hpp) are reused only by what fits them:
@@ -232,12 +243,14 @@ Metrics LearnedWorld::update(const TransitionBuffer& data, const Actor* actor) {
     // LNNc by ~2.4 MB a step, Acrobot's full-mode fit to 23.8 GB. Runners release them between
     // iterations; a long fit does it every so many steps too.
     if (it > 0 && it % kReleaseEverySteps == 0) release_free_memory();
-    Transitions batch = data.sample(training_.batch_size, generator_).to(options_);
+    // As TransitionBuffer::sample, keeping the rows drawn.
+    const at::Tensor rows = at::randint(data.size(), {training_.batch_size}, generator_, at::kLong);
+    Transitions batch = data.all().rows(rows).to(options_);
     batch.u = batch.u.reshape({batch.size(), u_dim_});
     std::optional<HostStep> host;
     if (host_gradient.defined()) {
       host_gradient.zero_();
-      host = host_dynamics_step(batch, actor, host_gradient);
+      host = host_dynamics_step(batch, actor, host_gradient, row_table.defined() ? row_table.index_select(0, rows) : at::Tensor());
     }
     if (host) {
       const double norm = host_gradient.norm().item<double>();

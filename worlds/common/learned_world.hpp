@@ -82,8 +82,10 @@ class LearnedWorld : public WorldModel {
   /// The dynamics loss of one batch (with the model's extra terms) and its gradient, flat in
   /// the optimizer's layout, as one SGD step of update() computes them: by the autograd
   /// reference, or by the model's host kernels (`on_host`; nullopt where it has none for its
-  /// configuration or the batch). For tests of the two paths against each other.
-  std::optional<std::pair<double, at::Tensor>> dynamics_gradient(const Transitions& batch, const Actor* actor, bool on_host);
+  /// configuration or the batch). For tests of the two paths against each other. `row_table`:
+  /// the host step gathers what it can from host_fit_rows() over the batch, as update() does.
+  std::optional<std::pair<double, at::Tensor>> dynamics_gradient(const Transitions& batch, const Actor* actor, bool on_host,
+                                                                 bool row_table = false);
 
   /// Mean squared one-step error per state dimension on `data`, angles wrapped (no gradient).
   at::Tensor one_step_error(const Transitions& data, const Actor* actor = nullptr) const;
@@ -112,9 +114,16 @@ class LearnedWorld : public WorldModel {
   /// parameters' dtype, on the host) by hand-written kernels, without an autograd graph. nullopt:
   /// a non-finite number in this batch (or no host path); the autograd path then takes the step.
   virtual bool fits_on_host() const { return false; }
-  virtual std::optional<HostStep> host_dynamics_step(const Transitions& batch, const Actor* actor, at::Tensor& gradient) const {
+  /// `rows`: the batch's rows of host_fit_rows()' table (undefined: none, compute them).
+  virtual std::optional<HostStep> host_dynamics_step(const Transitions& batch, const Actor* actor, at::Tensor& gradient,
+                                                     const at::Tensor& rows) const {
     return std::nullopt;
   }
+  /// What the host steps of one update would compute per row again and again, computed once for
+  /// every stored transition: a [rows, C] table whose batch rows update() hands to each step
+  /// (undefined: nothing to share). LNNc's is the actor's jet at the stored states, a constant
+  /// of the fit.
+  virtual at::Tensor host_fit_rows(const Transitions& all, const Actor* actor) const { return {}; }
   /// Where each of the dynamics parameters starts in the flat layout (the order of net_->in_order()).
   std::int64_t flat_offset(const at::Tensor& parameter) const;
 

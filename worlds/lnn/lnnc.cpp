@@ -234,17 +234,18 @@ class LNNc final : public LearnedWorld {
   struct HostInputs {
     at::Tensor x, values, tangents, curvatures, jacobian_q;
   };
-  HostInputs host_inputs(const at::Tensor& x_in, const at::Tensor& u, const Actor* actor) const {
+  // `actor_rows`: the batch's rows of host_fit_rows()' table, or undefined (the actor's jet is
+  // evaluated here).
+  HostInputs host_inputs(const at::Tensor& x_in, const at::Tensor& u, const Actor* actor, const at::Tensor& actor_rows = {}) const {
     torch::NoGradGuard no_grad;
     const at::Tensor x = x_in.contiguous();
     const std::int64_t B = x.size(0), K = n_ + 1, F = encoding_.size() + u_dim_;
     at::Tensor action = u, action_jacobian, action_hessian;
     if (full_mode()) {
-      // The actor's jet (closed form for PPO's actor, autograd's otherwise): only its numbers are kept.
-      const Jet a = actor->physical_input_jet(Jet::variable(x));
-      if (config_.world_action == WorldAction::actor) action = a.value.detach().to(x.scalar_type());
-      action_jacobian = a.jacobian.detach().to(x.scalar_type()).contiguous();
-      if (a.hessian.defined()) action_hessian = a.hessian.detach().to(x.scalar_type()).contiguous();
+      const Jet a = actor_rows.defined() ? unpack_actor_jet(actor_rows) : actor_jet(*actor, x);
+      if (config_.world_action == WorldAction::actor) action = a.value.to(x.scalar_type());
+      action_jacobian = a.jacobian.to(x.scalar_type()).contiguous();
+      if (a.hessian.defined()) action_hessian = a.hessian.to(x.scalar_type()).contiguous();
     }
     action = (action / u_scale_).contiguous();
     const at::Tensor inverse_scale = (1.0 / u_scale_).contiguous();
@@ -262,6 +263,40 @@ class LNNc final : public LearnedWorld {
     };
     x.scalar_type() == at::kDouble ? run(0.0) : run(0.0f);
     return in;
+  }
+
+  // The actor's jet at x (closed form or host passes for PPO's actor, autograd's otherwise): only
+  // its numbers are kept.
+  static Jet actor_jet(const Actor& actor, const at::Tensor& x) {
+    torch::NoGradGuard no_grad;
+    const Jet a = actor.physical_input_jet(Jet::variable(x));
+    return {a.value.detach(), a.jacobian.detach(), a.hessian.defined() ? a.hessian.detach() : at::Tensor()};
+  }
+
+  // The actor does not change during a fit, so its jet at every stored state is computed once per
+  // update (in chunks, so that its passes stay cache-sized) instead of at every SGD step's
+  // batch: a row holds the value [U], the Jacobian [U·2N] and, where the actor has one, the
+  // Hessian [U·2N·2N].
+  at::Tensor host_fit_rows(const Transitions& all, const Actor* actor) const override {
+    if (!full_mode() || !actor || all.size() == 0) return {};
+    std::vector<at::Tensor> chunks;
+    for (std::int64_t start = 0; start < all.size(); start += kFitRowsChunk) {
+      const Jet a = actor_jet(*actor, all.x.narrow(0, start, std::min(kFitRowsChunk, all.size() - start)).contiguous());
+      const std::int64_t B = a.value.size(0);
+      std::vector<at::Tensor> parts{a.value.reshape({B, -1}), a.jacobian.reshape({B, -1})};
+      if (a.hessian.defined()) parts.push_back(a.hessian.reshape({B, -1}));
+      chunks.push_back(at::cat(parts, 1));
+    }
+    return at::cat(chunks, 0);
+  }
+
+  static constexpr std::int64_t kFitRowsChunk = 4096;
+
+  Jet unpack_actor_jet(const at::Tensor& rows) const {
+    const std::int64_t B = rows.size(0), U = u_dim_, D = 2 * n_;
+    Jet a{rows.narrow(1, 0, U), rows.narrow(1, U, U * D).reshape({B, U, D}), at::Tensor()};
+    if (rows.size(1) > U + U * D) a.hessian = rows.narrow(1, U + U * D, U * D * D).reshape({B, U, D, D});
+    return a;
   }
 
   template <class T>
@@ -296,11 +331,12 @@ class LNNc final : public LearnedWorld {
     return x_next;
   }
 
-  std::optional<HostStep> host_dynamics_step(const Transitions& batch, const Actor* actor, at::Tensor& gradient) const override {
+  std::optional<HostStep> host_dynamics_step(const Transitions& batch, const Actor* actor, at::Tensor& gradient,
+                                             const at::Tensor& rows) const override {
     if (full_mode() && !actor)
       throw std::invalid_argument(spec_.id + ": LNNc in full mode needs the acting policy (the actor is inside its Lagrangian), and none was handed to it");
     torch::NoGradGuard no_grad;
-    const HostInputs in = host_inputs(batch.x, batch.u, actor);
+    const HostInputs in = host_inputs(batch.x, batch.u, actor, rows);
     const at::Tensor x_next = batch.x_next.contiguous(), scale = delta_scale_.contiguous();
     const at::Tensor angles = angle_mask_.cpu().contiguous();
     const Dense& out = lagrangian_.mlps().front().layers.back();
