@@ -13,7 +13,6 @@
 //   Vᵀ∇²L V = Σ_l t_lᵀ diag(c_l) t_l + Σ_f (∂L/∂z_f) Vᵀ∇²z_f V,   ∇_q L = (∂z/∂q)ᵀ δ_0,
 // and M = (Vᵀ∇²L V)[:N, :N], C q̇ = (Vᵀ∇²L V)[:N, N]. The reverse pass brings σ''' in through c_l.
 #include <cstdint>
-#include <memory>
 #include <optional>
 #include <vector>
 
@@ -75,15 +74,10 @@ HostLagrangianResult host_lagrangian_fit(const HostLagrangianProblem& problem, c
 /// (`x_next`, `delta_scale` and `is_angle` of `in` unused), and, given the adjoint of x_next, the
 /// adjoints of the network input's jet and of x (what dreaming backpropagates to the actor and
 /// the imagined states). The parameters' gradients are not formed (layers' grad pointers unused).
-/// Returns false where a number is not finite. With `record`, the forward passes' tape is kept
-/// there and the backward reads it instead of evaluating the forward again.
-struct HostLagrangianStepRecord {
-  virtual ~HostLagrangianStepRecord() = default;
-};
+/// Returns false where a number is not finite.
 template <class T>
 bool host_lagrangian_step(const HostLagrangianProblem& problem, const HostLagrangianInputs<T>& in,
-                          const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, T* x_next,
-                          std::unique_ptr<HostLagrangianStepRecord>* record = nullptr);
+                          const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, T* x_next);
 
 /// Adjoints, overwritten: z_bar [B, F], tangents_bar [B, K, F], curvatures_bar [B, F, K, K]
 /// (skipped when in.curvatures is null), jacobian_q_bar [B, F, N], x_bar [B, 2N].
@@ -99,6 +93,6 @@ struct HostLagrangianInputAdjoints {
 template <class T>
 bool host_lagrangian_step_backward(const HostLagrangianProblem& problem, const HostLagrangianInputs<T>& in,
                                    const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, const T* x_next_bar,
-                                   const HostLagrangianInputAdjoints<T>& out, const HostLagrangianStepRecord* record = nullptr);
+                                   const HostLagrangianInputAdjoints<T>& out);
 
 }  // namespace athletes

@@ -40,11 +40,6 @@ HostLagrangianProblem problem_of(AutogradContext* ctx, std::int64_t rows, std::i
   return p;
 }
 
-// The forward's tape, kept in the autograd context for the backward (an IValue capsule).
-struct KeptRecord final : torch::CustomClassHolder {
-  std::unique_ptr<HostLagrangianStepRecord> record;
-};
-
 struct HostLagrangianStep : torch::autograd::Function<HostLagrangianStep> {
   static at::Tensor forward(AutogradContext* ctx, const HostLagrangianProblem& problem, at::Tensor z, at::Tensor tangents,
                             at::Tensor curvatures, at::Tensor jacobian_q, at::Tensor x, variable_list weights,
@@ -63,17 +58,13 @@ struct HostLagrangianStep : torch::autograd::Function<HostLagrangianStep> {
     ctx->save_for_backward(saved);
     const HostLagrangianProblem p = problem_of(ctx, z.size(0), z.size(1));
     at::Tensor x_next = at::empty_like(x);
-    // Kept with the graph, freed with it (predictions without a gradient take host_forward).
-    auto kept = c10::make_intrusive<KeptRecord>();
-    std::unique_ptr<HostLagrangianStepRecord>* record = &kept->record;
     bool finite = false;
     if (z.scalar_type() == at::kDouble)
       finite = host_lagrangian_step<double>(p, inputs_of<double>(z, tangents, curvatures, jacobian_q, x), layers_of<double>(weights, biases),
-                                            head.data_ptr<double>(), x_next.data_ptr<double>(), record);
+                                            head.data_ptr<double>(), x_next.data_ptr<double>());
     else
       finite = host_lagrangian_step<float>(p, inputs_of<float>(z, tangents, curvatures, jacobian_q, x), layers_of<float>(weights, biases),
-                                           head.data_ptr<float>(), x_next.data_ptr<float>(), record);
-    ctx->saved_data["record"] = c10::IValue::make_capsule(kept);
+                                           head.data_ptr<float>(), x_next.data_ptr<float>());
     if (!finite) x_next.fill_(std::numeric_limits<double>::quiet_NaN());  // the caller detects and drops it
     return x_next;
   }
@@ -87,7 +78,6 @@ struct HostLagrangianStep : torch::autograd::Function<HostLagrangianStep> {
     const variable_list weights(saved.begin() + 6, saved.begin() + 6 + static_cast<std::ptrdiff_t>(layers));
     const variable_list biases(saved.begin() + 6 + static_cast<std::ptrdiff_t>(layers), saved.end());
     const at::Tensor g = grad_outputs[0].contiguous();
-    const auto kept = c10::static_intrusive_pointer_cast<KeptRecord>(ctx->saved_data["record"].toCapsule());
     const HostLagrangianProblem p = problem_of(ctx, z.size(0), z.size(1));
     at::Tensor z_bar = at::empty_like(z), tangents_bar = at::empty_like(tangents), jacobian_q_bar = at::empty_like(jacobian_q);
     at::Tensor curvatures_bar = has_curvatures ? at::empty_like(curvatures) : at::Tensor(), x_bar = at::empty_like(x);
@@ -97,7 +87,7 @@ struct HostLagrangianStep : torch::autograd::Function<HostLagrangianStep> {
                                                has_curvatures ? curvatures_bar.data_ptr<T>() : nullptr, jacobian_q_bar.data_ptr<T>(),
                                                x_bar.data_ptr<T>()};
       return host_lagrangian_step_backward<T>(p, inputs_of<T>(z, tangents, curvatures, jacobian_q, x), layers_of<T>(weights, biases),
-                                              head.data_ptr<T>(), g.data_ptr<T>(), out, kept->record.get());
+                                              head.data_ptr<T>(), g.data_ptr<T>(), out);
     };
     const bool finite = z.scalar_type() == at::kDouble ? run(0.0) : run(0.0f);
     if (!finite)  // a non-finite gradient the optimizer refuses (step_if_finite)

@@ -1,8 +1,8 @@
 #pragma once
 // LNNc's step x -> x' on the host kernels (host_lagrangian_fit.hpp) as an autograd function of
 // the network input's jet and of x: forward and backward are one kernel call each (the backward
-// reads the forward's tape, kept with the graph), so dreaming and planning run the Lagrangian
-// without its graph of small ATen ops. The network input's jet (the features and the actor's derivatives along the
+// recomputes the forward), so dreaming and planning run the Lagrangian without its graph of small
+// ATen ops. The network input's jet (the features and the actor's derivatives along the
 // directions) is a second such function; autograd carries the adjoints on to x, the action and
 // the actor. The parameters are constants here
 // (dreaming steps only the actor; their gradients are the fit's business).

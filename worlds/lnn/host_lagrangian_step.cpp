@@ -1,6 +1,5 @@
 // The model's step and its reverse pass to the network input's jet and x (dreaming's backward),
-// built from the fit's passes (host_lagrangian_passes.hpp). The backward reads the forward's tape
-// where the caller kept it, and evaluates the forward again where not.
+// built from the fit's passes (host_lagrangian_passes.hpp).
 #include "worlds/lnn/host_lagrangian_fit.hpp"
 #include "worlds/lnn/host_lagrangian_passes.hpp"
 
@@ -8,25 +7,13 @@ namespace athletes {
 
 using namespace host_lagrangian;
 
-namespace {
-
-template <class T>
-struct TapeRecord final : HostLagrangianStepRecord {
-  Tape<T> tape;
-};
-
-}  // namespace
-
 template <class T>
 bool host_lagrangian_step(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
-                          const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, T* x_next,
-                          std::unique_ptr<HostLagrangianStepRecord>* record) {
+                          const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, T* x_next) {
   check_problem(p, hidden);
   const std::int64_t B = p.rows, N = p.coordinates, D = 2 * N;
-  auto kept = std::make_unique<TapeRecord<T>>();
-  Tape<T>& tape = kept->tape;
+  Tape<T> tape;
   if (!forward(p, in, hidden, head, tape)) return false;
-  if (record) *record = std::move(kept);
   const T dt = static_cast<T>(p.dt);
   for (std::int64_t b = 0; b < B; ++b)
     for (std::int64_t i = 0; i < N; ++i) {
@@ -41,14 +28,12 @@ bool host_lagrangian_step(const HostLagrangianProblem& p, const HostLagrangianIn
 template <class T>
 bool host_lagrangian_step_backward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
                                    const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, const T* x_next_bar,
-                                   const HostLagrangianInputAdjoints<T>& out, const HostLagrangianStepRecord* record) {
+                                   const HostLagrangianInputAdjoints<T>& out) {
   check_problem(p, hidden);
   const std::int64_t B = p.rows, F = p.features, N = p.coordinates, K = N + 1, D = 2 * N;
   const std::size_t layers = hidden.size();
-  Tape<T> evaluated;
-  const auto* kept = dynamic_cast<const TapeRecord<T>*>(record);
-  if (!kept && !forward(p, in, hidden, head, evaluated)) return false;
-  const Tape<T>& tape = kept ? kept->tape : evaluated;
+  Tape<T> tape;
+  if (!forward(p, in, hidden, head, tape)) return false;
   std::vector<double> qdd_bar(N);
   Buffer<T> dz_bar(B * F, T(0));
   std::vector<Buffer<T>> t_bar(layers), c_bar(layers);
@@ -73,16 +58,14 @@ bool host_lagrangian_step_backward(const HostLagrangianProblem& p, const HostLag
 }
 
 template bool host_lagrangian_step<float>(const HostLagrangianProblem&, const HostLagrangianInputs<float>&,
-                                          const std::vector<HostLagrangianLayer<float>>&, const float*, float*,
-                                          std::unique_ptr<HostLagrangianStepRecord>*);
+                                          const std::vector<HostLagrangianLayer<float>>&, const float*, float*);
 template bool host_lagrangian_step<double>(const HostLagrangianProblem&, const HostLagrangianInputs<double>&,
-                                           const std::vector<HostLagrangianLayer<double>>&, const double*, double*,
-                                           std::unique_ptr<HostLagrangianStepRecord>*);
+                                           const std::vector<HostLagrangianLayer<double>>&, const double*, double*);
 template bool host_lagrangian_step_backward<float>(const HostLagrangianProblem&, const HostLagrangianInputs<float>&,
                                                    const std::vector<HostLagrangianLayer<float>>&, const float*, const float*,
-                                                   const HostLagrangianInputAdjoints<float>&, const HostLagrangianStepRecord*);
+                                                   const HostLagrangianInputAdjoints<float>&);
 template bool host_lagrangian_step_backward<double>(const HostLagrangianProblem&, const HostLagrangianInputs<double>&,
                                                     const std::vector<HostLagrangianLayer<double>>&, const double*, const double*,
-                                                    const HostLagrangianInputAdjoints<double>&, const HostLagrangianStepRecord*);
+                                                    const HostLagrangianInputAdjoints<double>&);
 
 }  // namespace athletes
