@@ -20,6 +20,7 @@
 #include "athletes/transition_buffer.hpp"
 #include "worlds/common/integrate.hpp"
 #include "worlds/common/learned_world.hpp"
+#include "worlds/lnn/actor_jet_table.hpp"
 #include "worlds/lnn/euler_lagrange.hpp"
 #include "worlds/lnn/host_lagrangian_fit.hpp"
 #include "worlds/lnn/host_lagrangian_function.hpp"
@@ -242,7 +243,7 @@ class LNNc final : public LearnedWorld {
     const std::int64_t B = x.size(0), K = n_ + 1, F = encoding_.size() + u_dim_;
     at::Tensor action = u, action_jacobian, action_hessian;
     if (full_mode()) {
-      const Jet a = actor_rows.defined() ? unpack_actor_jet(actor_rows) : actor_jet(*actor, x);
+      const Jet a = actor_rows.defined() ? unpack_actor_jet(actor_rows, u_dim_, n_) : actor_jet(*actor, x);
       if (config_.world_action == WorldAction::actor) action = a.value.to(x.scalar_type());
       action_jacobian = a.jacobian.to(x.scalar_type()).contiguous();
       if (a.hessian.defined()) action_hessian = a.hessian.to(x.scalar_type()).contiguous();
@@ -265,38 +266,10 @@ class LNNc final : public LearnedWorld {
     return in;
   }
 
-  // The actor's jet at x (closed form or host passes for PPO's actor, autograd's otherwise): only
-  // its numbers are kept.
-  static Jet actor_jet(const Actor& actor, const at::Tensor& x) {
-    torch::NoGradGuard no_grad;
-    const Jet a = actor.physical_input_jet(Jet::variable(x));
-    return {a.value.detach(), a.jacobian.detach(), a.hessian.defined() ? a.hessian.detach() : at::Tensor()};
-  }
-
-  // The actor does not change during a fit, so its jet at every stored state is computed once per
-  // update (in chunks, so that its passes stay cache-sized) instead of at every SGD step's
-  // batch: a row holds the value [U], the Jacobian [U·2N] and, where the actor has one, the
-  // Hessian [U·2N·2N].
+  // The actor does not change during a fit: its jet at every stored state, once per update.
   at::Tensor host_fit_rows(const Transitions& all, const Actor* actor) const override {
     if (!full_mode() || !actor || all.size() == 0) return {};
-    std::vector<at::Tensor> chunks;
-    for (std::int64_t start = 0; start < all.size(); start += kFitRowsChunk) {
-      const Jet a = actor_jet(*actor, all.x.narrow(0, start, std::min(kFitRowsChunk, all.size() - start)).contiguous());
-      const std::int64_t B = a.value.size(0);
-      std::vector<at::Tensor> parts{a.value.reshape({B, -1}), a.jacobian.reshape({B, -1})};
-      if (a.hessian.defined()) parts.push_back(a.hessian.reshape({B, -1}));
-      chunks.push_back(at::cat(parts, 1));
-    }
-    return at::cat(chunks, 0);
-  }
-
-  static constexpr std::int64_t kFitRowsChunk = 4096;
-
-  Jet unpack_actor_jet(const at::Tensor& rows) const {
-    const std::int64_t B = rows.size(0), U = u_dim_, D = 2 * n_;
-    Jet a{rows.narrow(1, 0, U), rows.narrow(1, U, U * D).reshape({B, U, D}), at::Tensor()};
-    if (rows.size(1) > U + U * D) a.hessian = rows.narrow(1, U + U * D, U * D * D).reshape({B, U, D, D});
-    return a;
+    return actor_jet_table(*actor, all.x);
   }
 
   template <class T>
