@@ -101,7 +101,6 @@ struct HostLagrangianStep : torch::autograd::Function<HostLagrangianStep> {
 };
 
 // An optional argument: an empty tensor stands for none (autograd functions take defined tensors).
-at::Tensor or_empty(const at::Tensor& t, const at::Tensor& like) { return t.defined() ? t : at::empty({0}, like.options()); }
 at::Tensor or_undefined(const at::Tensor& t) { return t.numel() > 0 ? t : at::Tensor(); }
 
 template <class T>
@@ -113,13 +112,13 @@ struct HostLagrangianInputFunction : torch::autograd::Function<HostLagrangianInp
   static variable_list forward(AutogradContext* ctx, const StateEncoding& encoding, at::Tensor x, at::Tensor value,
                                at::Tensor jacobian, at::Tensor hessian, at::Tensor mean, at::Tensor inv_std,
                                at::Tensor inverse_scale) {
+    ctx->save_for_backward({x, value, jacobian, hessian, mean, inv_std, inverse_scale});
     jacobian = or_undefined(jacobian), hessian = or_undefined(hessian), mean = or_undefined(mean), inv_std = or_undefined(inv_std);
     ctx->saved_data["n"] = encoding.n;
     ctx->saved_data["angles"] = encoding.angles;
     ctx->saved_data["others"] = encoding.others;
     ctx->saved_data["raw_angles"] = encoding.raw_angles;
     ctx->saved_data["degree"] = encoding.degree;
-    ctx->save_for_backward({x, value, or_empty(jacobian, x), or_empty(hessian, x), or_empty(mean, x), or_empty(inv_std, x), inverse_scale});
     const std::int64_t B = x.size(0), N = encoding.n, K = N + 1, F = encoding.size() + value.size(1);
     at::Tensor z = at::empty({B, F}, x.options()), tangents = at::empty({B, K, F}, x.options());
     at::Tensor curvatures = at::empty({B, F, K, K}, x.options()), jacobian_q = at::empty({B, F, N}, x.options());
