@@ -10,6 +10,7 @@
 #include "athletes/agent.hpp"
 #include "athletes/transition_buffer.hpp"
 #include "support/environments.hpp"
+#include "support/host_lagrangian_cases.hpp"
 #include "support/world_models.hpp"
 #include "worlds/common/learned_world.hpp"
 #include "worlds/common/random_transitions.hpp"
@@ -24,19 +25,6 @@ struct Comparison {
   // Against the float64 autograd truth (float32 only): each float32 path's distance.
   double autograd_gradient_error = 0, host_gradient_error = 0, autograd_loss_error = 0, host_loss_error = 0;
 };
-
-double relative(const at::Tensor& a, const at::Tensor& b) { return ((a - b).norm() / b.norm()).item<double>(); }
-
-// PPO's networks drawn from `seed`, the actor in `dtype` with its weights ×3, so that its
-// derivatives matter inside a full-mode Lagrangian.
-std::unique_ptr<ActorCritic> steep_policy(const Environment& env, std::uint64_t seed, at::ScalarType dtype) {
-  torch::manual_seed(seed);
-  auto nets = std::make_unique<ActorCritic>(PPO::Config{}, env.spec(), at::kCPU, physics_of(env));
-  nets->actor->to(dtype);
-  torch::NoGradGuard no_grad;
-  for (auto& p : nets->actor->parameters()) p.mul_(3.0);
-  return nets;
-}
 
 // `truth_yaml`: the same model in float64 (the same parameters: they are drawn in float32).
 Comparison compare(const std::string& yaml, const Environment& env, const Transitions& batch, const Actor* actor,
@@ -147,41 +135,13 @@ TEST_CASE("the host fit step covers what it can and leaves the rest to autograd"
   }
 }
 
-namespace {
-
-// Every configuration the host kernels serve (partial and full mode, softplus and tanh, both
-// one-stage integrators) on N = 1 and N = 2, float64: `check` gets the environment's name, a
-// 64-row batch, the actor and two models fitted to the batch's normalisation that differ only in
-// `training.<switch_key>` (true: host, false: the reference path).
-template <class Check>
-void for_each_host_configuration(const std::string& switch_key, std::uint64_t data_seed, std::uint64_t policy_seed, Check check) {
-  for (const std::string id : {"Pendulum-v1", "CartPole-v1", "Acrobot-v1"}) {
-    auto env = make_env("{type: " + id + ", num_envs: 16}");
-    const Transitions batch = random_transitions(*env, 4, data_seed);  // 64 rows
-    const auto nets = steep_policy(*env, policy_seed, at::kDouble);
-    const PolicyActor actor(*nets);
-    for (const std::string mode : {"partial", "full"})
-      for (const std::string activation : {"softplus", "tanh"})
-        for (const std::string integrator : {"semi_implicit_euler", "euler"}) {
-          const std::string common = "{type: LNNc, mode: " + mode + ", architecture: mlp, hidden: [32, 24], activation: " + activation +
-                                     ", integrator: " + integrator + ", velocity_regularizer: 0.05, training: {precision: float64, " +
-                                     switch_key + ": ";
-          INFO(id << ": " << common);
-          auto host = make_model(common + "true}}", *env, 3), reference = make_model(common + "false}}", *env, 3);
-          for (auto* m : {&host, &reference}) REQUIRE(dynamic_cast<LearnedWorld&>(**m).dynamics_gradient(batch, &actor, false));
-          check(batch, actor, *nets, *host, *reference);
-        }
-  }
-}
-
-}  // namespace
-
 TEST_CASE("LNNc's host step gives the autograd step's prediction and its gradients in x, u and the actor", "[worlds][lnnc][host][dreaming]") {
   // What dreaming backpropagates through (and planning steps with): x' = f(x, u, π) on the host
   // kernels against the same model's autograd path, float64, every mode, activation and
-  // one-stage integrator, on N = 1 and N = 2.
-  for_each_host_configuration("host_predictions", 12, 6, [](const Transitions& batch, const PolicyActor& actor, const ActorCritic& nets,
-                                                         const WorldModel& host, const WorldModel& reference) {
+  // integrator (the one-stage ones fused, RK4 in host stages), on N = 1 and N = 2.
+  for_each_host_configuration({"semi_implicit_euler", "euler", "rk4"}, {"host_predictions"}, 12, 6,
+                              [](const std::string& integrator, const Transitions& batch, const PolicyActor& actor,
+                                 const ActorCritic& nets, const WorldModel& host, const WorldModel& reference) {
           const at::Tensor weights = at::randn({batch.size(), batch.x.size(1)}, at::kDouble);
           auto evaluate = [&](const WorldModel& m) {
             const at::Tensor x = batch.x.clone().requires_grad_(true), u = batch.u.clone().requires_grad_(true);
@@ -198,21 +158,23 @@ TEST_CASE("LNNc's host step gives the autograd step's prediction and its gradien
           const auto [y_ref, g_ref] = evaluate(reference);
           const double value_error = relative(y_host, y_ref), gradient_error = relative(g_host, g_ref);
           INFO("x' " << value_error << ", gradient " << gradient_error << " of " << g_ref.norm().item<double>());
-          CHECK(value_error <= 1e-10);
-          CHECK(gradient_error <= 1e-9);
+          CHECK(value_error <= value_tolerance(integrator));
+          CHECK(gradient_error <= gradient_tolerance(integrator));
           CHECK(g_ref.norm().item<double>() > 0);
   });
 }
 
 TEST_CASE("LNNc's predictions without a graph run on the host kernels and equal the reference path", "[worlds][lnnc][host]") {
   // Planning's steps and the planning gate's measurement: x' = f(x, u, π) with no gradient, on
-  // the host kernels (`training.host_kernels`) against the ATen path, float64.
-  for_each_host_configuration("host_kernels", 13, 7, [](const Transitions& batch, const PolicyActor& actor, const ActorCritic&,
-                                                     const WorldModel& host, const WorldModel& reference) {
+  // the host kernels (`training.host_kernels`; RK4's stages: `host_predictions`) against the ATen
+  // path, float64.
+  for_each_host_configuration({"semi_implicit_euler", "euler", "rk4"}, {"host_kernels", "host_predictions"}, 13, 7,
+                              [](const std::string& integrator, const Transitions& batch, const PolicyActor& actor,
+                                 const ActorCritic&, const WorldModel& host, const WorldModel& reference) {
           torch::NoGradGuard no_grad;
           const at::Tensor y_host = host.dynamics(batch.x, batch.u, &actor), y_ref = reference.dynamics(batch.x, batch.u, &actor);
           INFO("x' " << relative(y_host, y_ref));
-          CHECK(relative(y_host, y_ref) <= 1e-10);
+          CHECK(relative(y_host, y_ref) <= value_tolerance(integrator));
           CHECK(relative(y_host, batch.x) > 1e-6);  // it moved
   });
 }

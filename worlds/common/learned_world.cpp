@@ -152,6 +152,10 @@ at::Tensor LearnedWorld::one_step_error(const Transitions& data, const Actor* ac
 at::Tensor LearnedWorld::autograd_dynamics_loss(Transitions& batch, const Actor* actor, TrainingDiagnostics& diagnostics,
                                                 Metrics& extra, std::int64_t& non_finite_rows) const {
   const ForwardMode mode{true, &generator_, &diagnostics};
+  // The penalty joins the loss of the forward pass it came from only: a skipped step's or a
+  // discarded pass's (with its non-finite rows) would bring their NaN into this gradient. The
+  // statistics' sums go on accumulating for the metrics.
+  diagnostics.penalty = at::Tensor();
   at::Tensor pred = predict(batch.x, batch.u, actor, mode);
   at::Tensor error = state_difference(pred, batch.x_next) / delta_scale_;
   // Non-finite predictions (a singular mass matrix, an overflow) are counted and left out: the
@@ -162,6 +166,7 @@ at::Tensor LearnedWorld::autograd_dynamics_loss(Transitions& batch, const Actor*
     non_finite_rows += batch.size() - good;
     if (good == 0) return {};
     batch = batch.rows(finite.nonzero().squeeze(1));
+    diagnostics.penalty = at::Tensor();
     pred = predict(batch.x, batch.u, actor, mode);
     error = state_difference(pred, batch.x_next) / delta_scale_;
   }

@@ -40,7 +40,8 @@ struct WorldTraining {
   std::vector<std::int64_t> reward_hidden{64, 64};
   bool normalize = true;
   // CPU float32: fit the dynamics with the model's hand-written host kernels where it has them
-  // (LNNc: a plain-MLP Lagrangian with a one-stage integrator), and the reward and continue heads
+  // (LNNc, a plain-MLP Lagrangian: one fused kernel with a one-stage integrator, RK4's stages as
+  // autograd functions of the stage states and the parameters), and the reward and continue heads
   // with HostMlp's; autograd otherwise.
   bool host_kernels = true;
   // Predictions with a gradient (dreaming) through the same kernels as autograd functions (LNNc:

@@ -68,13 +68,9 @@ HostLagrangianResult host_lagrangian_fit(const HostLagrangianProblem& p, const H
       qdd_bar[i] = p.dt * (pred_bar[1] + (p.integrator == Integrator::euler ? 0.0 : p.dt * pred_bar[0]));
     }
     bool penalised = false;
-    if (p.mass_penalty > 0) {  // mean relu(−λ_min(sym M))², λ's gradient v vᵀ
-      const R* M = tape.M.data() + b * N * N;
-      std::vector<R> S(N * N);
-      for (std::int64_t i = 0; i < N; ++i)
-        for (std::int64_t j = 0; j < N; ++j) S[i * N + j] = 0.5 * (M[i * N + j] + M[j * N + i]);
-      const R lambda = N == 1 ? S[0] : small::least_eigenpair(S, N, eig);
-      if (N == 1) eig.assign(1, 1.0);
+    if (p.mass_penalty > 0) {  // mean relu(−λ_min(sym M))²
+      std::fill(penalty_G.begin(), penalty_G.end(), R(0));
+      const R lambda = mass_penalty_row(tape.M.data() + b * N * N, N, p.mass_penalty / static_cast<R>(B), eig, penalty_G.data());
       if (!std::isfinite(lambda)) {
         result.finite = false;
         return result;
@@ -82,10 +78,6 @@ HostLagrangianResult host_lagrangian_fit(const HostLagrangianProblem& p, const H
       if (lambda < 0) {
         penalty += lambda * lambda;
         penalised = true;
-        std::fill(penalty_G.begin(), penalty_G.end(), R(0));
-        const R g = p.mass_penalty / static_cast<R>(B) * 2 * lambda;  // d(w relu(−λ)²/B)/dλ
-        for (std::int64_t i = 0; i < N; ++i)
-          for (std::int64_t j = 0; j < N; ++j) penalty_G[i * K + j] = g * eig[i] * eig[j];
       }
     }
     row_backward<T>(p, in, hidden, tape, b, qdd_bar.data(), penalised ? penalty_G.data() : nullptr, dz_bar, t_bar, c_bar, nullptr,

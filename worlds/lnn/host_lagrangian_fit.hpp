@@ -13,6 +13,7 @@
 //   Vᵀ∇²L V = Σ_l t_lᵀ diag(c_l) t_l + Σ_f (∂L/∂z_f) Vᵀ∇²z_f V,   ∇_q L = (∂z/∂q)ᵀ δ_0,
 // and M = (Vᵀ∇²L V)[:N, :N], C q̇ = (Vᵀ∇²L V)[:N, N]. The reverse pass brings σ''' in through c_l.
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -28,8 +29,9 @@ struct HostLagrangianProblem {
   double dt = 0, mass_regularizer = 0, velocity_regularizer = 0, mass_penalty = 0;
   std::optional<double> huber_delta;
 
+  static bool supported(Activation a) { return a == Activation::softplus || a == Activation::tanh; }
   static bool supported(Activation a, Integrator i) {
-    return (a == Activation::softplus || a == Activation::tanh) && (i == Integrator::euler || i == Integrator::semi_implicit_euler);
+    return supported(a) && (i == Integrator::euler || i == Integrator::semi_implicit_euler);
   }
 };
 
@@ -94,5 +96,33 @@ template <class T>
 bool host_lagrangian_step_backward(const HostLagrangianProblem& problem, const HostLagrangianInputs<T>& in,
                                    const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, const T* x_next_bar,
                                    const HostLagrangianInputAdjoints<T>& out);
+
+/// One integrator stage, for the integrators the fused step does not serve (RK4 composes four):
+/// q̈ [B, N] alone from the same inputs (`x` and the targets of `in` unused). Rows whose q̈ is
+/// not finite come out NaN (the fit's caller drops them, as the reference does). `penalty`: also
+/// the mass penalty's mean relu(−λ_min(sym M))² over the rows (a λ that is not finite counts 0).
+/// With `record`, the forward's tape is kept there for the backward (the fit's one backward);
+/// without, the backward evaluates the forward again (dreaming's many stages would hold hundreds
+/// of megabytes).
+struct HostLagrangianStepRecord {
+  virtual ~HostLagrangianStepRecord() = default;
+};
+struct HostLagrangianStage {
+  std::int64_t indefinite = 0, failed = 0;  // rows whose M + εI is not positive definite; whose q̈ is not finite
+  double penalty = 0;
+};
+template <class T>
+HostLagrangianStage host_lagrangian_accelerations(const HostLagrangianProblem& problem, const HostLagrangianInputs<T>& in,
+                                                  const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, T* qdd,
+                                                  bool penalty, std::unique_ptr<HostLagrangianStepRecord>* record = nullptr);
+
+/// Given q̈'s adjoint [B, N] and the penalty's, the adjoints of the network input's jet (x_bar of
+/// `out` unused) and, where `grad_head` is given, the parameters' gradients added to the layers'
+/// grad pointers and to grad_head. Rows whose q̈ is not finite get NaN adjoints.
+template <class T>
+void host_lagrangian_accelerations_backward(const HostLagrangianProblem& problem, const HostLagrangianInputs<T>& in,
+                                            const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, const T* qdd_bar,
+                                            double penalty_bar, const HostLagrangianInputAdjoints<T>& out, T* grad_head,
+                                            const HostLagrangianStepRecord* record = nullptr);
 
 }  // namespace athletes

@@ -40,16 +40,25 @@ HostLagrangianProblem problem_of(AutogradContext* ctx, std::int64_t rows, std::i
   return p;
 }
 
+// The forward's tape, kept in the autograd context for the fit's backward (an IValue capsule).
+struct KeptRecord final : torch::CustomClassHolder {
+  std::unique_ptr<HostLagrangianStepRecord> record;
+};
+
+void save_problem(AutogradContext* ctx, const HostLagrangianProblem& problem) {
+  ctx->saved_data["coordinates"] = problem.coordinates;
+  ctx->saved_data["activation"] = static_cast<std::int64_t>(problem.activation);
+  ctx->saved_data["integrator"] = static_cast<std::int64_t>(problem.integrator);
+  ctx->saved_data["dt"] = problem.dt;
+  ctx->saved_data["mass_regularizer"] = problem.mass_regularizer;
+  ctx->saved_data["velocity_regularizer"] = problem.velocity_regularizer;
+}
+
 struct HostLagrangianStep : torch::autograd::Function<HostLagrangianStep> {
   static at::Tensor forward(AutogradContext* ctx, const HostLagrangianProblem& problem, at::Tensor z, at::Tensor tangents,
                             at::Tensor curvatures, at::Tensor jacobian_q, at::Tensor x, variable_list weights,
                             variable_list biases, at::Tensor head) {
-    ctx->saved_data["coordinates"] = problem.coordinates;
-    ctx->saved_data["activation"] = static_cast<std::int64_t>(problem.activation);
-    ctx->saved_data["integrator"] = static_cast<std::int64_t>(problem.integrator);
-    ctx->saved_data["dt"] = problem.dt;
-    ctx->saved_data["mass_regularizer"] = problem.mass_regularizer;
-    ctx->saved_data["velocity_regularizer"] = problem.velocity_regularizer;
+    save_problem(ctx, problem);
     ctx->saved_data["layers"] = static_cast<std::int64_t>(weights.size());
     ctx->saved_data["has_curvatures"] = curvatures.defined();
     variable_list saved{z, tangents, curvatures.defined() ? curvatures : at::empty({0}, z.options()), jacobian_q, x, head};
@@ -164,6 +173,87 @@ struct HostLagrangianInputFunction : torch::autograd::Function<HostLagrangianInp
   }
 };
 
+struct HostLagrangianStageFunction : torch::autograd::Function<HostLagrangianStageFunction> {
+  // TensorLists: autograd counts each parameter as an input (the fit's gradient goes to them).
+  static variable_list forward(AutogradContext* ctx, const HostLagrangianProblem& problem, at::Tensor z, at::Tensor tangents,
+                               at::Tensor curvatures, at::Tensor jacobian_q, at::TensorList weight_list, at::TensorList bias_list,
+                               at::Tensor head, bool penalty) {
+    const variable_list weights = weight_list.vec(), biases = bias_list.vec();
+    bool parameters = head.requires_grad();
+    for (const auto* list : {&weights, &biases})
+      for (const at::Tensor& t : *list) parameters = parameters || t.requires_grad();
+    save_problem(ctx, problem);
+    ctx->saved_data["layers"] = static_cast<std::int64_t>(weights.size());
+    ctx->saved_data["parameters"] = parameters;
+    variable_list saved{z, tangents, curvatures, jacobian_q, head};
+    saved.insert(saved.end(), weights.begin(), weights.end());
+    saved.insert(saved.end(), biases.begin(), biases.end());
+    ctx->save_for_backward(saved);
+    const HostLagrangianProblem p = problem_of(ctx, z.size(0), z.size(1));
+    const std::int64_t B = z.size(0);
+    at::Tensor qdd = at::empty({B, problem.coordinates}, z.options());
+    // Kept only for a fit's backward (dreaming's stages evaluate the forward again: memory).
+    auto kept = c10::make_intrusive<KeptRecord>();
+    HostLagrangianStage stage;
+    auto run = [&](auto zero) {
+      using T = decltype(zero);
+      stage = host_lagrangian_accelerations<T>(p, inputs_of<T>(z, tangents, or_undefined(curvatures), jacobian_q, /*x, unused=*/z),
+                                               layers_of<T>(weights, biases), head.data_ptr<T>(), qdd.data_ptr<T>(), penalty,
+                                               parameters ? &kept->record : nullptr);
+    };
+    z.scalar_type() == at::kDouble ? run(0.0) : run(0.0f);
+    ctx->saved_data["record"] = c10::IValue::make_capsule(kept);
+    at::Tensor counts = at::tensor({stage.indefinite, stage.failed}, at::kLong);
+    ctx->mark_non_differentiable({counts});
+    return {qdd, at::scalar_tensor(stage.penalty, z.options()), counts};
+  }
+
+  static variable_list backward(AutogradContext* ctx, variable_list grad_outputs) {
+    const variable_list saved = ctx->get_saved_variables();
+    const auto layers = static_cast<std::ptrdiff_t>(ctx->saved_data["layers"].toInt());
+    const bool parameters = ctx->saved_data["parameters"].toBool();
+    const at::Tensor &z = saved[0], &tangents = saved[1], &jacobian_q = saved[3], &head = saved[4];
+    const at::Tensor curvatures = or_undefined(saved[2]);
+    const variable_list weights(saved.begin() + 5, saved.begin() + 5 + layers), biases(saved.begin() + 5 + layers, saved.end());
+    const auto kept = c10::static_intrusive_pointer_cast<KeptRecord>(ctx->saved_data["record"].toCapsule());
+    const HostLagrangianProblem p = problem_of(ctx, z.size(0), z.size(1));
+    const at::Tensor qdd_bar = grad_outputs[0].defined() ? grad_outputs[0].contiguous() : at::zeros({z.size(0), p.coordinates}, z.options());
+    const double penalty_bar = grad_outputs[1].defined() ? grad_outputs[1].item<double>() : 0.0;
+    at::Tensor z_bar = at::empty_like(z), tangents_bar = at::empty_like(tangents), jacobian_q_bar = at::empty_like(jacobian_q);
+    at::Tensor curvatures_bar = curvatures.defined() ? at::empty_like(curvatures) : at::Tensor();
+    variable_list grad_W, grad_b;
+    at::Tensor grad_head;
+    if (parameters) {
+      for (const at::Tensor& w : weights) grad_W.push_back(at::zeros_like(w));
+      for (const at::Tensor& b : biases) grad_b.push_back(at::zeros_like(b));
+      grad_head = at::zeros_like(head);
+    }
+    auto run = [&](auto zero) {
+      using T = decltype(zero);
+      std::vector<HostLagrangianLayer<T>> hidden = layers_of<T>(weights, biases);
+      for (std::size_t l = 0; parameters && l < hidden.size(); ++l) {
+        hidden[l].grad_W = grad_W[l].data_ptr<T>();
+        hidden[l].grad_b = grad_b[l].data_ptr<T>();
+      }
+      const HostLagrangianInputAdjoints<T> out{z_bar.data_ptr<T>(), tangents_bar.data_ptr<T>(), data_or_null<T>(curvatures_bar),
+                                               jacobian_q_bar.data_ptr<T>(), nullptr};
+      host_lagrangian_accelerations_backward<T>(p, inputs_of<T>(z, tangents, curvatures, jacobian_q, /*x, unused=*/z), hidden, head.data_ptr<T>(),
+                                                qdd_bar.data_ptr<T>(), penalty_bar, out, parameters ? grad_head.data_ptr<T>() : nullptr,
+                                                kept->record.get());
+    };
+    z.scalar_type() == at::kDouble ? run(0.0) : run(0.0f);
+    // One per forward argument: none for the problem and the penalty flag.
+    variable_list grads{at::Tensor(), z_bar, tangents_bar, curvatures_bar, jacobian_q_bar};
+    grads.insert(grads.end(), grad_W.begin(), grad_W.end());
+    if (!parameters) grads.resize(grads.size() + weights.size());
+    grads.insert(grads.end(), grad_b.begin(), grad_b.end());
+    if (!parameters) grads.resize(grads.size() + biases.size());
+    grads.push_back(grad_head);
+    grads.push_back(at::Tensor());
+    return grads;
+  }
+};
+
 }  // namespace
 
 at::Tensor host_lagrangian_step(const HostLagrangianProblem& problem, const at::Tensor& z, const at::Tensor& tangents,
@@ -184,6 +274,17 @@ HostLagrangianInputJet host_lagrangian_input_jet(const StateEncoding& encoding, 
                                                                optional(hessian), optional(mean), optional(inv_std),
                                                                inverse_scale.contiguous());
   return {out[0], out[1], out[2], out[3]};
+}
+
+HostLagrangianStageResult host_lagrangian_stage(const HostLagrangianProblem& problem, const at::Tensor& z, const at::Tensor& tangents,
+                                                const at::Tensor& curvatures, const at::Tensor& jacobian_q,
+                                                const std::vector<at::Tensor>& weights, const std::vector<at::Tensor>& biases,
+                                                const at::Tensor& head, bool penalty) {
+  const variable_list out = HostLagrangianStageFunction::apply(
+      problem, z.contiguous(), tangents.contiguous(), curvatures.defined() ? curvatures.contiguous() : at::empty({0}, z.options()),
+      jacobian_q.contiguous(), at::TensorList(weights), at::TensorList(biases), head.contiguous(), penalty);
+  const at::Tensor counts = out[2];
+  return {out[0], penalty ? out[1] : at::Tensor(), counts[0].item<std::int64_t>(), counts[1].item<std::int64_t>()};
 }
 
 }  // namespace athletes

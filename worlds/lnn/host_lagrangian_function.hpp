@@ -39,4 +39,19 @@ HostLagrangianInputJet host_lagrangian_input_jet(const StateEncoding& encoding, 
                                                  const at::Tensor& x, const at::Tensor& value, const at::Tensor& jacobian,
                                                  const at::Tensor& hessian, const at::Tensor& inverse_scale);
 
+/// One integrator stage (RK4's, or any integrator's the fused step does not serve) on the host
+/// kernels: q̈ [B, N] from the network input's jet, as an autograd function of that jet and —
+/// where they require a gradient (the fit) — of the hidden layers' parameters and the head, whose
+/// gradients it then forms too (keeping the forward's tape for that one backward). `penalty`:
+/// also the mass penalty's mean relu(−λ_min(sym M))² (a number; undefined otherwise). Rows whose
+/// q̈ is not finite come out NaN. Same dtypes and devices as host_lagrangian_step.
+struct HostLagrangianStageResult {
+  at::Tensor qdd, penalty;
+  std::int64_t indefinite = 0, failed = 0;  // rows whose M + εI is not positive definite; whose q̈ is not finite
+};
+HostLagrangianStageResult host_lagrangian_stage(const HostLagrangianProblem& problem, const at::Tensor& z, const at::Tensor& tangents,
+                                                const at::Tensor& curvatures, const at::Tensor& jacobian_q,
+                                                const std::vector<at::Tensor>& weights, const std::vector<at::Tensor>& biases,
+                                                const at::Tensor& head, bool penalty);
+
 }  // namespace athletes

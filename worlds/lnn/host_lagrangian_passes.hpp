@@ -76,17 +76,19 @@ struct Tape {
   std::int64_t indefinite = 0;
 };
 
+// `stage`: q̈ alone (any integrator; the caller integrates).
 template <class T>
-void check_problem(const HostLagrangianProblem& p, const std::vector<HostLagrangianLayer<T>>& hidden) {
-  if (!HostLagrangianProblem::supported(p.activation, p.integrator) || hidden.empty())
-    throw std::invalid_argument("host_lagrangian: unsupported activation, integrator or depth");
+void check_problem(const HostLagrangianProblem& p, const std::vector<HostLagrangianLayer<T>>& hidden, bool stage = false) {
+  const bool supported = stage ? HostLagrangianProblem::supported(p.activation) : HostLagrangianProblem::supported(p.activation, p.integrator);
+  if (!supported || hidden.empty()) throw std::invalid_argument("host_lagrangian: unsupported activation, integrator or depth");
 }
 
 // Values, σ's derivatives and the tangents in the K directions bottom-up, then the adjoint chain
-// δ top-down; then per row the Euler–Lagrange terms and q̈. False where q̈ is not finite.
+// δ top-down; then per row the Euler–Lagrange terms and q̈. False where q̈ is not finite, unless
+// `row_failures` counts such rows (their q̈ stays NaN; an integrator stage's caller drops them).
 template <class T>
 bool forward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in, const std::vector<HostLagrangianLayer<T>>& hidden,
-             const T* head, Tape<T>& tape) {
+             const T* head, Tape<T>& tape, std::int64_t* row_failures = nullptr) {
   const std::int64_t B = p.rows, F = p.features, N = p.coordinates, K = N + 1;
   const std::size_t layers = hidden.size();
   auto& [h, d1, d2, d3, t, s, E, c, delta, A_all, M_all, qdd_all, indefinite] = tape;
@@ -171,10 +173,31 @@ bool forward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in, 
     if (!small::cholesky_exists(A, N)) ++indefinite;
     if (N == 1) qdd[0] = rhs[0] / A[0];
     else small::solve(A, rhs.data(), N, false, qdd);
-    for (std::int64_t i = 0; i < N; ++i)
-      if (!std::isfinite(qdd[i])) return false;
+    bool finite = true;
+    for (std::int64_t i = 0; i < N; ++i) finite = finite && std::isfinite(qdd[i]);
+    if (finite) continue;
+    if (!row_failures) return false;
+    ++*row_failures;
+    std::fill(qdd, qdd + N, std::numeric_limits<R>::quiet_NaN());
   }
   return true;
+}
+
+// The mass penalty's term of one row, relu(−λ_min(sym M))² with λ's gradient v vᵀ: returns λ
+// (NaN where it is not finite) and, where λ < 0, writes `weight` · dλ²/dM into the [K, K] block
+// G of the row's Hessian (the rest of G untouched).
+inline double mass_penalty_row(const double* M, std::int64_t N, double weight, std::vector<double>& eig, double* G) {
+  const std::int64_t K = N + 1;
+  std::vector<double> S(N * N);
+  for (std::int64_t i = 0; i < N; ++i)
+    for (std::int64_t j = 0; j < N; ++j) S[i * N + j] = 0.5 * (M[i * N + j] + M[j * N + i]);
+  const double lambda = N == 1 ? S[0] : small::least_eigenpair(S, N, eig);
+  if (N == 1) eig.assign(1, 1.0);
+  if (!std::isfinite(lambda)) return std::numeric_limits<double>::quiet_NaN();
+  if (lambda < 0)
+    for (std::int64_t i = 0; i < N; ++i)
+      for (std::int64_t j = 0; j < N; ++j) G[i * K + j] = weight * 2 * lambda * eig[i] * eig[j];
+  return lambda;
 }
 
 // One row's way back from q̈'s adjoint (and an extra adjoint `extra_G` [K, K] of the row's

@@ -1,5 +1,6 @@
 // The model's step and its reverse pass to the network input's jet and x (dreaming's backward),
-// built from the fit's passes (host_lagrangian_passes.hpp).
+// and an integrator stage's q̈ with its reverse pass (also to the parameters: RK4's fit), built
+// from the fit's passes (host_lagrangian_passes.hpp).
 #include "worlds/lnn/host_lagrangian_fit.hpp"
 #include "worlds/lnn/host_lagrangian_passes.hpp"
 
@@ -57,6 +58,75 @@ bool host_lagrangian_step_backward(const HostLagrangianProblem& p, const HostLag
   return true;
 }
 
+namespace {
+
+template <class T>
+struct TapeRecord final : HostLagrangianStepRecord {
+  Tape<T> tape;
+};
+
+}  // namespace
+
+template <class T>
+HostLagrangianStage host_lagrangian_accelerations(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
+                                                  const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, T* qdd,
+                                                  bool penalty, std::unique_ptr<HostLagrangianStepRecord>* record) {
+  check_problem(p, hidden, /*stage=*/true);
+  const std::int64_t B = p.rows, N = p.coordinates, K = N + 1;
+  auto kept = std::make_unique<TapeRecord<T>>();
+  Tape<T>& tape = kept->tape;
+  HostLagrangianStage stage;
+  forward(p, in, hidden, head, tape, &stage.failed);
+  stage.indefinite = tape.indefinite;
+  for (std::int64_t i = 0; i < B * N; ++i) qdd[i] = static_cast<T>(tape.qdd[i]);
+  if (penalty) {
+    std::vector<double> eig, G(K * K);
+    for (std::int64_t b = 0; b < B; ++b) {
+      const double lambda = mass_penalty_row(tape.M.data() + b * N * N, N, 0.0, eig, G.data());
+      if (lambda < 0) stage.penalty += lambda * lambda;  // false for NaN
+    }
+    stage.penalty /= static_cast<double>(B);
+  }
+  if (record) *record = std::move(kept);
+  return stage;
+}
+
+template <class T>
+void host_lagrangian_accelerations_backward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
+                                            const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, const T* qdd_bar,
+                                            double penalty_bar, const HostLagrangianInputAdjoints<T>& out, T* grad_head,
+                                            const HostLagrangianStepRecord* record) {
+  check_problem(p, hidden, /*stage=*/true);
+  const std::int64_t B = p.rows, F = p.features, N = p.coordinates, K = N + 1;
+  const std::size_t layers = hidden.size();
+  Tape<T> evaluated;
+  const auto* kept = dynamic_cast<const TapeRecord<T>*>(record);
+  std::int64_t failed = 0;
+  if (!kept) forward(p, in, hidden, head, evaluated, &failed);
+  const Tape<T>& tape = kept ? kept->tape : evaluated;
+  std::vector<double> row_qdd_bar(N), G(K * K), eig;
+  Buffer<T> dz_bar(B * F, T(0));
+  std::vector<Buffer<T>> t_bar(layers), c_bar(layers);
+  for (std::size_t l = 0; l < layers; ++l) {
+    t_bar[l].resize(B * K * hidden[l].out);  // every row's written by row_backward
+    c_bar[l].resize(B * hidden[l].out);
+  }
+  const double weight = penalty_bar / static_cast<double>(B);
+  for (std::int64_t b = 0; b < B; ++b) {
+    // A failed row's q̈ is NaN: its adjoints come out NaN through the solve's.
+    for (std::int64_t i = 0; i < N; ++i) row_qdd_bar[i] = qdd_bar[b * N + i];
+    bool penalised = false;
+    if (penalty_bar != 0) {
+      std::fill(G.begin(), G.end(), 0.0);
+      penalised = mass_penalty_row(tape.M.data() + b * N * N, N, weight, eig, G.data()) < 0;
+    }
+    row_backward<T>(p, in, hidden, tape, b, row_qdd_bar.data(), penalised ? G.data() : nullptr, dz_bar, t_bar, c_bar,
+                    out.curvatures_bar, out.jacobian_q_bar);
+  }
+  reverse_layers<T>(p, in, hidden, tape, std::move(dz_bar), t_bar, c_bar, /*parameters=*/grad_head != nullptr, grad_head, out.z_bar,
+                    out.tangents_bar);
+}
+
 template bool host_lagrangian_step<float>(const HostLagrangianProblem&, const HostLagrangianInputs<float>&,
                                           const std::vector<HostLagrangianLayer<float>>&, const float*, float*);
 template bool host_lagrangian_step<double>(const HostLagrangianProblem&, const HostLagrangianInputs<double>&,
@@ -67,5 +137,18 @@ template bool host_lagrangian_step_backward<float>(const HostLagrangianProblem&,
 template bool host_lagrangian_step_backward<double>(const HostLagrangianProblem&, const HostLagrangianInputs<double>&,
                                                     const std::vector<HostLagrangianLayer<double>>&, const double*, const double*,
                                                     const HostLagrangianInputAdjoints<double>&);
+
+template HostLagrangianStage host_lagrangian_accelerations<float>(const HostLagrangianProblem&, const HostLagrangianInputs<float>&,
+                                                           const std::vector<HostLagrangianLayer<float>>&, const float*, float*, bool,
+                                                           std::unique_ptr<HostLagrangianStepRecord>*);
+template void host_lagrangian_accelerations_backward<float>(const HostLagrangianProblem&, const HostLagrangianInputs<float>&,
+                                                         const std::vector<HostLagrangianLayer<float>>&, const float*, const float*, double,
+                                                         const HostLagrangianInputAdjoints<float>&, float*, const HostLagrangianStepRecord*);
+template HostLagrangianStage host_lagrangian_accelerations<double>(const HostLagrangianProblem&, const HostLagrangianInputs<double>&,
+                                                           const std::vector<HostLagrangianLayer<double>>&, const double*, double*, bool,
+                                                           std::unique_ptr<HostLagrangianStepRecord>*);
+template void host_lagrangian_accelerations_backward<double>(const HostLagrangianProblem&, const HostLagrangianInputs<double>&,
+                                                         const std::vector<HostLagrangianLayer<double>>&, const double*, const double*, double,
+                                                         const HostLagrangianInputAdjoints<double>&, double*, const HostLagrangianStepRecord*);
 
 }  // namespace athletes

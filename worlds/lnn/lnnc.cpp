@@ -145,6 +145,7 @@ class LNNc final : public LearnedWorld {
   }
 
   at::Tensor accelerations(const at::Tensor& x, const at::Tensor& u, const Actor* actor, const ForwardMode& mode) const {
+    if (stages_on_host(x, mode)) return host_accelerations(x, u, actor, mode);
     const at::Tensor qdot = x.narrow(1, n_, n_);
     const LagrangianTerms terms = euler_lagrange_terms(x, u, full_mode() ? actor : nullptr, mode);
     if (mode.diagnostics) {
@@ -190,23 +191,70 @@ class LNNc final : public LearnedWorld {
   // the Lagrangian's terms, q̈ and the step on host kernels, each an autograd function
   // (host_lagrangian_function.hpp) differentiable in x, u and the actor's jet.
   at::Tensor host_predict(const at::Tensor& x, const at::Tensor& u, const Actor* actor) const {
+    const HostLagrangianInputJet in = host_input_jet(x, u, actor);
+    const HostParameters net = host_parameters(/*trained=*/false);
+    return host_lagrangian_step(host_problem(), in.z, in.tangents, in.curvatures, in.jacobian_q, x, net.weights, net.biases, net.head);
+  }
+
+  // The network input's jet at x as an autograd function of x and the actor (in full mode).
+  // `constant_actor`: a fit at a data state, where the actor's jet is a constant.
+  HostLagrangianInputJet host_input_jet(const at::Tensor& x, const at::Tensor& u, const Actor* actor, bool constant_actor = false) const {
     at::Tensor value = u, jacobian, hessian;
     if (full_mode()) {
+      std::optional<at::NoGradGuard> constant;
+      if (constant_actor) constant.emplace();
       const Jet a = actor->physical_input_jet(Jet::variable(x));
       if (config_.world_action == WorldAction::actor) value = a.value.to(x.scalar_type());
       jacobian = a.jacobian.to(x.scalar_type());
       if (a.hessian.defined()) hessian = a.hessian.to(x.scalar_type());
     }
-    const HostLagrangianInputJet in = host_lagrangian_input_jet(encoding_, features_.mean, features_.inv_std, x, value / u_scale_,
-                                                                jacobian, hessian, 1.0 / u_scale_);
-    const Mlp& net = lagrangian_.mlps().front();
+    return host_lagrangian_input_jet(encoding_, features_.mean, features_.inv_std, x, value / u_scale_, jacobian, hessian, 1.0 / u_scale_);
+  }
+
+  // The hidden layers' parameters and the summed heads; `trained`: as the fit's variables (their
+  // gradients formed), else detached (constants: dreaming steps only the actor).
+  struct HostParameters {
     std::vector<at::Tensor> weights, biases;
+    at::Tensor head;
+  };
+  HostParameters host_parameters(bool trained) const {
+    const Mlp& net = lagrangian_.mlps().front();
+    auto as_used = [&](const at::Tensor& t) { return trained ? t : t.detach(); };
+    HostParameters p;
     for (std::size_t l = 0; l + 1 < net.layers.size(); ++l) {
-      weights.push_back(net.layers[l].W);
-      biases.push_back(net.layers[l].b);
+      p.weights.push_back(as_used(net.layers[l].W));
+      p.biases.push_back(as_used(net.layers[l].b));
     }
-    return host_lagrangian_step(host_problem(), in.z, in.tangents, in.curvatures, in.jacobian_q, x, weights, biases,
-                                net.layers.back().W.sum(0));
+    p.head = as_used(net.layers.back().W).sum(0);
+    return p;
+  }
+
+  // Integrator stages on the host kernels (the integrators the fused step does not serve: RK4):
+  // the fit where `training.host_kernels`, predictions where `training.host_predictions`. The
+  // one-stage integrators' autograd path stays the ATen reference the fused kernels are held to.
+  bool stages_on_host(const at::Tensor& x, const ForwardMode& mode) const {
+    return (mode.training ? training_.host_kernels : training_.host_predictions) && serves_on_host() && !fits_on_host() && x.is_cpu() &&
+           x.scalar_type() == options_.dtype().toScalarType() && (x.scalar_type() == at::kFloat || x.scalar_type() == at::kDouble);
+  }
+
+  // One stage's q̈ as autograd functions (the actor's jet, the input's jet, the Lagrangian's
+  // terms and the solve), differentiable in the stage state, the action and — in a fit — the
+  // parameters; the mass diagnostics and penalty as accelerations() reports them.
+  at::Tensor host_accelerations(const at::Tensor& x, const at::Tensor& u, const Actor* actor, const ForwardMode& mode) const {
+    const HostLagrangianInputJet in = host_input_jet(x, u, actor, mode.training && !x.requires_grad());
+    const HostParameters net = host_parameters(mode.training);
+    const bool penalty = mode.diagnostics && config_.mass_penalty > 0;
+    const HostLagrangianStageResult stage = host_lagrangian_stage(host_problem(), in.z, in.tangents, in.curvatures, in.jacobian_q, net.weights,
+                                                                  net.biases, net.head, penalty);
+    if (mode.diagnostics) {
+      mode.diagnostics->sums["mass_not_pd"] += static_cast<double>(stage.indefinite);
+      mode.diagnostics->sums["mass_samples"] += static_cast<double>(x.size(0));
+      if (penalty) {
+        at::Tensor& sum = mode.diagnostics->penalty;
+        sum = sum.defined() ? sum + stage.penalty : stage.penalty;
+      }
+    }
+    return stage.qdd;
   }
 
   // What the host kernels compute with, apart from the batch's sizes and the loss.
@@ -222,12 +270,15 @@ class LNNc final : public LearnedWorld {
   }
 
   // The host kernels (host_lagrangian_fit.hpp) serve one plain-MLP member with the action
-  // inside L only, closed-form derivatives and a one-stage integrator.
-  bool fits_on_host() const override {
+  // inside L only and closed-form derivatives; the fused fit and step a one-stage integrator.
+  bool serves_on_host() const {
     const auto& shape = lagrangian_.shape();
     return shape.architecture == LagrangianArchitecture::mlp && shape.ensemble == 1 && shape.dropout == 0 &&
            config_.action_input == ActionInput::lagrangian && !config_.generalized &&
-           config_.derivatives == DerivativePath::closed_form && HostLagrangianProblem::supported(shape.activation, integrator_);
+           config_.derivatives == DerivativePath::closed_form && HostLagrangianProblem::supported(shape.activation);
+  }
+  bool fits_on_host() const override {
+    return serves_on_host() && HostLagrangianProblem::supported(lagrangian_.shape().activation, integrator_);
   }
 
   // What the parameters do not change: the network input's jet (features, the action and in
