@@ -13,23 +13,28 @@ using torch::autograd::AutogradContext;
 using torch::autograd::variable_list;
 using namespace elementwise;
 
-// A jet's rows stacked slot-major, [S, B, W] with S = 1 + K + K²: the values, then the tangents
-// in each of the K directions, then the curvatures (k, l) row-major. A Linear layer is one
-// product over all S·B rows (the bias only on the values'); each slot is a contiguous [B, W]
-// block for the activation's passes.
+// A jet's rows stacked slot-major, [S, B, W] with S = 1 + K + K(K + 1)/2: the values, then the
+// tangents in each of the K directions, then the curvatures (k, l) for k <= l (row by row of the
+// upper triangle: a Hessian is symmetric, and every layer keeps it so, so the lower triangle's
+// rows would repeat the upper's — a third fewer rows at K = 4, a seventh at K = 2). A Linear layer
+// is one product over all S·B rows (the bias only on the values'); each slot is a contiguous
+// [B, W] block for the activation's passes.
 constexpr std::int64_t kBlock = 1024;  // elements per slot a pass works on at a time
 
 struct Slots {
   std::int64_t K, S, B;
   std::int64_t tangent(std::int64_t k) const { return 1 + k; }
-  std::int64_t curvature(std::int64_t k, std::int64_t l) const { return 1 + K + k * K + l; }
+  // k <= l: the upper triangle's rows before row k hold k K − k(k − 1)/2 slots.
+  std::int64_t curvature(std::int64_t k, std::int64_t l) const { return 1 + K + k * K - k * (k - 1) / 2 + (l - k); }
 };
+
+constexpr std::int64_t slot_count(std::int64_t K) { return 1 + K + K * (K + 1) / 2; }
 
 Slots slots_of(const at::Tensor& stacked) {
   const std::int64_t S = stacked.size(0);
   std::int64_t K = 0;
-  while (1 + K + K * K < S) ++K;
-  if (1 + K + K * K != S) throw std::logic_error("host_mlp_jet: a slot count that is not 1 + K + K²");
+  while (slot_count(K) < S) ++K;
+  if (slot_count(K) != S) throw std::logic_error("host_mlp_jet: a slot count that is not 1 + K + K(K + 1)/2");
   return {K, S, stacked.size(1)};
 }
 
@@ -53,7 +58,7 @@ void activate_derivative_slots(const Slots& s, std::int64_t n, const T* Z, const
     auto out = [&](std::int64_t slot) { return A + slot * n + i0; };
     for (std::int64_t k = 0; k < s.K; ++k) multiply(len, g1 + i0, in(s.tangent(k)), out(s.tangent(k)));
     for (std::int64_t k = 0; k < s.K; ++k)
-      for (std::int64_t m = 0; m < s.K; ++m)
+      for (std::int64_t m = k; m < s.K; ++m)
         product_plus_triple(len, g1 + i0, in(s.curvature(k, m)), g2 + i0, in(s.tangent(k)), in(s.tangent(m)), out(s.curvature(k, m)));
   }
 }
@@ -126,7 +131,7 @@ at::Tensor activation_backward(const Slots& s, const at::Tensor& a_bar, const at
       multiply(len, g1, in(Ab, s.tangent(k)), out(s.tangent(k)));
     }
     for (std::int64_t k = 0; k < s.K; ++k)
-      for (std::int64_t m = 0; m < s.K; ++m) {
+      for (std::int64_t m = k; m < s.K; ++m) {  // a slot stands for (k, m) and (m, k): ā is their sum
         const T* abkm = in(Ab, s.curvature(k, m));
         // z̄ += ā_kl (σ'' H_kl + σ''' J_k J_l)
         add_curvature_term(len, abkm, g2, in(Z, s.curvature(k, m)), g3, in(Z, s.tangent(k)), in(Z, s.tangent(m)), out(0));
@@ -218,16 +223,37 @@ struct HostMlpJet : torch::autograd::Function<HostMlpJet> {
   }
 };
 
+// The rows of a K × K matrix's upper triangle in slot order, and for each of its K² entries the
+// triangle's row that holds it (both as index tensors: autograd sums what the entries share).
+at::Tensor upper_triangle_rows(std::int64_t K) {
+  std::vector<std::int64_t> rows;
+  for (std::int64_t k = 0; k < K; ++k)
+    for (std::int64_t l = k; l < K; ++l) rows.push_back(k * K + l);
+  return at::tensor(rows, at::kLong);
+}
+
+at::Tensor symmetric_entries(std::int64_t K) {
+  std::vector<std::int64_t> slot(K * K);
+  const Slots s{K, slot_count(K), 0};
+  for (std::int64_t k = 0; k < K; ++k)
+    for (std::int64_t l = 0; l < K; ++l) slot[k * K + l] = s.curvature(std::min(k, l), std::max(k, l)) - (1 + K);
+  return at::tensor(slot, at::kLong);
+}
+
+// The input's Hessian is symmetric (a jet's): its upper triangle is all the slots take, and its
+// adjoint goes there (the sum of both entries', which is what a symmetric input's derivative is).
 at::Tensor stack_slots(const Jet& x) {
   const std::int64_t B = x.value.size(0), I = x.width(), K = x.inputs();
-  const at::Tensor curvatures = x.hessian.defined() ? x.hessian.permute({2, 3, 0, 1}).reshape({K * K, B, I})
-                                                    : at::zeros({K * K, B, I}, x.value.options());
+  const at::Tensor curvatures = x.hessian.defined()
+                                    ? x.hessian.permute({2, 3, 0, 1}).reshape({K * K, B, I}).index_select(0, upper_triangle_rows(K))
+                                    : at::zeros({K * (K + 1) / 2, B, I}, x.value.options());
   return at::cat({x.value.unsqueeze(0), x.jacobian.permute({2, 0, 1}), curvatures}, 0).contiguous();
 }
 
 Jet unstack_slots(const at::Tensor& y, std::int64_t K) {
   const std::int64_t B = y.size(1), U = y.size(2);
-  return {y.select(0, 0), y.narrow(0, 1, K).permute({1, 2, 0}), y.narrow(0, 1 + K, K * K).reshape({K, K, B, U}).permute({2, 3, 0, 1})};
+  const at::Tensor hessian = y.narrow(0, 1 + K, K * (K + 1) / 2).index_select(0, symmetric_entries(K)).reshape({K, K, B, U});
+  return {y.select(0, 0), y.narrow(0, 1, K).permute({1, 2, 0}), hessian.permute({2, 3, 0, 1})};
 }
 
 }  // namespace

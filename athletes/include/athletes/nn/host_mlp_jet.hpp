@@ -3,7 +3,7 @@
 // the last — on fused host kernels, as an autograd function of the input jet and of the layers'
 // parameters. The ATen composition of ops::linear and the activation's jet op builds ~20 small
 // ops per layer and as many backward nodes; here a layer is one product over all of the jet's
-// rows (value, the K tangents and the K² curvatures stacked) and one pass over them, and the
+// rows (value, the K tangents and the K(K + 1)/2 distinct curvatures stacked) and one pass over them, and the
 // backward is the same in reverse. Full-mode world models evaluate the actor's jet at every
 // imagined step (dreaming's and planning's), where the ATen composition took ~20 % of a default
 // LBPO run in its forward alone (perf, 3,072 steps).
