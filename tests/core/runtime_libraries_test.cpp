@@ -47,32 +47,45 @@ TEST_CASE("OpenBLAS runs the kernels the CPU supports, not a generic fallback", 
   }
 }
 
-TEST_CASE("free memory goes back to the kernel between iterations", "[runtime][allocator]") {
+TEST_CASE("free memory beyond its budget goes back to the kernel between iterations", "[runtime][allocator]") {
   if (!dlsym(RTLD_DEFAULT, "mallctl")) {
     SUCCEED("not running under jemalloc");
     return;
   }
-  athletes::release_free_memory();
-  const long before = resident_bytes();
-  {
-    // 256 MB in blocks of varying size, touched, then freed: jemalloc keeps them (our
-    // executables set dirty_decay_ms:-1), so the resident size stays up...
+  athletes::release_free_memory(0);
+  CHECK(athletes::kept_free_bytes() == 0);
+  // Blocks of varying size, touched, then freed: jemalloc keeps them (our executables set
+  // dirty_decay_ms:-1), so the resident size stays up.
+  auto churn = [](std::size_t megabytes) {
     std::vector<char*> blocks;
-    for (int i = 0; i < 64; ++i) {
-      const std::size_t n = (4u << 20) + static_cast<std::size_t>(i) * 4096;
+    for (std::size_t i = 0; i < megabytes / 4; ++i) {
+      const std::size_t n = (4u << 20) + i * 4096;
       char* p = static_cast<char*>(std::malloc(n));
       std::memset(p, 1, n);
       blocks.push_back(p);
     }
     for (char* p : blocks) std::free(p);
-  }
+  };
+  const long before = resident_bytes();
+  // Within the budget the pages stay for the next iteration to reuse...
+  churn(64);
+  const std::size_t kept_small = athletes::kept_free_bytes();
+  CHECK(kept_small >= (64u << 20));
+  CHECK(kept_small <= athletes::kKeptFreeBytes);
+  athletes::release_free_memory();
+  CHECK(athletes::kept_free_bytes() == kept_small);
+  const long small = resident_bytes();
+  CHECK(small - before > (60l << 20));
+  // ...beyond it they all go back.
+  churn(256);
   const long kept = resident_bytes();
-  CHECK(kept - before > (200l << 20));
-  // ...until the runner returns them.
+  CHECK(athletes::kept_free_bytes() > athletes::kKeptFreeBytes);
   athletes::release_free_memory();
   const long after = resident_bytes();
-  INFO("resident MB: before " << before / 1e6 << ", after freeing " << kept / 1e6 << ", after release " << after / 1e6);
-  CHECK(kept - after > (200l << 20));
+  INFO("resident MB: before " << before / 1e6 << ", after 64 MB " << small / 1e6 << ", after 256 MB " << kept / 1e6 << ", after release "
+                              << after / 1e6);
+  CHECK(athletes::kept_free_bytes() == 0);
+  CHECK(kept - after > (240l << 20));
 }
 
 TEST_CASE("OSMesa is loaded only when a MuJoCo picture is drawn, not by every process", "[runtime][render]") {

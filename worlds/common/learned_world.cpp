@@ -14,7 +14,7 @@
 
 namespace athletes {
 namespace {
-constexpr std::int64_t kReleaseEverySteps = 100;  // SGD steps of one fit between releases of free memory
+constexpr std::int64_t kReleaseEverySteps = 10;  // SGD steps of one fit between checks of the free memory kept
 }  // namespace
 
 void Standardizer::fit(const at::Tensor& f, const std::vector<bool>& bounded) {
@@ -245,8 +245,8 @@ Metrics LearnedWorld::update(const TransitionBuffer& data, const Actor* actor) {
     throw_if_interrupted();
     // The freed pages jemalloc keeps (athletes/allocator.hpp) are reused only by what fits them:
     // a fit of thousands of steps (bench/world_accuracy's 3000) grew without bound — an RK4
-    // LNNc by ~2.4 MB a step, Acrobot's full-mode fit to 23.8 GB. Runners release them between
-    // iterations; a long fit does it every so many steps too.
+    // LNNc by ~2.4 MB a step, Acrobot's full-mode fit to 23.8 GB. Runners bound them between
+    // iterations; a long fit checks every so many steps too.
     if (it > 0 && it % kReleaseEverySteps == 0) release_free_memory();
     // As TransitionBuffer::sample, keeping the rows drawn.
     const at::Tensor rows = at::randint(data.size(), {training_.batch_size}, generator_, at::kLong);

@@ -100,7 +100,7 @@ class OnPolicy final : public Runner {
         }
         collector.rollout().clear();
         policy_evaluated = false;
-        release_free_memory();  // the resident size stays at one iteration's peak
+        release_free_memory();  // the free pages kept stay within their budget (allocator.hpp)
         std::string bad;
         if (!all_finite(*update, bad)) {
           log->error("non-finite value in '{}' at {} env steps: training stopped (no checkpoint of it is written)", bad, env_steps_);
