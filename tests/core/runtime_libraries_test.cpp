@@ -68,21 +68,22 @@ TEST_CASE("free memory beyond its budget goes back to the kernel between iterati
   };
   const long before = resident_bytes();
   // Within the budget the pages stay for the next iteration to reuse...
-  churn(64);
+  const std::size_t half = athletes::kKeptFreeBytes / 2;
+  churn(half >> 20);
   const std::size_t kept_small = athletes::kept_free_bytes();
-  CHECK(kept_small >= (64u << 20));
+  CHECK(kept_small >= half);
   CHECK(kept_small <= athletes::kKeptFreeBytes);
   athletes::release_free_memory();
   CHECK(athletes::kept_free_bytes() == kept_small);
   const long small = resident_bytes();
-  CHECK(small - before > (60l << 20));
+  CHECK(small - before > static_cast<long>(half) - (4l << 20));
   // ...beyond it they all go back.
   churn(256);
   const long kept = resident_bytes();
   CHECK(athletes::kept_free_bytes() > athletes::kKeptFreeBytes);
   athletes::release_free_memory();
   const long after = resident_bytes();
-  INFO("resident MB: before " << before / 1e6 << ", after 64 MB " << small / 1e6 << ", after 256 MB " << kept / 1e6 << ", after release "
+  INFO("resident MB: before " << before / 1e6 << ", after half the budget " << small / 1e6 << ", after 256 MB " << kept / 1e6 << ", after release "
                               << after / 1e6);
   CHECK(athletes::kept_free_bytes() == 0);
   CHECK(kept - after > (240l << 20));

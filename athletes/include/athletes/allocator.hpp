@@ -3,10 +3,12 @@
 
 namespace athletes {
 
-/// The free pages a process keeps for reuse before release_free_memory() returns them: above one
-/// iteration's churn of the default run (its peak rose by 17 MB when nothing was ever returned),
-/// well below what unbounded keeping grew to (6.5 GB).
-inline constexpr std::size_t kKeptFreeBytes = std::size_t{128} << 20;
+/// The free pages a process keeps for reuse before release_free_memory() returns them. Measured
+/// on the default run (50k steps): with 32 MB one iteration's churn exceeded it and every
+/// iteration returned its pages (7.4–8.3 s of system time, as returning always); 64 MB returned
+/// rarely (0.7 s) with the peak at 275 MB; 128 MB let the peak reach 328–340 MB on two seeds of
+/// five. Returning at every iteration: 260–262 MB.
+inline constexpr std::size_t kKeptFreeBytes = std::size_t{64} << 20;
 
 /// Our executables configure jemalloc to keep freed pages (cmake/jemalloc_config.cpp): returning
 /// them made every later large allocation page-fault afresh (a 5M-float product: 12 ms instead of
