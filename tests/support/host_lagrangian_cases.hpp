@@ -2,7 +2,7 @@
 // What the tests of LNNc's host kernels against its reference path share: the comparison, a
 // steep policy whose derivatives matter inside a full-mode Lagrangian, and the configurations.
 #include <catch2/catch.hpp>
-#include <torch/torch.h>
+#include <torch/utils.h>
 
 #include <memory>
 #include <string>

@@ -12,7 +12,6 @@ HostLagrangianResult host_lagrangian_fit(const HostLagrangianProblem& p, const H
                                          T* grad_head) {
   check_problem(p, hidden);
   const std::int64_t B = p.rows, F = p.features, N = p.coordinates, K = N + 1, D = 2 * N;
-  const std::size_t layers = hidden.size();
   const T dt = static_cast<T>(p.dt);
   HostLagrangianResult result;
   Tape<T> tape;
@@ -25,12 +24,8 @@ HostLagrangianResult host_lagrangian_fit(const HostLagrangianProblem& p, const H
   // ---- per row: the prediction, the loss and its adjoint, the mass penalty ----
   using R = double;
   std::vector<R> qdd_bar(N), penalty_G(K * K), eig;
-  Buffer<T> dz_bar(B * F, T(0));
-  std::vector<Buffer<T>> t_bar(layers), c_bar(layers);
-  for (std::size_t l = 0; l < layers; ++l) {
-    t_bar[l].resize(B * K * hidden[l].out);  // every row's written by row_backward
-    c_bar[l].resize(B * hidden[l].out);
-  }
+  RowAdjoints<T> adjoints(p, hidden);
+  auto& [dz_bar, t_bar, c_bar] = adjoints;
   const double count = static_cast<double>(B * D);
   double state_loss = 0, penalty = 0;
   for (std::int64_t b = 0; b < B; ++b) {

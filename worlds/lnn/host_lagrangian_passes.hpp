@@ -200,6 +200,21 @@ inline double mass_penalty_row(const double* M, std::int64_t N, double weight, s
   return lambda;
 }
 
+// What row_backward writes for every row and reverse_layers reads: ∂L/∂z's adjoint [B, F] and,
+// per layer, the tangents' t̄ [B, K, H] and the curvature weights' c̄ [B, H].
+template <class T>
+struct RowAdjoints {
+  Buffer<T> dz_bar;
+  std::vector<Buffer<T>> t_bar, c_bar;
+  RowAdjoints(const HostLagrangianProblem& p, const std::vector<HostLagrangianLayer<T>>& hidden)
+      : dz_bar(p.rows * p.features, T(0)), t_bar(hidden.size()), c_bar(hidden.size()) {
+    for (std::size_t l = 0; l < hidden.size(); ++l) {
+      t_bar[l].resize(p.rows * (p.coordinates + 1) * hidden[l].out);  // every row's written by row_backward
+      c_bar[l].resize(p.rows * hidden[l].out);
+    }
+  }
+};
+
 // One row's way back from q̈'s adjoint (and an extra adjoint `extra_G` [K, K] of the row's
 // Hessian block, the mass penalty's) to ∂L/∂z's adjoint and the layers' t̄ and c̄; and, where
 // asked, to the adjoints of the row's input curvatures and ∂z/∂q.

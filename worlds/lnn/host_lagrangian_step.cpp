@@ -31,17 +31,12 @@ bool host_lagrangian_step_backward(const HostLagrangianProblem& p, const HostLag
                                    const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, const T* x_next_bar,
                                    const HostLagrangianInputAdjoints<T>& out) {
   check_problem(p, hidden);
-  const std::int64_t B = p.rows, F = p.features, N = p.coordinates, K = N + 1, D = 2 * N;
-  const std::size_t layers = hidden.size();
+  const std::int64_t B = p.rows, N = p.coordinates, D = 2 * N;
   Tape<T> tape;
   if (!forward(p, in, hidden, head, tape)) return false;
   std::vector<double> qdd_bar(N);
-  Buffer<T> dz_bar(B * F, T(0));
-  std::vector<Buffer<T>> t_bar(layers), c_bar(layers);
-  for (std::size_t l = 0; l < layers; ++l) {
-    t_bar[l].resize(B * K * hidden[l].out);  // every row's written by row_backward
-    c_bar[l].resize(B * hidden[l].out);
-  }
+  RowAdjoints<T> adjoints(p, hidden);
+  auto& [dz_bar, t_bar, c_bar] = adjoints;
   for (std::int64_t b = 0; b < B; ++b) {
     // q' = q + dt v' (semi-implicit) or q + dt v (explicit), v' = v + dt q̈.
     const T* g = x_next_bar + b * D;
@@ -97,20 +92,15 @@ void host_lagrangian_accelerations_backward(const HostLagrangianProblem& p, cons
                                             double penalty_bar, const HostLagrangianInputAdjoints<T>& out, T* grad_head,
                                             const HostLagrangianStepRecord* record) {
   check_problem(p, hidden, /*stage=*/true);
-  const std::int64_t B = p.rows, F = p.features, N = p.coordinates, K = N + 1;
-  const std::size_t layers = hidden.size();
+  const std::int64_t B = p.rows, N = p.coordinates, K = N + 1;
   Tape<T> evaluated;
   const auto* kept = dynamic_cast<const TapeRecord<T>*>(record);
   std::int64_t failed = 0;
   if (!kept) forward(p, in, hidden, head, evaluated, &failed);
   const Tape<T>& tape = kept ? kept->tape : evaluated;
   std::vector<double> row_qdd_bar(N), G(K * K), eig;
-  Buffer<T> dz_bar(B * F, T(0));
-  std::vector<Buffer<T>> t_bar(layers), c_bar(layers);
-  for (std::size_t l = 0; l < layers; ++l) {
-    t_bar[l].resize(B * K * hidden[l].out);  // every row's written by row_backward
-    c_bar[l].resize(B * hidden[l].out);
-  }
+  RowAdjoints<T> adjoints(p, hidden);
+  auto& [dz_bar, t_bar, c_bar] = adjoints;
   const double weight = penalty_bar / static_cast<double>(B);
   for (std::int64_t b = 0; b < B; ++b) {
     // A failed row's q̈ is NaN: its adjoints come out NaN through the solve's.
