@@ -45,8 +45,8 @@ struct WorldTraining {
   // with HostMlp's; autograd otherwise.
   bool host_kernels = true;
   // Predictions with a gradient (dreaming) through the same kernels as autograd functions (LNNc:
-  // host_lagrangian_function.hpp, the network input's jet and the step; tested equal to
-  // autograd's). false: the ATen closed form and its graph. Measured (2026-12-18, world_model_predict):
+  // host_lagrangian_function.hpp, the network input's jet and the step, or RK4's stages; tested
+  // equal to autograd's). false: the ATen closed form and its graph. Measured (2026-12-18, world_model_predict):
   // a Pendulum dreaming step 9.5 / 10.5 against 12.7 / 14.8 CPU-ms, CartPole's 15.1 / 21.5 against
   // 42.3 / 44.8; the default run's five seeds 130.5 against 152.5 CPU-s (medians, in parallel pairs).
   bool host_predictions = true;
