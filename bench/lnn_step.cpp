@@ -5,8 +5,9 @@
 // (host_lagrangian_fit.hpp: their loss is the state error after one semi-implicit Euler step
 // instead of q̈'s, the same products); plus the default LNNc world model's fitting step.
 // Beside each timing: the step's matrix-product FLOPs (counted below for the N + 1-direction
-// path), the time they take at the sgemm rate measured in this run on the step's dominant product
-// shape (the FLOP bound), and PyTorch 1.13's batched double-backward measured on this machine.
+// path), the time they take at host_gemm's rate measured in this run on the step's dominant
+// product shape (the FLOP bound; at::mm's rate, OpenBLAS's, printed beside), and PyTorch 1.13's
+// batched double-backward measured on this machine.
 #include <torch/torch.h>
 
 #include <algorithm>
@@ -19,6 +20,7 @@
 #include "athletes/derivatives.hpp"
 #include "athletes/environment.hpp"
 #include "athletes/log.hpp"
+#include "athletes/nn/host_gemm.hpp"
 #include "athletes/run_config.hpp"
 #include "athletes/spec.hpp"
 #include "athletes/transition_buffer.hpp"
@@ -28,6 +30,7 @@
 #include "worlds/lnn/euler_lagrange.hpp"
 #include "worlds/lnn/host_lagrangian_fit.hpp"
 #include "worlds/lnn/mlp_lagrangian.hpp"
+#include "gemm_rate.hpp"
 
 using namespace athletes;
 
@@ -90,8 +93,8 @@ int main() {
                         {"CartPole", 2, 256, 4096, "304 ms", "1.5x bound"},
                         {"Hopper", 6, 256, 4096, "674 ms", "1.5x bound"}};
   std::printf("LNN training step (2-layer softplus Lagrangian, forward + q̈ + MSE + backward), float32, one thread\n");
-  std::printf("%-9s %3s %6s %5s %14s %14s %14s %14s %14s %10s %8s %9s %11s %8s %8s\n", "size", "N", "width", "B", "N+1 dirs", "2N dirs",
-              "autograd", "host", "Python here", "target", "GFLOP", "sgemm/s", "FLOP bound", "x bound", "host x");
+  std::printf("%-9s %3s %6s %5s %14s %14s %14s %14s %14s %10s %8s %9s %9s %11s %8s %8s\n", "size", "N", "width", "B", "N+1 dirs",
+              "2N dirs", "autograd", "host", "Python here", "target", "GFLOP", "mm GF/s", "host GF/s", "FLOP bound", "x bound", "host x");
   for (const auto& s : sizes) {
     ParameterTree owner("test");
     auto gen = at::make_generator<at::CPUGeneratorImpl>(0);
@@ -145,11 +148,13 @@ int main() {
     const double closed = median_ms(runs, [&] { step(Path::closed); });
     const double autograd = median_ms(runs, [&] { step(Path::autograd); });
     const double gflop = 2 * step_multiply_adds(s.N, s.width, s.B) / 1e9;
-    const double rate = sgemm_gflops(s.B * (s.N + 2), s.width, s.width);  // the second layer's stacked product
+    // The second layer's stacked product, on host_gemm (what the host path runs; at::mm's beside).
+    const double rate = bench::host_gemm_gflops(host_gemm_kernel(), s.B * (s.N + 2), s.width, s.width);
+    const double mm_rate = sgemm_gflops(s.B * (s.N + 2), s.width, s.width);
     const double bound = gflop / rate * 1e3;
-    std::printf("%-9s %3lld %6lld %5lld %11.3f ms %11.3f ms %11.3f ms %11.3f ms %14s %10s %8.3f %9.1f %8.3f ms %7.2fx %7.2fx\n", s.name,
+    std::printf("%-9s %3lld %6lld %5lld %11.3f ms %11.3f ms %11.3f ms %11.3f ms %14s %10s %8.3f %9.1f %9.1f %8.3f ms %7.2fx %7.2fx\n", s.name,
                 static_cast<long long>(s.N), static_cast<long long>(s.width), static_cast<long long>(s.B), directional, closed,
-                autograd, host, s.python, s.target, gflop, rate, bound, directional / bound, host / bound);
+                autograd, host, s.python, s.target, gflop, mm_rate, rate, bound, directional / bound, host / bound);
   }
   // The registered LNNc's fitting step at Pendulum size (B = 256), reward and continue heads included.
   BuildContext ctx;

@@ -6,7 +6,7 @@
 // this bench on a quiet machine when issue #16 was filed (2026-12): 4.1–4.7k env steps per CPU
 // second, median 4.4k. (The 1.7k of issue 4 was measured under heavy load; CleanRL then: 4.2k.)
 // Beside it, for CartPole: the matrix-product FLOPs per env step and the rate they would allow at
-// the sgemm rate measured in this run on the networks' shape — the FLOP bound.
+// host_gemm's rate measured in this run on the networks' shape — the FLOP bound.
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -17,8 +17,10 @@
 
 #include <torch/torch.h>
 
+#include "athletes/nn/host_gemm.hpp"
 #include "athletes/run_config.hpp"
 #include "athletes/training.hpp"
+#include "gemm_rate.hpp"
 
 using namespace athletes;
 
@@ -97,12 +99,15 @@ int main(int argc, char** argv) {
                   steps.c_str(), std::stod(steps) / cpu, median(wall_rates[path]), cpu, cpu / autograd_cpu, vs_sb3);
     }
     if (name == "ppo/cartpole") {
-      const double flop = 2 * cartpole_multiply_adds_per_step(), rate = sgemm_gflops(256, 64, 64), large = sgemm_gflops(1024, 1024, 1024);
-      std::printf("  CartPole: %.2f MFLOP of products per env step; at the sgemm rate measured now on [256,64]x[64,64] (%.1f GFLOP/s)\n"
-                  "  the FLOP bound is %.0f env steps per CPU second (host kernels reach %.0f%% of it; 20x SB3 = %.0f);\n"
-                  "  at the rate of a large product (1024^3: %.1f GFLOP/s) it would be %.0f\n",
-                  flop / 1e6, rate, rate * 1e9 / flop, 100 * host_cpu / (rate * 1e9 / flop), 20 * kStableBaselines3, large,
-                  large * 1e9 / flop);
+      // The host kernels' products run on host_gemm: its rate on the networks' shape is the bound.
+      const double flop = 2 * cartpole_multiply_adds_per_step();
+      const double rate = bench::host_gemm_gflops(host_gemm_kernel(), 256, 64, 64), mm = sgemm_gflops(256, 64, 64);
+      const double large = sgemm_gflops(1024, 1024, 1024);
+      std::printf("  CartPole: %.2f MFLOP of products per env step; at host_gemm's rate (%s kernel) measured now on\n"
+                  "  [256,64]x[64,64] (%.1f GFLOP/s; at::mm/OpenBLAS %.1f) the FLOP bound is %.0f env steps per CPU second\n"
+                  "  (host kernels reach %.0f%% of it; 20x SB3 = %.0f); at at::mm's rate on 1024^3 (%.1f GFLOP/s) it would be %.0f\n",
+                  flop / 1e6, std::string(host_gemm_kernel_name(host_gemm_kernel())).c_str(), rate, mm, rate * 1e9 / flop,
+                  100 * host_cpu / (rate * 1e9 / flop), 20 * kStableBaselines3, large, large * 1e9 / flop);
     }
   }
 }

@@ -11,7 +11,7 @@ HostLagrangianResult host_lagrangian_fit(const HostLagrangianProblem& p, const H
                                          const std::vector<HostLagrangianLayer<T>>& hidden, const T* head,
                                          T* grad_head) {
   check_problem(p, hidden);
-  const std::int64_t B = p.rows, F = p.features, N = p.coordinates, K = N + 1, D = 2 * N;
+  const std::int64_t B = p.rows, N = p.coordinates, K = N + 1, D = 2 * N;
   const T dt = static_cast<T>(p.dt);
   HostLagrangianResult result;
   Tape<T> tape;

@@ -5,23 +5,10 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "athletes/nn/host_gemm.hpp"
 #include "athletes/nn/vector_kernels.hpp"
 
-// Fortran BLAS: present in every BLAS (OpenBLAS, reference), unlike CBLAS's header.
-extern "C" void sgemm_(const char* transa, const char* transb, const int* m, const int* n, const int* k,
-                       const float* alpha, const float* a, const int* lda, const float* b, const int* ldb,
-                       const float* beta, float* c, const int* ldc);
-
 namespace athletes {
-
-void host_gemm(bool transpose_a, bool transpose_b, std::int64_t m, std::int64_t n, std::int64_t k, const float* a,
-               std::int64_t lda, const float* b, std::int64_t ldb, bool accumulate, float* c, std::int64_t ldc) {
-  if (m == 0 || n == 0) return;
-  const int mi = static_cast<int>(m), ni = static_cast<int>(n), ki = static_cast<int>(k);
-  const int la = static_cast<int>(lda), lb = static_cast<int>(ldb), lc = static_cast<int>(ldc);
-  const float one = 1.0f, beta = accumulate ? 1.0f : 0.0f;
-  sgemm_(transpose_a ? "T" : "N", transpose_b ? "T" : "N", &mi, &ni, &ki, &one, a, &la, b, &lb, &beta, c, &lc);
-}
 
 namespace {
 

@@ -10,10 +10,10 @@
 #include <type_traits>
 
 #include "athletes/nn/activation.hpp"
-#include "athletes/nn/host_mlp.hpp"
+#include "athletes/nn/host_gemm.hpp"
 #include "athletes/nn/vector_kernels.hpp"
 
-// Float32 products through host_mlp's host_gemm; float64 through Fortran BLAS.
+// Float32 products through host_gemm (our AVX-512 kernel or BLAS); float64 through Fortran BLAS.
 extern "C" void dgemm_(const char* transa, const char* transb, const int* m, const int* n, const int* k,
                        const double* alpha, const double* a, const int* lda, const double* b, const int* ldb,
                        const double* beta, double* c, const int* ldc);

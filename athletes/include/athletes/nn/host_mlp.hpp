@@ -40,8 +40,4 @@ class HostMlp {
   std::int64_t rows_ = 0;
 };
 
-/// C = op(A) op(B) (+ C if accumulate), column-major as BLAS sees it.
-void host_gemm(bool transpose_a, bool transpose_b, std::int64_t m, std::int64_t n, std::int64_t k, const float* a,
-               std::int64_t lda, const float* b, std::int64_t ldb, bool accumulate, float* c, std::int64_t ldc);
-
 }  // namespace athletes
