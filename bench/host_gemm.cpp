@@ -27,6 +27,8 @@ int main() {
       {false, false, 64, 1024, 64, false, 6.4}, {true, false, 64, 3200, 64, false, 5.9}, {false, false, 64, 229, 64, false, 5.5},
       {false, true, 64, 64, 229, true, 5.0},    {true, false, 64, 256, 64, false, 4.1},  {true, false, 64, 2048, 15, false, 1.2},
       {false, false, 15, 1024, 64, false, 0.9}, {true, false, 64, 6144, 3, false, 0.4},  {true, false, 64, 128, 64, false, 0.3},
+      // lnn_step's CartPole and Hopper sizes (256 wide, 4,096 rows × 4 or 8 stacked directions): not in the run.
+      {true, false, 256, 16384, 256, false, 0.0}, {true, false, 256, 32768, 256, false, 0.0},
   };
   std::printf("host_gemm, float32, one thread: GFLOP per CPU second of the process (median of 5), this CPU's kernels: %s\n",
               host_gemm_supported(HostGemmKernel::avx512) ? "BLAS and AVX-512" : "BLAS only");

@@ -21,7 +21,8 @@
 namespace athletes::detail {
 namespace {
 
-constexpr std::int64_t kBlock = 256;  // inner elements per block (measured: 64–256 alike)
+constexpr std::int64_t kBlock = 256;     // inner elements per block (measured: 64–256 alike)
+constexpr std::int64_t kRowBlock = 192;  // rows of C per block: P's block (≤ 192 KB) stays in L2
 
 // C's tile [MR, 16·NV] (+)= P's rows [MR, kc] · the panel [kc, 16·NV], whose rows are `ls` floats
 // apart. `last` masks the columns of the tile's last vector that C has (the panel's others are 0).
@@ -134,30 +135,37 @@ ATHLETES_AVX512 void row_major_gemm_avx512(bool transpose_p, bool transpose_q, s
                                            const float* P, std::int64_t lp, const float* Q, std::int64_t lq, bool accumulate, float* C,
                                            std::int64_t ldc) {
   thread_local std::vector<float> packed;
+  const std::int64_t panels = (N + 31) / 32;
   for (std::int64_t k0 = 0; k0 < K; k0 += kBlock) {
     const std::int64_t kc = std::min(kBlock, K - k0);
     const bool add = accumulate || k0 > 0;
-    const float* P_block = transpose_p ? P + k0 * lp : P + k0;
-    for (std::int64_t j0 = 0; j0 < N; j0 += 32) {
-      const std::int64_t columns = std::min<std::int64_t>(32, N - j0);
-      const int vectors = columns > 16 ? 2 : 1;
-      const auto last = static_cast<__mmask16>((1u << (columns - 16 * (vectors - 1))) - 1u);
-      // Q's rows are the panel's as they lie, unless Q is stored transposed or the panel is ragged.
-      const float* q = Q + k0 * lq + j0;
-      std::int64_t ls = lq;
-      if (transpose_q || columns % 16 != 0) {
-        packed.resize(static_cast<std::size_t>(kc * 32));
-        pack_panel(transpose_q, transpose_q ? Q + j0 * lq + k0 : q, lq, kc, columns, packed.data());
-        q = packed.data();
-        ls = 32;
-      }
-      float* c = C + j0;
-      if (transpose_p) {
-        if (vectors == 2) panel_rows<true, 2>(M, kc, P_block, lp, q, ls, add, c, ldc, last);
-        else panel_rows<true, 1>(M, kc, P_block, lp, q, ls, add, c, ldc, last);
-      } else {
-        if (vectors == 2) panel_rows<false, 2>(M, kc, P_block, lp, q, ls, add, c, ldc, last);
-        else panel_rows<false, 1>(M, kc, P_block, lp, q, ls, add, c, ldc, last);
+    // Q's rows are the panels' as they lie, unless Q is stored transposed or a panel is ragged:
+    // those are packed once per block, before the row blocks that all use them.
+    packed.resize(static_cast<std::size_t>(panels * kc * 32));
+    for (std::int64_t j = 0; j < panels; ++j) {
+      const std::int64_t j0 = 32 * j, columns = std::min<std::int64_t>(32, N - j0);
+      if (transpose_q || columns % 16 != 0)
+        pack_panel(transpose_q, transpose_q ? Q + j0 * lq + k0 : Q + k0 * lq + j0, lq, kc, columns, packed.data() + j * kc * 32);
+    }
+    // Rows of C in blocks whose P (kRowBlock × kc) stays in the cache across all the panels.
+    for (std::int64_t i0 = 0; i0 < M; i0 += kRowBlock) {
+      const std::int64_t rows = std::min(kRowBlock, M - i0);
+      const float* P_block = transpose_p ? P + k0 * lp + i0 : P + i0 * lp + k0;
+      for (std::int64_t j = 0; j < panels; ++j) {
+        const std::int64_t j0 = 32 * j, columns = std::min<std::int64_t>(32, N - j0);
+        const int vectors = columns > 16 ? 2 : 1;
+        const auto last = static_cast<__mmask16>((1u << (columns - 16 * (vectors - 1))) - 1u);
+        const bool own = transpose_q || columns % 16 != 0;
+        const float* q = own ? packed.data() + j * kc * 32 : Q + k0 * lq + j0;
+        const std::int64_t ls = own ? 32 : lq;
+        float* c = C + i0 * ldc + j0;
+        if (transpose_p) {
+          if (vectors == 2) panel_rows<true, 2>(rows, kc, P_block, lp, q, ls, add, c, ldc, last);
+          else panel_rows<true, 1>(rows, kc, P_block, lp, q, ls, add, c, ldc, last);
+        } else {
+          if (vectors == 2) panel_rows<false, 2>(rows, kc, P_block, lp, q, ls, add, c, ldc, last);
+          else panel_rows<false, 1>(rows, kc, P_block, lp, q, ls, add, c, ldc, last);
+        }
       }
     }
   }
