@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "athletes/nn/host_mlp_function.hpp"
 #include "athletes/nn/host_mlp_hessian.hpp"
 #include "athletes/nn/host_mlp_jet.hpp"
 #include "athletes/physics.hpp"
@@ -55,10 +56,11 @@ PolicyImpl::PolicyImpl(std::int64_t observations, const std::vector<std::int64_t
   if (!discrete) log_std = register_parameter("log_std", torch::full({outputs}, initial_log_std));
 }
 
-ActionDistribution PolicyImpl::forward(const at::Tensor& observation) {
+ActionDistribution PolicyImpl::forward(const at::Tensor& observation) { return distribution(net->forward(observation)); }
+
+ActionDistribution PolicyImpl::distribution(const at::Tensor& out) const {
   ActionDistribution d;
   d.discrete = !log_std.defined();
-  auto out = net->forward(observation);
   if (d.discrete) {
     d.logits = out;
   } else {
@@ -81,8 +83,11 @@ CriticImpl::CriticImpl(std::int64_t observations, std::int64_t action_width, con
 }
 
 at::Tensor CriticImpl::forward(const at::Tensor& observation, const at::Tensor& previous_action) {
-  auto in = uses_previous_action ? torch::cat({observation, previous_action}, 1) : observation;
-  return net->forward(in).squeeze(1);
+  return net->forward(input(observation, previous_action)).squeeze(1);
+}
+
+at::Tensor CriticImpl::input(const at::Tensor& observation, const at::Tensor& previous_action) const {
+  return uses_previous_action ? torch::cat({observation, previous_action}, 1) : observation;
 }
 
 ActorCritic::ActorCritic(const PPO::Config& c, const EnvironmentSpec& s, c10::Device d, std::shared_ptr<const Physics> p)
@@ -175,7 +180,23 @@ Jet mlp_jet(const torch::nn::Sequential& net, Jet h, Activation activation, bool
   return h;
 }
 
+// The network at x on HostMlp where it serves (host_mlp_function.hpp), else the module's forward.
+at::Tensor host_or_module(torch::nn::Sequential net, const at::Tensor& x, Activation activation) {
+  const MlpJetLayers layers = jet_layers(net, activation);
+  return host_mlp_serves(x, layers) ? host_mlp(x, layers) : net->forward(x);
+}
+
 }  // namespace
+
+ActionDistribution ActorCritic::host_policy(const at::Tensor& observation) const {
+  if (!host) return policy(observation);
+  return actor->distribution(host_or_module(actor->net, observation, config.actor_activation));
+}
+
+at::Tensor ActorCritic::host_value(const at::Tensor& observation, const at::Tensor& previous_action) const {
+  if (!host) return value(observation, previous_action);
+  return host_or_module(critic->net, critic->input(observation, previous_action), config.critic_activation).squeeze(1);
+}
 
 Jet PolicyActor::physical_input_jet(const Jet& x) const {
   // Measured (athletes train, default LBPO and lbpo/cartpole): with two inputs the closed form

@@ -25,6 +25,8 @@ struct PolicyImpl : torch::nn::Module {
   PolicyImpl(std::int64_t observations, const std::vector<std::int64_t>& hidden, const Space& action_space,
              Activation activation, double initial_log_std);
   ActionDistribution forward(const at::Tensor& observation);
+  /// The distribution of the network's output `out` (logits, or means with log σ).
+  ActionDistribution distribution(const at::Tensor& out) const;
   /// The parameters in the order the flat optimizer (and HostNetworks) lays them out: the
   /// layers, then log σ.
   std::vector<at::Tensor> flat_parameters() const;
@@ -40,6 +42,8 @@ struct CriticImpl : torch::nn::Module {
   CriticImpl(std::int64_t observations, std::int64_t action_width, const std::vector<std::int64_t>& hidden,
              Activation activation, bool uses_previous_action);
   at::Tensor forward(const at::Tensor& observation, const at::Tensor& previous_action);
+  /// The network's input: the observation, and the encoded previous action when it is one.
+  at::Tensor input(const at::Tensor& observation, const at::Tensor& previous_action) const;
 
   torch::nn::Sequential net{nullptr};
   bool uses_previous_action;
@@ -53,6 +57,11 @@ struct ActorCritic {
   at::Tensor value(const at::Tensor& observation, const at::Tensor& previous_action) const {
     return critic->forward(observation, previous_action);
   }
+  /// policy() and value() with the networks on HostMlp as autograd functions of the input and the
+  /// parameters, where the host kernels serve them (`host_kernels`, CPU float32); the modules
+  /// otherwise. Dreaming's imagined rollouts run these (1,024 rows, backward to actor and state).
+  ActionDistribution host_policy(const at::Tensor& observation) const;
+  at::Tensor host_value(const at::Tensor& observation, const at::Tensor& previous_action) const;
   /// The critic's encoding of an action: one-hot for discrete, the value itself for continuous.
   at::Tensor encode_action(const at::Tensor& action) const;
   /// Clips Gaussian actions into the action space before they reach the environment.

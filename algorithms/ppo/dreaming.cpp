@@ -14,7 +14,8 @@
 // no NaN reaches the actor's gradient, and a step whose gradient is still non-finite is skipped
 // and counted. The world model comes from the update context (Dyna passes its own) or from this
 // updater's `world_model` (e.g. GroundTruth, the thesis's Fig. 4.1). Batches are cut into chunks
-// whose gradients are accumulated, so the graph stays bounded.
+// whose gradients are accumulated, so the graph stays bounded. On the host kernels (PPO's
+// `host_kernels`, CPU) the actor and critic are HostMlp autograd functions (host_policy/host_value).
 #include <ATen/CPUGeneratorImpl.h>
 #include <torch/torch.h>
 
@@ -126,7 +127,7 @@ class Dreaming final : public ActorCriticUpdater {
     at::Tensor alive = torch::ones_like(total);
     at::Tensor finite = torch::ones({x.size(0)}, torch::TensorOptions().dtype(at::kBool).device(x.device()));
     for (std::int64_t h = 0; h < H; ++h) {
-      const ActionDistribution dist = n.policy(n.observe_states(x));
+      const ActionDistribution dist = n.host_policy(n.observe_states(x));
       at::Tensor action, u;
       if (n.discrete) {
         action = dist.rsample_straight_through(generator_);  // one-hot forward, relaxed gradient
@@ -137,7 +138,7 @@ class Dreaming final : public ActorCriticUpdater {
         u = n.clip_to_box(action);
       }
       const at::Tensor x_next = world.dynamics(x, u.to(x.scalar_type()), actor).to(x.scalar_type());
-      const at::Tensor v = n.value(n.observe_states(x_next), n.encode_action(action));
+      const at::Tensor v = n.host_value(n.observe_states(x_next), n.encode_action(action));
       {
         torch::NoGradGuard no_grad;
         finite = finite.logical_and(x_next.isfinite().all(1).to(finite.device())).logical_and(v.isfinite().to(finite.device()));

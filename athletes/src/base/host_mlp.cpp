@@ -88,7 +88,7 @@ const float* HostMlp::forward(const float* params, const float* x, std::int64_t 
   return outputs_.back().data();
 }
 
-void HostMlp::backward(const float* params, const float* grad_output, float* grad) {
+void HostMlp::backward(const float* params, const float* grad_output, float* grad, float* grad_input) {
   const std::int64_t rows = rows_;
   const std::size_t layers = outputs_.size();
   delta_.assign(grad_output, grad_output + rows * widths_.back());
@@ -101,7 +101,11 @@ void HostMlp::backward(const float* params, const float* grad_output, float* gra
       host_gemm(false, true, fan_in, fan_out, std::min(block, rows - r), in + r * fan_in, fan_in, delta_.data() + r * fan_out,
                 fan_out, r > 0, grad + weight_offsets_[l], fan_in);
     vec::column_sums(delta_.data(), rows, fan_out, grad + bias_offsets_[l]);
-    if (l == 0) break;
+    if (l == 0) {
+      // dL/dx = δ W: column-major dxᵀ = Wᵀ δᵀ.
+      if (grad_input) host_gemm(false, false, fan_in, rows, fan_out, params + weight_offsets_[l], fan_in, delta_.data(), fan_out, false, grad_input, fan_in);
+      break;
+    }
     // δ_below = (δ W) ⊙ f'(x_below): column-major δ_belowᵀ = Wᵀ δᵀ.
     delta_below_.resize(static_cast<std::size_t>(rows * fan_in));
     for (std::int64_t r = 0; r < rows; r += block)

@@ -26,8 +26,9 @@ class HostMlp {
   /// y [rows, out] of x [rows, in]; keeps x's address and every layer's output for backward().
   /// The result stays valid until the next forward().
   const float* forward(const float* params, const float* x, std::int64_t rows);
-  /// dL/dθ (overwritten, same layout as params) for dL/dy [rows, out] of the last forward().
-  void backward(const float* params, const float* grad_output, float* grad);
+  /// dL/dθ (overwritten, same layout as params) for dL/dy [rows, out] of the last forward(), and
+  /// dL/dx [rows, in] into grad_input when it is given.
+  void backward(const float* params, const float* grad_output, float* grad, float* grad_input = nullptr);
 
  private:
   std::vector<std::int64_t> widths_;
