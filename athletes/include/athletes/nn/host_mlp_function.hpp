@@ -3,8 +3,8 @@
 // on HostMlp (host_mlp.hpp), as an autograd function of the input and of every layer's weights
 // and biases. Why: dreaming evaluates PPO's actor and critic on 1,024 imagined rows at every step
 // and backpropagates through both to the actor and to the state. Through torch::nn that is ~5 ATen
-// ops and as many backward nodes per layer; measured 1.3–1.6 CPU-ms per forward + backward of a
-// 2 × 64 tanh network there, most of it beside the products.
+// ops and as many backward nodes per layer: 0.92–0.95 CPU-ms per forward + backward of a 2 × 64
+// tanh network on 1,024 rows, against 0.40 here (bench/host_mlp).
 #include "athletes/nn/host_mlp_jet.hpp"  // MlpJetLayers
 
 namespace athletes {
