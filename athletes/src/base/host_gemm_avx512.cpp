@@ -1,10 +1,11 @@
 // host_gemm's AVX-512 kernel (host_gemm_avx512.hpp). C is computed in panels 32 (or, for the
-// last, 16) columns wide and blocks of kBlock inner elements: each tile of C — 12 rows × 32
-// columns in 24 registers, or 16 × 16 — sums P's broadcast elements times the panel's rows over
-// the block, then is stored (or added to C) once, the ragged columns through masks. Both
-// operands are read where they lie — Q's rows, P's rows or (transpose_p) columns — except a Q
-// stored transposed, whose panel is packed by gathers. No packing of P, no separate pass
-// clearing C: on these thin products those were what OpenBLAS spent beside its kernel.
+// last, 16) columns wide, blocks of kBlock inner elements and blocks of kRowBlock rows: each tile
+// of C — 12 rows × 32 columns in 24 registers, or 16 × 16 — sums P's broadcast elements times the
+// panel's rows over the block, then is stored (or added to C) once, the ragged columns through
+// masks. Both operands are read where they lie — Q's rows, P's rows or (transpose_p) columns —
+// except a Q stored transposed or a ragged panel, packed once per inner block (register
+// transposes, masked copies). No packing of P, no separate pass clearing C: on these thin
+// products those were what OpenBLAS spent beside its kernel.
 #include "host_gemm_avx512.hpp"
 
 #include <algorithm>

@@ -46,7 +46,6 @@ struct HostMlpFunction : torch::autograd::Function<HostMlpFunction> {
     std::copy(y, y + rows * out, result.data_ptr<float>());
     ctx->saved_data["network"] = c10::IValue::make_capsule(kept);
     ctx->saved_data["layers"] = static_cast<std::int64_t>(weights.size());
-    ctx->saved_data["input_needs_grad"] = x.requires_grad();
     return result;
   }
 
@@ -56,7 +55,7 @@ struct HostMlpFunction : torch::autograd::Function<HostMlpFunction> {
     const at::Tensor g = grad_outputs[0].to(at::kFloat).contiguous();
     const at::Tensor& x = kept->input;
     at::Tensor grad = at::empty({kept->mlp.parameter_count()}, x.options());
-    at::Tensor grad_input = ctx->saved_data["input_needs_grad"].toBool() ? at::empty_like(x) : at::Tensor();
+    at::Tensor grad_input = ctx->needs_input_grad(0) ? at::empty_like(x) : at::Tensor();
     kept->mlp.backward(kept->params.data(), g.data_ptr<float>(), grad.data_ptr<float>(),
                        grad_input.defined() ? grad_input.data_ptr<float>() : nullptr);
     // One per forward argument: x, each weight, each bias, none for the activation.
