@@ -17,7 +17,9 @@
 #define ATHLETES_AVX512 __attribute__((target("avx512f")))
 // GCC 12 takes the transpose's register arrays, every element written before it is read, for
 // maybe-uninitialised inside the intrinsics' headers.
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 
 namespace athletes::detail {
 namespace {
