@@ -97,4 +97,8 @@ TEST_CASE("host_mlp leaves the input's gradient alone when it needs none, and de
   strided.weights[0] = at::randn({3, 8}).t();
   CHECK(!host_mlp_serves(x, strided));
   CHECK_THROWS_AS(host_mlp(x.to(at::kDouble), net), std::invalid_argument);
+  // Its tape goes with the first backward: a second one through the same graph is refused.
+  const at::Tensor y = host_mlp(x, net).sum();
+  y.backward({}, /*retain_graph=*/true);
+  CHECK_THROWS_WITH(y.backward(), Catch::Contains("second backward"));
 }

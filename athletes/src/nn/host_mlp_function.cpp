@@ -50,7 +50,13 @@ struct HostMlpFunction : torch::autograd::Function<HostMlpFunction> {
   }
 
   static variable_list backward(AutogradContext* ctx, variable_list grad_outputs) {
-    const auto kept = c10::static_intrusive_pointer_cast<KeptNetwork>(ctx->saved_data["network"].toCapsule());
+    // The tape goes with the first backward, as ATen's saved tensors do (dreaming's graph of ten
+    // networks would otherwise keep every layer's outputs and adjoints until it is freed).
+    const auto found = ctx->saved_data.find("network");
+    if (found == ctx->saved_data.end())
+      throw std::runtime_error("host_mlp: a second backward through the same graph (its tape went with the first; retain_graph is not supported)");
+    const auto kept = c10::static_intrusive_pointer_cast<KeptNetwork>(found->second.toCapsule());
+    ctx->saved_data.erase(found);
     const auto layers = static_cast<std::size_t>(ctx->saved_data["layers"].toInt());
     const at::Tensor g = grad_outputs[0].to(at::kFloat).contiguous();
     const at::Tensor& x = kept->input;

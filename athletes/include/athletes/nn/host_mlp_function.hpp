@@ -14,7 +14,8 @@ namespace athletes {
 bool host_mlp_serves(const at::Tensor& x, const MlpJetLayers& layers);
 
 /// The network's output [rows, out] at x, differentiable (first order) in x and the parameters;
-/// the same values and gradients as composing the modules, to float32 rounding.
+/// the same values and gradients as composing the modules, to float32 rounding. One backward per
+/// graph: the forward's tape is released by it (a second one throws).
 at::Tensor host_mlp(const at::Tensor& x, const MlpJetLayers& layers);
 
 }  // namespace athletes
