@@ -5,8 +5,10 @@
 // Usage: host_mlp [rows=1024]
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "athletes/nn/host_mlp_function.hpp"
 #include "athletes/run_config.hpp"

@@ -144,7 +144,7 @@ ATHLETES_AVX512 void row_major_gemm_avx512(bool transpose_p, bool transpose_q, s
     const bool add = accumulate || k0 > 0;
     // Q's rows are the panels' as they lie, unless Q is stored transposed or a panel is ragged:
     // those are packed once per block, before the row blocks that all use them.
-    packed.resize(static_cast<std::size_t>(panels * kc * 32));
+    if (transpose_q || N % 16 != 0) packed.resize(static_cast<std::size_t>(panels * kc * 32));
     for (std::int64_t j = 0; j < panels; ++j) {
       const std::int64_t j0 = 32 * j, columns = std::min<std::int64_t>(32, N - j0);
       if (transpose_q || columns % 16 != 0)
