@@ -230,3 +230,35 @@ TEST_CASE("the reward and continue heads train on the host kernels as through au
     CHECK((fresh->reward(all.x, all.u, all.x_next) - r_host).abs().max().item<double>() > 1e-2);
   }
 }
+
+TEST_CASE("the heads' predictions without a graph run on HostMlp and equal the modules'", "[worlds][host]") {
+  // Planning and dreaming's masks predict rewards and continuations without a graph: on HostMlp
+  // (host_kernels), from the heads' flat parameters; with a graph, through the modules. One model,
+  // both ways, after a fit (the parameters moved) and on states it did not see.
+  for (const std::string id : {"Pendulum-v1", "CartPole-v1", "Acrobot-v1"}) {
+    INFO(id);
+    auto env = make_env("{type: " + id + ", num_envs: 16}");
+    TransitionBuffer data, unseen;
+    data.append(random_transitions(*env, 8, 23));
+    unseen.append(random_transitions(*env, 4, 24));
+    auto model = make_model("{type: MLP, hidden: [32, 32], training: {num_sgd_iters: 10, batch_size: 64, lr_reward: 1.0e-2}}", *env, 5);
+    model->update(data, nullptr);
+    for (const Transitions& t : {data.all(), unseen.all()}) {
+      at::Tensor r_host, c_host;
+      {
+        torch::NoGradGuard no_grad;
+        r_host = model->reward(t.x, t.u, t.x_next);
+        c_host = model->continues(t.x_next);
+      }
+      const at::Tensor r_module = model->reward(t.x, t.u, t.x_next).detach(), c_module = model->continues(t.x_next).detach();
+      REQUIRE(r_host.sizes() == r_module.sizes());
+      REQUIRE(c_host.sizes() == c_module.sizes());
+      const double reward_error = ((r_host - r_module).abs().max() / r_module.abs().max()).item<double>();
+      const double continue_error = (c_host - c_module).abs().max().item<double>();
+      INFO("reward " << reward_error << " continue " << continue_error);
+      CHECK(reward_error <= 1e-5);
+      CHECK(continue_error <= 1e-5);
+      CHECK(r_module.abs().max().item<double>() > 1e-3);
+    }
+  }
+}

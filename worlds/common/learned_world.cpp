@@ -54,19 +54,24 @@ LearnedWorld::LearnedWorld(const WorldTraining& training, BuildContext& ctx, boo
   delta_scale_ = at::ones({2 * n_}, options_);
 }
 
+namespace {
+
+std::vector<std::int64_t> widths_of(const Mlp& m) {
+  std::vector<std::int64_t> w{m.layers.front().W.size(1)};
+  for (const Dense& d : m.layers) w.push_back(d.W.size(0));
+  return w;
+}
+
+}  // namespace
+
 void LearnedWorld::finish_construction() {
   net_->to(options_.device(), options_.dtype().toScalarType());
   heads_->to(options_.device(), options_.dtype().toScalarType());
   optimizer_ = std::make_unique<FlatAdamW>(net_->in_order(), training_.lr, training_.weight_decay);
   head_optimizer_ = std::make_unique<FlatAdamW>(heads_->in_order(), training_.lr_reward, training_.weight_decay);
   if (training_.host_kernels && head_optimizer_->on_host()) {
-    auto widths = [&](const Mlp& m) {
-      std::vector<std::int64_t> w{m.layers.front().W.size(1)};
-      for (const Dense& d : m.layers) w.push_back(d.W.size(0));
-      return w;
-    };
-    reward_host_ = std::make_unique<HostMlp>(widths(reward_head_), reward_head_.activation);
-    continue_host_ = std::make_unique<HostMlp>(widths(continue_head_), continue_head_.activation);
+    reward_host_ = std::make_unique<HostMlp>(widths_of(reward_head_), reward_head_.activation);
+    continue_host_ = std::make_unique<HostMlp>(widths_of(continue_head_), continue_head_.activation);
     if (reward_host_->parameter_count() + continue_host_->parameter_count() != head_optimizer_->size())
       throw std::logic_error(spec_.id + ": the heads' parameters are not the layout HostMlp computes");
     head_gradient_.resize(static_cast<std::size_t>(head_optimizer_->size()));
@@ -136,11 +141,31 @@ at::Tensor LearnedWorld::head_input(const at::Tensor& x, const at::Tensor& u, co
 
 at::Tensor LearnedWorld::reward(const at::Tensor& x, const at::Tensor& u, const at::Tensor& x_next) const {
   const auto xs = x.to(options_), us = u.to(options_).reshape({x.size(0), u_dim_}), xn = x_next.to(options_);
-  return reward_head_(head_input(xs, us, xn)).squeeze(1);
+  const at::Tensor input = head_input(xs, us, xn);
+  if (heads_on_host(input)) return host_head(reward_head_, 0, input);
+  return reward_head_(input).squeeze(1);
 }
 
 at::Tensor LearnedWorld::continues(const at::Tensor& x_next) const {
-  return at::sigmoid(continue_head_(features_(encoding_.features(x_next.to(options_))))).squeeze(1);
+  const at::Tensor input = features_(encoding_.features(x_next.to(options_)));
+  if (heads_on_host(input)) return host_head(continue_head_, reward_host_->parameter_count(), input).sigmoid_();
+  return at::sigmoid(continue_head_(input)).squeeze(1);
+}
+
+bool LearnedWorld::heads_on_host(const at::Tensor& input) const {
+  return reward_host_ && !at::GradMode::is_enabled() && input.is_cpu() && input.scalar_type() == at::kFloat;
+}
+
+at::Tensor LearnedWorld::host_head(const Mlp& head, std::int64_t offset, const at::Tensor& input) const {
+  // A network of its own per call (HostMlp keeps its layers' outputs): predictions stay const
+  // and may run concurrently, as the modules' do.
+  HostMlp net(widths_of(head), head.activation);
+  const at::Tensor x = input.contiguous();
+  const std::int64_t B = x.size(0);
+  const float* y = net.forward(head_optimizer_->data() + offset, x.data_ptr<float>(), B);
+  at::Tensor out = at::empty({B}, x.options());
+  std::copy(y, y + B, out.data_ptr<float>());
+  return out;
 }
 
 at::Tensor LearnedWorld::one_step_error(const Transitions& data, const Actor* actor) const {

@@ -165,6 +165,12 @@ class LearnedWorld : public WorldModel {
   /// One SGD step of the reward and continue heads on the host kernels (HostMlp, PPO's): the
   /// autograd path's losses and AdamW step, without its graph; adds the losses to the sums.
   void host_heads_step(const Transitions& batch, double& reward_loss, double& continue_loss);
+  /// Predictions without a graph (planning, dreaming's continuation masks) run the heads on
+  /// HostMlp where they are trained there: ~8 ATen operators fewer per head and call, which at
+  /// planning's 32 rows is most of the head's time.
+  bool heads_on_host(const at::Tensor& input) const;
+  /// The head's output [B] at `input` from its parameters at `offset` in the heads' flat buffer.
+  at::Tensor host_head(const Mlp& head, std::int64_t offset, const at::Tensor& input) const;
   Mlp reward_head_, continue_head_;
   std::unique_ptr<HostMlp> reward_host_, continue_host_;  // CPU float32 heads with training.host_kernels
   std::vector<float> head_gradient_;
