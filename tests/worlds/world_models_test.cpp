@@ -233,15 +233,21 @@ TEST_CASE("the reward and continue heads train on the host kernels as through au
 
 TEST_CASE("the heads' predictions without a graph run on HostMlp and equal the modules'", "[worlds][host]") {
   // Planning and dreaming's masks predict rewards and continuations without a graph: on HostMlp
-  // (host_kernels), from the heads' flat parameters; with a graph, through the modules. One model,
-  // both ways, after a fit (the parameters moved) and on states it did not see.
-  for (const std::string id : {"Pendulum-v1", "CartPole-v1", "Acrobot-v1"}) {
-    INFO(id);
+  // (host_kernels), from the heads' flat parameters and the features computed on the host; with
+  // a graph, through the modules and the ATen features. One model, both ways, after a fit (the
+  // parameters and the standardisation moved) and on states it did not see; the MLP world's
+  // base features and LNNc's wrapped angles with degree-2 products.
+  const std::vector<std::string> models{
+      "{type: MLP, hidden: [32, 32], training: {num_sgd_iters: 10, batch_size: 64, lr_reward: 1.0e-2}}",
+      "{type: LNNc, mode: partial, hidden: [16, 16], polynomial_degree: 2, raw_angles: true, training: {num_sgd_iters: 5, batch_size: 64, lr_reward: 1.0e-2}}"};
+  for (const std::string id : {"Pendulum-v1", "CartPole-v1", "Acrobot-v1"})
+  for (const std::string& yaml : models) {
+    INFO(id << " " << yaml);
     auto env = make_env("{type: " + id + ", num_envs: 16}");
     TransitionBuffer data, unseen;
     data.append(random_transitions(*env, 8, 23));
     unseen.append(random_transitions(*env, 4, 24));
-    auto model = make_model("{type: MLP, hidden: [32, 32], training: {num_sgd_iters: 10, batch_size: 64, lr_reward: 1.0e-2}}", *env, 5);
+    auto model = make_model(yaml, *env, 5);
     model->update(data, nullptr);
     for (const Transitions& t : {data.all(), unseen.all()}) {
       at::Tensor r_host, c_host;

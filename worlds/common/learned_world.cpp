@@ -1,5 +1,7 @@
 #include "worlds/common/learned_world.hpp"
 
+#include "worlds/common/host_state_features.hpp"
+
 #include <ATen/CPUGeneratorImpl.h>
 #include <torch/torch.h>
 
@@ -136,7 +138,24 @@ at::Tensor LearnedWorld::dynamics(const at::Tensor& x, const at::Tensor& u, cons
 }
 
 at::Tensor LearnedWorld::head_input(const at::Tensor& x, const at::Tensor& u, const at::Tensor& x_next) const {
+  if (heads_on_host(x)) {
+    const std::int64_t B = x.size(0), F = encoding_.size();
+    at::Tensor input = at::empty({B, 2 * F + u_dim_}, x.options());
+    host_features(x, input, 0);
+    input.narrow(1, F, u_dim_).copy_(u / u_scale_);
+    host_features(x_next, input, F + u_dim_);
+    return input;
+  }
   return at::cat({features_(encoding_.features(x)), u / u_scale_, features_(encoding_.features(x_next))}, 1);
+}
+
+void LearnedWorld::host_features(const at::Tensor& x, at::Tensor& out, std::int64_t column) const {
+  const at::Tensor xc = x.contiguous();
+  const at::Tensor mean = features_.mean.defined() ? features_.mean.contiguous() : at::Tensor();
+  const at::Tensor inv_std = features_.inv_std.defined() ? features_.inv_std.contiguous() : at::Tensor();
+  host_state_features<float>(encoding_, mean.defined() ? mean.data_ptr<float>() : nullptr,
+                             inv_std.defined() ? inv_std.data_ptr<float>() : nullptr, xc.data_ptr<float>(), xc.size(0),
+                             out.data_ptr<float>(), out.size(1), column);
 }
 
 at::Tensor LearnedWorld::reward(const at::Tensor& x, const at::Tensor& u, const at::Tensor& x_next) const {
@@ -147,8 +166,13 @@ at::Tensor LearnedWorld::reward(const at::Tensor& x, const at::Tensor& u, const 
 }
 
 at::Tensor LearnedWorld::continues(const at::Tensor& x_next) const {
-  const at::Tensor input = features_(encoding_.features(x_next.to(options_)));
-  if (heads_on_host(input)) return host_head(continue_head_, reward_host_->parameter_count(), input).sigmoid_();
+  const at::Tensor xn = x_next.to(options_);
+  if (heads_on_host(xn)) {
+    at::Tensor input = at::empty({xn.size(0), encoding_.size()}, xn.options());
+    host_features(xn, input, 0);
+    return host_head(continue_head_, reward_host_->parameter_count(), input).sigmoid_();
+  }
+  const at::Tensor input = features_(encoding_.features(xn));
   return at::sigmoid(continue_head_(input)).squeeze(1);
 }
 

@@ -171,6 +171,8 @@ class LearnedWorld : public WorldModel {
   bool heads_on_host(const at::Tensor& input) const;
   /// The head's output [B] at `input` from its parameters at `offset` in the heads' flat buffer.
   at::Tensor host_head(const Mlp& head, std::int64_t offset, const at::Tensor& input) const;
+  /// The standardised features of x [B, 2N] into out's columns from `column` on (float32, CPU).
+  void host_features(const at::Tensor& x, at::Tensor& out, std::int64_t column) const;
   Mlp reward_head_, continue_head_;
   std::unique_ptr<HostMlp> reward_host_, continue_host_;  // CPU float32 heads with training.host_kernels
   std::vector<float> head_gradient_;
