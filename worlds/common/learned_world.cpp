@@ -1,7 +1,5 @@
 #include "worlds/common/learned_world.hpp"
 
-#include "worlds/common/host_state_features.hpp"
-
 #include <ATen/CPUGeneratorImpl.h>
 #include <torch/torch.h>
 
@@ -11,7 +9,6 @@
 #include "athletes/allocator.hpp"
 #include "athletes/interrupt.hpp"
 #include "athletes/nn/module_state.hpp"
-#include "athletes/nn/vector_kernels.hpp"
 #include "athletes/transition_buffer.hpp"
 
 namespace athletes {
@@ -80,46 +77,6 @@ void LearnedWorld::finish_construction() {
   }
 }
 
-void LearnedWorld::host_heads_step(const Transitions& batch, double& reward_loss, double& continue_loss) {
-  torch::NoGradGuard no_grad;
-  const std::int64_t B = batch.size();
-  const float* params = head_optimizer_->data();
-  const std::int64_t reward_size = reward_host_->parameter_count();
-  std::fill(head_gradient_.begin(), head_gradient_.end(), 0.0f);
-  std::vector<float> output_bar(static_cast<std::size_t>(B));
-  // mean (r − y)² of the reward head's output r
-  if (training_.learn_reward) {
-    const at::Tensor input = head_input(batch.x, batch.u, batch.x_next).contiguous();
-    const at::Tensor target = batch.reward.to(at::kFloat).contiguous();
-    const float* r = reward_host_->forward(params, input.data_ptr<float>(), B);
-    const float* y = target.data_ptr<float>();
-    double loss = 0;
-    for (std::int64_t b = 0; b < B; ++b) {
-      const float d = r[b] - y[b];
-      loss += static_cast<double>(d) * d;
-      output_bar[b] = 2.0f * d / static_cast<float>(B);
-    }
-    reward_loss += loss / static_cast<double>(B);
-    reward_host_->backward(params, output_bar.data(), head_gradient_.data());
-  }
-  // mean (σ(o) − y)² of the continue head's logit o
-  if (training_.learn_continue) {
-    const at::Tensor input = features_(encoding_.features(batch.x_next)).contiguous();
-    const at::Tensor target = batch.continues.to(at::kFloat).contiguous();
-    const float* o = continue_host_->forward(params + reward_size, input.data_ptr<float>(), B);
-    const float* y = target.data_ptr<float>();
-    double loss = 0;
-    for (std::int64_t b = 0; b < B; ++b) {
-      const float c = 1.0f / (1.0f + std::exp(-o[b])), d = c - y[b];
-      loss += static_cast<double>(d) * d;
-      output_bar[b] = 2.0f * d / static_cast<float>(B) * c * (1.0f - c);
-    }
-    continue_loss += loss / static_cast<double>(B);
-    continue_host_->backward(params + reward_size, output_bar.data(), head_gradient_.data() + reward_size);
-  }
-  if (std::isfinite(vec::sum_squares(head_gradient_.data(), static_cast<std::int64_t>(head_gradient_.size())))) head_optimizer_->step_host(head_gradient_.data(), training_.max_grad_norm);  // else refused, as step_if_finite
-}
-
 at::Tensor LearnedWorld::state_difference(const at::Tensor& a, const at::Tensor& b) const {
   const at::Tensor d = a - b;
   return at::where(angle_mask_, ops::wrap_angle(d), d);
@@ -149,19 +106,10 @@ at::Tensor LearnedWorld::head_input(const at::Tensor& x, const at::Tensor& u, co
   return at::cat({features_(encoding_.features(x)), u / u_scale_, features_(encoding_.features(x_next))}, 1);
 }
 
-void LearnedWorld::host_features(const at::Tensor& x, at::Tensor& out, std::int64_t column) const {
-  const at::Tensor xc = x.contiguous();
-  const at::Tensor mean = features_.mean.defined() ? features_.mean.contiguous() : at::Tensor();
-  const at::Tensor inv_std = features_.inv_std.defined() ? features_.inv_std.contiguous() : at::Tensor();
-  host_state_features<float>(encoding_, mean.defined() ? mean.data_ptr<float>() : nullptr,
-                             inv_std.defined() ? inv_std.data_ptr<float>() : nullptr, xc.data_ptr<float>(), xc.size(0),
-                             out.data_ptr<float>(), out.size(1), column);
-}
-
 at::Tensor LearnedWorld::reward(const at::Tensor& x, const at::Tensor& u, const at::Tensor& x_next) const {
   const auto xs = x.to(options_), us = u.to(options_).reshape({x.size(0), u_dim_}), xn = x_next.to(options_);
   const at::Tensor input = head_input(xs, us, xn);
-  if (heads_on_host(input)) return host_head(reward_head_, 0, input);
+  if (heads_on_host(input)) return host_head(*reward_host_, 0, input);
   return reward_head_(input).squeeze(1);
 }
 
@@ -170,26 +118,10 @@ at::Tensor LearnedWorld::continues(const at::Tensor& x_next) const {
   if (heads_on_host(xn)) {
     at::Tensor input = at::empty({xn.size(0), encoding_.size()}, xn.options());
     host_features(xn, input, 0);
-    return host_head(continue_head_, reward_host_->parameter_count(), input).sigmoid_();
+    return host_head(*continue_host_, reward_host_->parameter_count(), input).sigmoid_();
   }
   const at::Tensor input = features_(encoding_.features(xn));
   return at::sigmoid(continue_head_(input)).squeeze(1);
-}
-
-bool LearnedWorld::heads_on_host(const at::Tensor& input) const {
-  return reward_host_ && !at::GradMode::is_enabled() && input.is_cpu() && input.scalar_type() == at::kFloat;
-}
-
-at::Tensor LearnedWorld::host_head(const Mlp& head, std::int64_t offset, const at::Tensor& input) const {
-  // A network of its own per call (HostMlp keeps its layers' outputs): predictions stay const
-  // and may run concurrently, as the modules' do.
-  HostMlp net(widths_of(head), head.activation);
-  const at::Tensor x = input.contiguous();
-  const std::int64_t B = x.size(0);
-  const float* y = net.forward(head_optimizer_->data() + offset, x.data_ptr<float>(), B);
-  at::Tensor out = at::empty({B}, x.options());
-  std::copy(y, y + B, out.data_ptr<float>());
-  return out;
 }
 
 at::Tensor LearnedWorld::one_step_error(const Transitions& data, const Actor* actor) const {

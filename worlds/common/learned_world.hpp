@@ -169,8 +169,9 @@ class LearnedWorld : public WorldModel {
   /// HostMlp where they are trained there: ~8 ATen operators fewer per head and call, which at
   /// planning's 32 rows is most of the head's time.
   bool heads_on_host(const at::Tensor& input) const;
-  /// The head's output [B] at `input` from its parameters at `offset` in the heads' flat buffer.
-  at::Tensor host_head(const Mlp& head, std::int64_t offset, const at::Tensor& input) const;
+  /// The output [B] of a head shaped as `shape` at `input`, from its parameters at `offset` in the
+  /// heads' flat buffer.
+  at::Tensor host_head(const HostMlp& shape, std::int64_t offset, const at::Tensor& input) const;
   /// The standardised features of x [B, 2N] into out's columns from `column` on (float32, CPU).
   void host_features(const at::Tensor& x, at::Tensor& out, std::int64_t column) const;
   Mlp reward_head_, continue_head_;

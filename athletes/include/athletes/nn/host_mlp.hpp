@@ -22,6 +22,8 @@ class HostMlp {
   std::int64_t parameter_count() const { return parameter_count_; }
   std::int64_t input_width() const { return widths_.front(); }
   std::int64_t output_width() const { return widths_.back(); }
+  const std::vector<std::int64_t>& widths() const { return widths_; }
+  Activation activation() const { return activation_; }
 
   /// y [rows, out] of x [rows, in]; keeps x's address and every layer's output for backward().
   /// The result stays valid until the next forward().
