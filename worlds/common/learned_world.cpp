@@ -116,9 +116,7 @@ at::Tensor LearnedWorld::reward(const at::Tensor& x, const at::Tensor& u, const 
 at::Tensor LearnedWorld::continues(const at::Tensor& x_next) const {
   const at::Tensor xn = x_next.to(options_);
   if (heads_on_host(xn)) {
-    at::Tensor input = at::empty({xn.size(0), encoding_.size()}, xn.options());
-    host_features(xn, input, 0);
-    return host_head(*continue_host_, reward_host_->parameter_count(), input).sigmoid_();
+    return host_head(*continue_host_, reward_host_->parameter_count(), host_features(xn)).sigmoid_();
   }
   const at::Tensor input = features_(encoding_.features(xn));
   return at::sigmoid(continue_head_(input)).squeeze(1);

@@ -174,6 +174,8 @@ class LearnedWorld : public WorldModel {
   at::Tensor host_head(const HostMlp& shape, std::int64_t offset, const at::Tensor& input) const;
   /// The standardised features of x [B, 2N] into out's columns from `column` on (float32, CPU).
   void host_features(const at::Tensor& x, at::Tensor& out, std::int64_t column) const;
+  /// The same as a [B, F] tensor of their own.
+  at::Tensor host_features(const at::Tensor& x) const;
   Mlp reward_head_, continue_head_;
   std::unique_ptr<HostMlp> reward_host_, continue_host_;  // CPU float32 heads with training.host_kernels
   std::vector<float> head_gradient_;

@@ -36,7 +36,7 @@ void LearnedWorld::host_heads_step(const Transitions& batch, double& reward_loss
   }
   // mean (σ(o) − y)² of the continue head's logit o
   if (training_.learn_continue) {
-    const at::Tensor input = features_(encoding_.features(batch.x_next)).contiguous();
+    const at::Tensor input = host_features(batch.x_next);
     const at::Tensor target = batch.continues.to(at::kFloat).contiguous();
     const float* o = continue_host_->forward(params + reward_size, input.data_ptr<float>(), B);
     const float* y = target.data_ptr<float>();
@@ -59,6 +59,12 @@ void LearnedWorld::host_features(const at::Tensor& x, at::Tensor& out, std::int6
   host_state_features<float>(encoding_, mean.defined() ? mean.data_ptr<float>() : nullptr,
                              inv_std.defined() ? inv_std.data_ptr<float>() : nullptr, xc.data_ptr<float>(), xc.size(0),
                              out.data_ptr<float>(), out.size(1), column);
+}
+
+at::Tensor LearnedWorld::host_features(const at::Tensor& x) const {
+  at::Tensor out = at::empty({x.size(0), encoding_.size()}, x.options());
+  host_features(x, out, 0);
+  return out;
 }
 
 bool LearnedWorld::heads_on_host(const at::Tensor& input) const {
