@@ -2,6 +2,8 @@
 #include <c10/util/Exception.h>
 #include <spdlog/spdlog.h>
 
+#include <cstdio>
+#include <cstdlib>
 #include <iostream>
 
 #include "athletes/config/error.hpp"
@@ -12,7 +14,9 @@
 
 using namespace athletes;
 
-int main(int argc, char** argv) {
+namespace {
+
+int run(int argc, char** argv) {
   if (!registration_errors().empty()) {
     for (const auto& e : registration_errors()) std::cerr << "athletes: " << e << "\n";
     return cli::kFailure;
@@ -69,4 +73,36 @@ int main(int argc, char** argv) {
     return cli::kFailure;
   }
   return cli::kOk;
+}
+
+// Whether the process may end without its exit handlers: not where a sanitizer's leak check or
+// report runs from them.
+constexpr bool kQuickExit =
+#if defined(__SANITIZE_ADDRESS__)
+    false;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+    false;
+#else
+    true;
+#endif
+#else
+    true;
+#endif
+
+}  // namespace
+
+// Every object of ours is gone when run() returns and its files are closed; what is left are the
+// ~300 shared libraries Debian's libtorch loads (OpenCV, FFmpeg, protobuf, …), whose static
+// destructors ran for ~45 ms and faulted ~15 MB of their code into memory (perf: 260 faults in
+// __run_exit_handlers after the run's last file; /proc VmHWM 253 → 263 MB at the default run's
+// end, its peak). The logs and standard streams are flushed, then the process ends at once.
+int main(int argc, char** argv) {
+  const int code = run(argc, argv);
+  if (!kQuickExit) return code;
+  spdlog::shutdown();
+  std::cout.flush();
+  std::cerr.flush();
+  std::fflush(nullptr);
+  std::_Exit(code);
 }
