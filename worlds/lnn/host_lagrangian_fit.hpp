@@ -22,12 +22,21 @@
 
 namespace athletes {
 
+/// The instruction sets the kernels are compiled for (host_lagrangian_kernels.cpp): the build's
+/// target (plain x86-64 for Debian's packages), and AVX-512 (x86-64-v4) where the CPU has it.
+/// Both compute the same numbers, bit for bit: no contraction into FMAs, no reassociated sums.
+enum class HostLagrangianIsa { baseline, avx512 };
+bool host_lagrangian_isa_supported(HostLagrangianIsa isa);
+/// The best this CPU supports, unless ATHLETES_LNN_KERNELS names one (`baseline`, `avx512`).
+HostLagrangianIsa host_lagrangian_isa();
+
 struct HostLagrangianProblem {
   std::int64_t rows = 0, features = 0, coordinates = 0;  // B, F, N
   Activation activation = Activation::softplus;          // softplus or tanh (supported())
   Integrator integrator = Integrator::semi_implicit_euler;  // euler or semi_implicit_euler
   double dt = 0, mass_regularizer = 0, velocity_regularizer = 0, mass_penalty = 0;
   std::optional<double> huber_delta;
+  HostLagrangianIsa isa = host_lagrangian_isa();
 
   static bool supported(Activation a) { return a == Activation::softplus || a == Activation::tanh; }
   static bool supported(Activation a, Integrator i) {

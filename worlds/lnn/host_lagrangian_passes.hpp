@@ -1,8 +1,7 @@
 #pragma once
-// The passes the LNNc host kernels are made of (host_lagrangian_fit.hpp): the forward pass of
-// the Lagrangian's terms and q̈, one row's way back from q̈'s adjoint, and the layers' reverse
-// pass — shared by the fit step (host_lagrangian_fit.cpp) and by the differentiable step
-// (host_lagrangian_step.cpp). Included only by those two.
+// What the passes of the LNNc host kernels share (host_lagrangian_fit.hpp): the buffers, the
+// forward's tape and the rows' adjoints. The passes themselves (host_lagrangian_passes.inc) are
+// compiled once per instruction set (host_lagrangian_kernels.cpp). Included only there.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -21,13 +20,6 @@
 namespace athletes::host_lagrangian {
 
 using athletes::row_major_gemm;
-
-template <class T>
-T wrap_angle(T d) {
-  const T period = T(2 * M_PI);
-  const T a = d + T(M_PI);
-  return a - period * std::floor(a / period) - T(M_PI);
-}
 
 // Buffers every pass writes in full before reading: resize() leaves them uninitialised (zero-
 // filling the tape's buffers took ~10 % of a Hopper-size fit step, perf).
@@ -52,20 +44,6 @@ struct UninitialisedAllocator : std::allocator<T> {
 template <class T>
 using Buffer = std::vector<T, UninitialisedAllocator<T>>;
 
-// Σ_j c_j a_j b_j in double, in eight running sums so that the loop vectorises without
-// reassociating one sum (as one sum it ran scalar: ~14 % of a Hopper-size fit step, perf).
-template <class T>
-double weighted_dot(std::int64_t n, const T* __restrict c, const T* __restrict a, const T* __restrict b) {
-  double lanes[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-  std::int64_t j = 0;
-  for (; j + 8 <= n; j += 8)
-    for (int q = 0; q < 8; ++q) lanes[q] += static_cast<double>(c[j + q]) * a[j + q] * b[j + q];
-  double sum = 0;
-  for (; j < n; ++j) sum += static_cast<double>(c[j]) * a[j] * b[j];
-  for (const double lane : lanes) sum += lane;
-  return sum;
-}
-
 // What the forward pass keeps for the reverse pass. Layer buffers are [B, H] or [B, K, H].
 template <class T>
 struct Tape {
@@ -75,130 +53,6 @@ struct Tape {
   std::vector<double> A, M, qdd;
   std::int64_t indefinite = 0;
 };
-
-// `stage`: q̈ alone (any integrator; the caller integrates).
-template <class T>
-void check_problem(const HostLagrangianProblem& p, const std::vector<HostLagrangianLayer<T>>& hidden, bool stage = false) {
-  const bool supported = stage ? HostLagrangianProblem::supported(p.activation) : HostLagrangianProblem::supported(p.activation, p.integrator);
-  if (!supported || hidden.empty()) throw std::invalid_argument("host_lagrangian: unsupported activation, integrator or depth");
-}
-
-// Values, σ's derivatives and the tangents in the K directions bottom-up, then the adjoint chain
-// δ top-down; then per row the Euler–Lagrange terms and q̈. False where q̈ is not finite, unless
-// `row_failures` counts such rows (their q̈ stays NaN; an integrator stage's caller drops them).
-template <class T>
-bool forward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in, const std::vector<HostLagrangianLayer<T>>& hidden,
-             const T* head, Tape<T>& tape, std::int64_t* row_failures = nullptr) {
-  const std::int64_t B = p.rows, F = p.features, N = p.coordinates, K = N + 1;
-  const std::size_t layers = hidden.size();
-  auto& [h, d1, d2, d3, t, s, E, c, delta, A_all, M_all, qdd_all, indefinite] = tape;
-  h.resize(layers), d1.resize(layers), d2.resize(layers), d3.resize(layers), t.resize(layers), s.resize(layers);
-  E.resize(layers), c.resize(layers), delta.resize(layers + 1);
-  const T* below = in.z;
-  const T* below_s = in.tangents;
-  std::int64_t width = F;
-  for (std::size_t l = 0; l < layers; ++l) {
-    const auto& layer = hidden[l];
-    if (layer.in != width) throw std::invalid_argument("host_lagrangian: layer widths do not chain");
-    const std::int64_t H = layer.out;
-    h[l].resize(B * H);
-    d1[l].resize(B * H);
-    d2[l].resize(B * H);
-    d3[l].resize(B * H);
-    row_major_gemm(false, true, B, H, width, below, layer.W, false, h[l].data());
-    const bool value_used = l + 1 < layers;
-    activation_derivatives(p.activation, 0.01, layer.b, B, H, value_used, h[l].data(), d1[l].data(), d2[l].data(), d3[l].data());
-    t[l].resize(B * K * H);
-    row_major_gemm(false, true, B * K, H, width, below_s, layer.W, false, t[l].data());
-    s[l].resize(B * K * H);
-    for (std::int64_t b = 0; b < B; ++b)
-      for (std::int64_t k = 0; k < K; ++k)
-        for (std::int64_t j = 0; j < H; ++j) s[l][(b * K + k) * H + j] = d1[l][b * H + j] * t[l][(b * K + k) * H + j];
-    below = h[l].data();
-    below_s = s[l].data();
-    width = H;
-  }
-  delta[layers].resize(B * width);
-  for (std::int64_t b = 0; b < B; ++b) std::copy(head, head + width, delta[layers].begin() + b * width);
-  for (std::size_t l = layers; l-- > 0;) {
-    const std::int64_t H = hidden[l].out;
-    E[l].resize(B * H);
-    c[l].resize(B * H);
-    for (std::int64_t i = 0; i < B * H; ++i) {
-      E[l][i] = delta[l + 1][i] * d1[l][i];
-      c[l][i] = delta[l + 1][i] * d2[l][i];
-    }
-    delta[l].resize(B * hidden[l].in);
-    row_major_gemm(false, false, B, hidden[l].in, H, E[l].data(), hidden[l].W, false, delta[l].data());
-  }
-  const Buffer<T>& dz = delta[0];  // ∂L/∂z [B, F]
-
-  // The per-row algebra (a few dozen numbers) runs in double whatever T: the Euler–Lagrange
-  // terms cancel (∇_q L − C q̇) and M⁻¹ amplifies, and double costs nothing at this size.
-  using R = double;
-  A_all.assign(B * N * N, 0.0);
-  M_all.assign(B * N * N, 0.0);
-  qdd_all.assign(B * N, 0.0);
-  indefinite = 0;
-  std::vector<R> hess(K * K), rhs(N);
-  for (std::int64_t b = 0; b < B; ++b) {
-    std::fill(hess.begin(), hess.end(), R(0));
-    for (std::size_t l = 0; l < layers; ++l) {
-      const std::int64_t H = hidden[l].out;
-      const T* tb = t[l].data() + b * K * H;
-      const T* cb = c[l].data() + b * H;
-      for (std::int64_t i = 0; i < K; ++i)
-        for (std::int64_t k = i; k < K; ++k) hess[i * K + k] += weighted_dot(H, cb, tb + i * H, tb + k * H);
-    }
-    for (std::int64_t i = 0; i < K; ++i)
-      for (std::int64_t k = 0; k < i; ++k) hess[i * K + k] = hess[k * K + i];
-    if (in.curvatures)
-      for (std::int64_t f = 0; f < F; ++f) {
-        const R w = dz[b * F + f];
-        const T* hf = in.curvatures + (b * F + f) * K * K;
-        for (std::int64_t i = 0; i < K * K; ++i) hess[i] += w * hf[i];
-      }
-    R* M = M_all.data() + b * N * N;
-    R* A = A_all.data() + b * N * N;
-    R* qdd = qdd_all.data() + b * N;
-    for (std::int64_t i = 0; i < N; ++i) {
-      R gq = 0;
-      for (std::int64_t f = 0; f < F; ++f) gq += static_cast<R>(in.jacobian_q[(b * F + f) * N + i]) * dz[b * F + f];
-      rhs[i] = gq - hess[i * K + N];  // ∇_q L − C q̇
-      for (std::int64_t j = 0; j < N; ++j) {
-        M[i * N + j] = hess[i * K + j] + (i == j ? 2 * p.velocity_regularizer : 0.0);
-        A[i * N + j] = M[i * N + j] + (i == j ? p.mass_regularizer : 0.0);
-      }
-    }
-    if (!small::cholesky_exists(A, N)) ++indefinite;
-    if (N == 1) qdd[0] = rhs[0] / A[0];
-    else small::solve(A, rhs.data(), N, false, qdd);
-    bool finite = true;
-    for (std::int64_t i = 0; i < N; ++i) finite = finite && std::isfinite(qdd[i]);
-    if (finite) continue;
-    if (!row_failures) return false;
-    ++*row_failures;
-    std::fill(qdd, qdd + N, std::numeric_limits<R>::quiet_NaN());
-  }
-  return true;
-}
-
-// The mass penalty's term of one row, relu(−λ_min(sym M))² with λ's gradient v vᵀ: returns λ
-// (NaN where it is not finite) and, where λ < 0, writes `weight` · dλ²/dM into the [K, K] block
-// G of the row's Hessian (the rest of G untouched).
-inline double mass_penalty_row(const double* M, std::int64_t N, double weight, std::vector<double>& eig, double* G) {
-  const std::int64_t K = N + 1;
-  std::vector<double> S(N * N);
-  for (std::int64_t i = 0; i < N; ++i)
-    for (std::int64_t j = 0; j < N; ++j) S[i * N + j] = 0.5 * (M[i * N + j] + M[j * N + i]);
-  const double lambda = N == 1 ? S[0] : small::least_eigenpair(S, N, eig);
-  if (N == 1) eig.assign(1, 1.0);
-  if (!std::isfinite(lambda)) return std::numeric_limits<double>::quiet_NaN();
-  if (lambda < 0)
-    for (std::int64_t i = 0; i < N; ++i)
-      for (std::int64_t j = 0; j < N; ++j) G[i * K + j] = weight * 2 * lambda * eig[i] * eig[j];
-  return lambda;
-}
 
 // What row_backward writes for every row and reverse_layers reads: ∂L/∂z's adjoint [B, F] and,
 // per layer, the tangents' t̄ [B, K, H] and the curvature weights' c̄ [B, H].
@@ -214,159 +68,5 @@ struct RowAdjoints {
     }
   }
 };
-
-// One row's way back from q̈'s adjoint (and an extra adjoint `extra_G` [K, K] of the row's
-// Hessian block, the mass penalty's) to ∂L/∂z's adjoint and the layers' t̄ and c̄; and, where
-// asked, to the adjoints of the row's input curvatures and ∂z/∂q.
-template <class T>
-void row_backward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in, const std::vector<HostLagrangianLayer<T>>& hidden,
-                  const Tape<T>& tape, std::int64_t b, const double* qdd_bar, const double* extra_G, Buffer<T>& dz_bar,
-                  std::vector<Buffer<T>>& t_bar, std::vector<Buffer<T>>& c_bar, T* curvatures_bar, T* jacobian_q_bar) {
-  using R = double;
-  const std::int64_t F = p.features, N = p.coordinates, K = N + 1;
-  const R* A = tape.A.data() + b * N * N;
-  const R* qdd = tape.qdd.data() + b * N;
-  std::vector<R> r_bar(N), G(K * K, 0.0), P(K * K);
-  // Through the solve: q̈ = A⁻¹ r ⇒ r̄ = A⁻ᵀ q̈̄, Ā = −r̄ q̈ᵀ (Ā = M̄).
-  if (N == 1) r_bar[0] = qdd_bar[0] / A[0];
-  else small::solve(A, qdd_bar, N, true, r_bar.data());
-  for (std::int64_t i = 0; i < N; ++i) {
-    for (std::int64_t j = 0; j < N; ++j) G[i * K + j] = -r_bar[i] * qdd[j];
-    G[i * K + N] = -r_bar[i];  // C q̇ enters r with a minus sign
-  }
-  if (extra_G)
-    for (std::int64_t i = 0; i < K * K; ++i) G[i] += extra_G[i];
-  for (std::int64_t i = 0; i < K; ++i)
-    for (std::int64_t k = 0; k < K; ++k) P[i * K + k] = G[i * K + k] + G[k * K + i];
-
-  // Ḡ back to ∂L/∂z (through Σ_f ∂L/∂z_f Vᵀ∇²z_f V and ∇_q L) and to the layers' t_l and c_l.
-  const Buffer<T>& dz = tape.delta[0];
-  for (std::int64_t f = 0; f < F; ++f) {
-    R sum = 0;
-    if (in.curvatures) {
-      const T* hf = in.curvatures + (b * F + f) * K * K;
-      for (std::int64_t i = 0; i < K * K; ++i) sum += G[i] * hf[i];
-      if (curvatures_bar) {
-        T* out = curvatures_bar + (b * F + f) * K * K;
-        for (std::int64_t i = 0; i < K * K; ++i) out[i] = static_cast<T>(dz[b * F + f] * G[i]);
-      }
-    }
-    for (std::int64_t i = 0; i < N; ++i) sum += in.jacobian_q[(b * F + f) * N + i] * r_bar[i];
-    if (jacobian_q_bar)
-      for (std::int64_t i = 0; i < N; ++i) jacobian_q_bar[(b * F + f) * N + i] = static_cast<T>(dz[b * F + f] * r_bar[i]);
-    dz_bar[b * F + f] = static_cast<T>(sum);
-  }
-  // t̄_i = c ⊙ Σ_k P_ik t_k and c̄ = Σ_ik G_ik t_i ⊙ t_k, unit-contiguous so that the loops over
-  // the units vectorise (K terms a unit, in T: the scalar double loop was ~20 % of a Pendulum-size
-  // fit step, perf).
-  for (std::size_t l = 0; l < hidden.size(); ++l) {
-    const std::int64_t H = hidden[l].out;
-    const T* tb = tape.t[l].data() + b * K * H;
-    const T* cb = tape.c[l].data() + b * H;
-    T* tbar = t_bar[l].data() + b * K * H;
-    T* cbar = c_bar[l].data() + b * H;
-    std::fill(cbar, cbar + H, T(0));
-    for (std::int64_t i = 0; i < K; ++i) {
-      T* out = tbar + i * H;
-      std::fill(out, out + H, T(0));
-      for (std::int64_t k = 0; k < K; ++k) {
-        const T pk = static_cast<T>(P[i * K + k]), gk = static_cast<T>(G[i * K + k]);
-        const T *ti = tb + i * H, *tk = tb + k * H;
-        for (std::int64_t j = 0; j < H; ++j) {
-          out[j] += pk * tk[j];
-          cbar[j] += gk * ti[j] * tk[j];
-        }
-      }
-      for (std::int64_t j = 0; j < H; ++j) out[j] *= cb[j];
-    }
-  }
-}
-
-// above = Ē ⊙ σ' + c̄ ⊙ σ'' and ā = (Ē ⊙ σ'' + c̄ ⊙ σ''') ⊙ δ over a layer: distinct arrays
-// (restrict), so that the loop vectorises (inline it stayed scalar: ~20 % of the fit's own time).
-template <class T>
-void chain_adjoints(std::int64_t n, const T* __restrict e_bar, const T* __restrict c_bar, const T* __restrict g1,
-                    const T* __restrict g2, const T* __restrict g3, const T* __restrict delta, T* __restrict above,
-                    T* __restrict a_bar) {
-  for (std::int64_t i = 0; i < n; ++i) {
-    above[i] = e_bar[i] * g1[i] + c_bar[i] * g2[i];
-    a_bar[i] = (e_bar[i] * g2[i] + c_bar[i] * g3[i]) * delta[i];
-  }
-}
-
-// The reverse pass of the layers from ∂L/∂z's adjoint and the t̄, c̄ of every row: to the
-// parameters (where `parameters`) and to the network input's value and tangents (where given).
-template <class T>
-void reverse_layers(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in, const std::vector<HostLagrangianLayer<T>>& hidden,
-                    const Tape<T>& tape, Buffer<T> below_bar, std::vector<Buffer<T>>& t_bar,
-                    const std::vector<Buffer<T>>& c_bar, bool parameters, T* grad_head, T* z_bar, T* tangents_bar) {
-  const std::int64_t B = p.rows, K = p.coordinates + 1;
-  const std::size_t layers = hidden.size();
-  const auto& [h, d1, d2, d3, t, s, E, c, delta, A_all, M_all, qdd_all, indefinite] = tape;
-  // (1) The adjoint chain δ (computed top-down) is reversed bottom-up: δ_l = E_{l} W_l with
-  // E = δ_{l+1} ⊙ σ', c = δ_{l+1} ⊙ σ''.
-  std::vector<Buffer<T>> a_bar(layers);
-  Buffer<T> E_bar;
-  for (std::size_t l = 0; l < layers; ++l) {
-    const auto& layer = hidden[l];
-    const std::int64_t H = layer.out;
-    E_bar.resize(B * H);
-    row_major_gemm(false, true, B, H, layer.in, below_bar.data(), layer.W, false, E_bar.data());
-    if (parameters) row_major_gemm(true, false, H, layer.in, B, E[l].data(), below_bar.data(), true, layer.grad_W);
-    a_bar[l].resize(B * H);
-    Buffer<T> above_bar(B * H);
-    chain_adjoints<T>(B * H, E_bar.data(), c_bar[l].data(), d1[l].data(), d2[l].data(), d3[l].data(), delta[l + 1].data(),
-                      above_bar.data(), a_bar[l].data());
-    below_bar.swap(above_bar);
-  }
-  const std::int64_t width = hidden.back().out;
-  if (parameters)
-    for (std::int64_t b = 0; b < B; ++b)
-      for (std::int64_t j = 0; j < width; ++j) grad_head[j] += below_bar[b * width + j];
-
-  // (2) Tangents and values (computed bottom-up) are reversed top-down.
-  Buffer<T> s_bar, h_bar;  // from the layer above
-  for (std::size_t l = layers; l-- > 0;) {
-    const auto& layer = hidden[l];
-    const std::int64_t H = layer.out;
-    Buffer<T>& tbar = t_bar[l];
-    Buffer<T>& abar = a_bar[l];
-    if (l + 1 < layers) {
-      Buffer<T> st(H);  // Σ_k s̄_k ⊙ t_k of a row
-      for (std::int64_t b = 0; b < B; ++b) {
-        const T *g1 = d1[l].data() + b * H, *g2 = d2[l].data() + b * H, *hb = h_bar.data() + b * H;
-        std::fill(st.begin(), st.end(), T(0));
-        for (std::int64_t k = 0; k < K; ++k) {
-          const std::int64_t row = (b * K + k) * H;
-          const T *sb = s_bar.data() + row, *tk = t[l].data() + row;
-          T* out = tbar.data() + row;
-          for (std::int64_t j = 0; j < H; ++j) {
-            out[j] += g1[j] * sb[j];
-            st[j] += sb[j] * tk[j];
-          }
-        }
-        T* ab = abar.data() + b * H;
-        for (std::int64_t j = 0; j < H; ++j) ab[j] += g2[j] * st[j] + g1[j] * hb[j];
-      }
-    }
-    if (parameters) {
-      const T* h_below = l == 0 ? in.z : h[l - 1].data();
-      const T* s_below = l == 0 ? in.tangents : s[l - 1].data();
-      row_major_gemm(true, false, H, layer.in, B, abar.data(), h_below, true, layer.grad_W);
-      row_major_gemm(true, false, H, layer.in, B * K, tbar.data(), s_below, true, layer.grad_W);
-      for (std::int64_t b = 0; b < B; ++b)
-        for (std::int64_t j = 0; j < H; ++j) layer.grad_b[j] += abar[b * H + j];
-    }
-    if (l > 0) {
-      s_bar.resize(B * K * layer.in);
-      h_bar.resize(B * layer.in);
-      row_major_gemm(false, false, B * K, layer.in, H, tbar.data(), layer.W, false, s_bar.data());
-      row_major_gemm(false, false, B, layer.in, H, abar.data(), layer.W, false, h_bar.data());
-    } else {
-      if (tangents_bar) row_major_gemm(false, false, B * K, layer.in, H, tbar.data(), layer.W, false, tangents_bar);
-      if (z_bar) row_major_gemm(false, false, B, layer.in, H, abar.data(), layer.W, false, z_bar);
-    }
-  }
-}
 
 }  // namespace athletes::host_lagrangian
