@@ -226,11 +226,42 @@ std::optional<Jet> PolicyActor::host_hessian_jet(const Jet& x) const {
   return host_mlp_hessian(s, layers, map).to(x.value.scalar_type());
 }
 
+Jet PolicyActor::mean_jet(const Jet& x) const {
+  if (n_.discrete) throw std::logic_error("PolicyActor::mean_jet: a Categorical policy has no mean");
+  return mlp_jet(n_.actor->net, n_.observe_states(x), n_.config.actor_activation, n_.config.host_kernels);
+}
+
+namespace {
+
+Jet clip_jet(const ActorCritic& n, const Jet& mean, at::ScalarType dtype) {
+  auto bound = [&](const std::vector<double>& b) { return torch::tensor(b, mean.value.options()); };
+  return ops::clamp(mean, bound(n.spec.action_space.low), bound(n.spec.action_space.high)).to(dtype);
+}
+
+}  // namespace
+
 Jet PolicyActor::closed_form_jet(const Jet& x) const {
   if (n_.discrete) throw std::logic_error("PolicyActor::closed_form_jet: a Categorical policy's jet is autograd's");
-  const Jet mean = mlp_jet(n_.actor->net, n_.observe_states(x), n_.config.actor_activation, n_.config.host_kernels);
-  auto bound = [&](const std::vector<double>& b) { return torch::tensor(b, mean.value.options()); };
-  return ops::clamp(mean, bound(n_.spec.action_space.low), bound(n_.spec.action_space.high)).to(x.value.scalar_type());
+  return clip_jet(n_, mean_jet(x), x.value.scalar_type());
+}
+
+PolicyAtState::PolicyAtState(const PolicyActor& policy, const at::Tensor& x) : policy_(policy), x_(x) {
+  const ActorCritic& n = policy.networks();
+  const Jet X = Jet::variable(x);
+  if (!policy.takes_closed_form(X)) {
+    distribution_ = n.host_policy(n.observe_states(x));
+    return;
+  }
+  const Jet mean = policy.mean_jet(X);
+  jet_ = clip_jet(n, mean, x.scalar_type());
+  distribution_ = n.actor->distribution(mean.value);
+}
+
+Jet PolicyAtState::physical_input_jet(const Jet& x) const {
+  // The world model asks at its own copy of the state (in its dtype): the same numbers are x_.
+  const bool at_x = jet_.value.defined() && x.value.sizes() == x_.sizes() && x.inputs() == x_.size(1) &&
+                    at::equal(x.value.detach(), x_.detach().to(x.value.scalar_type()));
+  return at_x ? jet_.to(x.value.scalar_type()) : policy_.physical_input_jet(x);
 }
 
 at::Tensor PolicyActor::physical_input(const at::Tensor& x) const {

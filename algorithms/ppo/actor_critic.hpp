@@ -104,9 +104,35 @@ class PolicyActor final : public Actor {
   /// kernels (host_mlp_hessian.hpp), differentiable in x's jet and the actor's parameters;
   /// nullopt where those do not serve (another device or dtype).
   std::optional<Jet> host_hessian_jet(const Jet& x) const;
+  /// Whether physical_input_jet() takes the closed form for this jet of x.
+  bool takes_closed_form(const Jet& x) const { return !n_.discrete && x.inputs() <= 2; }
+  /// The closed form before the clip: the mean's jet (Gaussian policies).
+  Jet mean_jet(const Jet& x) const;
+
+  const ActorCritic& networks() const { return n_; }
 
  private:
   const ActorCritic& n_;
+};
+
+/// The policy at one state x, evaluated once for dreaming's two uses of it: the action's
+/// distribution and, where physical_input_jet() takes the closed form, the jet a full-mode world
+/// model's Lagrangian takes at x — the mean is that jet's value, so the actor's forward pass is not
+/// run a second time (HostMlp beside the jet's value slot: ~5 % of dreaming, perf). At any other
+/// state (an RK4 stage) the jet is the policy's own.
+class PolicyAtState final : public Actor {
+ public:
+  PolicyAtState(const PolicyActor& policy, const at::Tensor& x);
+  /// π(· | o(x)): from the mean's jet where one was evaluated, else the networks' host_policy().
+  const ActionDistribution& distribution() const { return distribution_; }
+  at::Tensor physical_input(const at::Tensor& x) const override { return policy_.physical_input(x); }
+  Jet physical_input_jet(const Jet& x) const override;
+
+ private:
+  const PolicyActor& policy_;
+  at::Tensor x_;   // the state [B, 2N]
+  Jet jet_;        // the clipped mean's jet at x_ (undefined value: none evaluated)
+  ActionDistribution distribution_;
 };
 
 }  // namespace athletes

@@ -15,7 +15,8 @@
 // and counted. The world model comes from the update context (Dyna passes its own) or from this
 // updater's `world_model` (e.g. GroundTruth, the thesis's Fig. 4.1). Batches are cut into chunks
 // whose gradients are accumulated, so the graph stays bounded. On the host kernels (PPO's
-// `host_kernels`, CPU) the actor and critic are HostMlp autograd functions (host_policy/host_value).
+// `host_kernels`, CPU) the actor and critic are HostMlp autograd functions (host_policy/host_value);
+// where the world model takes the actor's jet at x, the policy at x is that jet's (PolicyAtState).
 #include <ATen/CPUGeneratorImpl.h>
 #include <torch/torch.h>
 
@@ -65,8 +66,7 @@ class Dreaming final : public ActorCriticUpdater {
     if (!b.states.defined()) throw std::invalid_argument("Dreaming needs the generalised states of a physical environment");
     const std::int64_t N = b.states.size(0);
     const std::int64_t M = config_.batch_size.value == 0 ? N : std::min<std::int64_t>(config_.batch_size.value, N);
-    const PolicyActor view(n);
-    const Actor* actor = &view;
+    const PolicyActor actor(n);
     double first = NAN, last = NAN, loss_sum = 0;
     std::int64_t dropped = 0, skipped = 0;
     for (std::int64_t it = 0; it < config_.num_sgd_iters; ++it) {
@@ -121,13 +121,17 @@ class Dreaming final : public ActorCriticUpdater {
     at::Tensor finite;  // [B] bool: every imagined state and value of the trajectory is a number
   };
 
-  Imagined imagine(const ActorCritic& n, WorldModel& world, const Actor* actor, at::Tensor x) {
+  Imagined imagine(const ActorCritic& n, WorldModel& world, const PolicyActor& actor, at::Tensor x) {
     const std::int64_t H = config_.horizon;
     at::Tensor total = torch::zeros({x.size(0)}, torch::TensorOptions().dtype(at::kFloat).device(x.device()));
     at::Tensor alive = torch::ones_like(total);
     at::Tensor finite = torch::ones({x.size(0)}, torch::TensorOptions().dtype(at::kBool).device(x.device()));
     for (std::int64_t h = 0; h < H; ++h) {
-      const ActionDistribution dist = n.host_policy(n.observe_states(x));
+      // The policy at x, once for the action and, where the world model takes the actor's jet at
+      // x (full-mode LNNc), for that jet too: the mean is its value.
+      std::optional<PolicyAtState> at_x;
+      if (world.takes_actor_jet()) at_x.emplace(actor, x);
+      const ActionDistribution dist = at_x ? at_x->distribution() : n.host_policy(n.observe_states(x));
       at::Tensor action, u;
       if (n.discrete) {
         action = dist.rsample_straight_through(generator_);  // one-hot forward, relaxed gradient
@@ -137,7 +141,8 @@ class Dreaming final : public ActorCriticUpdater {
         action = dist.mean + config_.action_noise.value * noise;
         u = n.clip_to_box(action);
       }
-      const at::Tensor x_next = world.dynamics(x, u.to(x.scalar_type()), actor).to(x.scalar_type());
+      const Actor* inside = at_x ? static_cast<const Actor*>(&*at_x) : &actor;
+      const at::Tensor x_next = world.dynamics(x, u.to(x.scalar_type()), inside).to(x.scalar_type());
       const at::Tensor v = n.host_value(n.observe_states(x_next), n.encode_action(action));
       {
         torch::NoGradGuard no_grad;

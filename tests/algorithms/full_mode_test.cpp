@@ -279,3 +279,45 @@ TEST_CASE("PPO's actor jets beyond two inputs and Categorical run forward-over-r
     }
   }
 }
+
+TEST_CASE("the policy at a state gives dreaming's action and the world model's actor jet there from one evaluation", "[lagrangian][full][jets][dreaming]") {
+  at::manual_seed(5);
+  for (const std::string id : {"Pendulum-v1", "CartPole-v1"}) {
+    INFO(id);
+    auto env = make_env("{type: " + id + ", num_envs: 8}");
+    const auto owned = float64_nets(*env, Activation::tanh, 3.0);
+    ActorCritic& nets = *owned;
+    const PolicyActor actor(nets);
+    const std::int64_t D = 2 * static_cast<std::int64_t>(env->spec().coordinates.size());
+    const at::Tensor x = at::randn({48, D}, at::kDouble).requires_grad_(true), y = at::randn({48, D}, at::kDouble);
+    const PolicyAtState at_x(actor, x);
+    // The distribution is the policy's at x.
+    const ActionDistribution d = at_x.distribution(), reference = nets.host_policy(nets.observe_states(x));
+    if (nets.discrete) CHECK(at::equal(d.logits, reference.logits));
+    else CHECK(relative(d.mean, reference.mean) <= 1e-13);
+    // At x the jet is the policy's, differentiable in the parameters and x alike; elsewhere it is
+    // the policy's own evaluation.
+    auto flat = [&](const Jet& j) {
+      const at::Tensor s = j.value.sum() + j.jacobian.sin().sum() + j.hessian_or_zeros().cos().sum();
+      std::vector<at::Tensor> wrt = nets.actor->net->parameters();
+      wrt.push_back(x);
+      std::vector<at::Tensor> parts{j.value.reshape(-1), j.jacobian.reshape(-1), j.hessian_or_zeros().reshape(-1)};
+      for (auto& g : torch::autograd::grad({s}, wrt, {}, true, false, /*allow_unused=*/true))
+        if (g.defined()) parts.push_back(g.reshape(-1));
+      return at::cat(parts);
+    };
+    CHECK(relative(flat(at_x.physical_input_jet(Jet::variable(x))), flat(actor.physical_input_jet(Jet::variable(x)))) <= 1e-12);
+    const Jet elsewhere = at_x.physical_input_jet(Jet::variable(y)), own = actor.physical_input_jet(Jet::variable(y));
+    CHECK(at::equal(elsewhere.value, own.value));
+    CHECK(at::equal(elsewhere.jacobian, own.jacobian));
+  }
+}
+
+TEST_CASE("world models say whether their dynamics take the actor's jet at the state", "[lagrangian][full][dreaming]") {
+  auto env = make_env("{type: Pendulum-v1, num_envs: 8}");
+  CHECK(make_model("{type: LNNc, mode: full, architecture: mlp}", *env)->takes_actor_jet());
+  CHECK_FALSE(make_model("{type: LNNc, mode: partial, architecture: mlp}", *env)->takes_actor_jet());
+  CHECK_FALSE(make_model("{type: LNNc, mode: full, architecture: mlp, derivatives: autograd}", *env)->takes_actor_jet());
+  CHECK_FALSE(make_model("{type: LNNc, mode: full, architecture: mlp, action_input: force}", *env)->takes_actor_jet());
+  CHECK_FALSE(make_model("{type: MLP}", *env)->takes_actor_jet());
+}

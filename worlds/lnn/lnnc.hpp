@@ -57,6 +57,7 @@ class LNNc final : public LearnedWorld {
   };
 
   LNNc(const Config& c, BuildContext& ctx);
+  bool takes_actor_jet() const override { return full_mode() && config_.derivatives == DerivativePath::closed_form; }
 
  private:
   // The simulator's scheme, except that explicit Euler becomes semi-implicit Euler: explicit Euler

@@ -44,6 +44,10 @@ class WorldModel {
   virtual void save(TensorMap& out, const std::string& prefix) const = 0;
   virtual void load(const TensorMap& in, const std::string& prefix) = 0;
 
+  /// Whether dynamics() evaluates the actor's jet at x itself (a full-mode LNNc: the actor inside
+  /// its Lagrangian), so that a caller needing the policy at x too can evaluate both at once.
+  virtual bool takes_actor_jet() const { return false; }
+
   /// The learned dynamics as equations a person can read (`athletes world show`), or empty for a
   /// model that has none (networks).
   virtual std::string equations() const { return {}; }
