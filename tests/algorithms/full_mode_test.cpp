@@ -321,3 +321,39 @@ TEST_CASE("world models say whether their dynamics take the actor's jet at the s
   CHECK_FALSE(make_model("{type: LNNc, mode: full, architecture: mlp, action_input: force}", *env)->takes_actor_jet());
   CHECK_FALSE(make_model("{type: MLP}", *env)->takes_actor_jet());
 }
+
+TEST_CASE("imagined steps through the policy at each state give the gradient of the policy's own evaluations", "[lagrangian][full][dreaming]") {
+  // Dreaming's computation (the action from the policy's mean plus noise, the world model's step
+  // with the taken action and the actor's jet, the critic's value), two steps deep, in float64:
+  // the actor's and the state's gradients with PolicyAtState equal those without it.
+  at::manual_seed(6);
+  auto env = make_env("{type: Pendulum-v1, num_envs: 8}");
+  const auto owned = float64_nets(*env, Activation::tanh, 2.0);
+  ActorCritic& nets = *owned;
+  nets.critic->to(at::kDouble);
+  const PolicyActor actor(nets);
+  auto model = make_model("{type: LNNc, mode: full, architecture: mlp, hidden: [32, 32], training: {precision: float64}}", *env);
+  const at::Tensor x0 = random_transitions(*env, 4, 9).x, noise = at::randn({2, x0.size(0), 1}, at::kDouble);
+  auto gradient = [&](bool at_state) {
+    const at::Tensor start = x0.clone().requires_grad_(true);
+    at::Tensor x = start, total = at::zeros({x0.size(0)}, at::kDouble);
+    for (int h = 0; h < 2; ++h) {
+      std::optional<PolicyAtState> at_x;
+      if (at_state) at_x.emplace(actor, x);
+      const ActionDistribution d = at_state ? at_x->distribution() : nets.host_policy(nets.observe_states(x));
+      const at::Tensor action = d.mean + 0.1 * noise[h];
+      const Actor* inside = at_state ? static_cast<const Actor*>(&*at_x) : &actor;
+      x = model->dynamics(x, nets.clip_to_box(action), inside);
+      total = total + nets.host_value(nets.observe_states(x), nets.encode_action(action));
+    }
+    std::vector<at::Tensor> wrt = nets.actor->net->parameters();
+    wrt.push_back(start);
+    std::vector<at::Tensor> flat{total};
+    for (auto& g : torch::autograd::grad({total.sum()}, wrt)) flat.push_back(g.reshape(-1));
+    return at::cat(flat);
+  };
+  const at::Tensor with = gradient(true), without = gradient(false);
+  INFO("relative difference " << relative(with, without));
+  CHECK(relative(with, without) <= 1e-12);
+  CHECK(without.abs().sum().item<double>() > 0);
+}

@@ -92,11 +92,12 @@ constexpr bool kQuickExit =
 
 }  // namespace
 
-// Every object of ours is gone when run() returns and its files are closed; what is left are the
-// ~300 shared libraries Debian's libtorch loads (OpenCV, FFmpeg, protobuf, …), whose static
-// destructors ran for ~45 ms and faulted ~15 MB of their code into memory (perf: 260 faults in
-// __run_exit_handlers after the run's last file; /proc VmHWM 253 → 263 MB at the default run's
-// end, its peak). The logs and standard streams are flushed, then the process ends at once.
+// Every object run() made is gone when it returns and its files are closed; what is left are
+// static objects (our registries, the loggers) and the ~300 shared libraries Debian's libtorch
+// loads (OpenCV, FFmpeg, protobuf, …), whose static destructors ran for ~45 ms and faulted ~10 MB
+// of their code into memory (perf: 260 faults in __run_exit_handlers after the run's last file;
+// /proc's VmHWM 248 → 257 MB at the end of a 12,288-step default run: its peak). The logs and
+// standard streams are flushed, then the process ends at once.
 int main(int argc, char** argv) {
   const int code = run(argc, argv);
   if (!kQuickExit) return code;
