@@ -205,7 +205,7 @@ Jet PolicyActor::physical_input_jet(const Jet& x) const {
   // passes as K. So it serves K ≤ 2 (Pendulum, MountainCarContinuous). Beyond, and for
   // Categorical actors, the jet is forward-over-reverse on the host kernels, whose passes grow as
   // K too (host_mlp_hessian.hpp).
-  if (!n_.discrete && x.inputs() <= 2) return closed_form_jet(x);
+  if (takes_closed_form(x.inputs())) return closed_form_jet(x);
   if (auto jet = host_hessian_jet(x)) return *jet;
   return Actor::physical_input_jet(x);
 }
@@ -247,12 +247,11 @@ Jet PolicyActor::closed_form_jet(const Jet& x) const {
 
 PolicyAtState::PolicyAtState(const PolicyActor& policy, const at::Tensor& x) : policy_(policy), x_(x) {
   const ActorCritic& n = policy.networks();
-  const Jet X = Jet::variable(x);
-  if (!policy.takes_closed_form(X)) {
+  if (!policy.takes_closed_form(x.size(1))) {  // no jet is made for a policy that takes none here
     distribution_ = n.host_policy(n.observe_states(x));
     return;
   }
-  const Jet mean = policy.mean_jet(X);
+  const Jet mean = policy.mean_jet(Jet::variable(x));
   jet_ = clip_jet(n, mean, x.scalar_type());
   distribution_ = n.actor->distribution(mean.value);
 }

@@ -104,8 +104,8 @@ class PolicyActor final : public Actor {
   /// kernels (host_mlp_hessian.hpp), differentiable in x's jet and the actor's parameters;
   /// nullopt where those do not serve (another device or dtype).
   std::optional<Jet> host_hessian_jet(const Jet& x) const;
-  /// Whether physical_input_jet() takes the closed form for this jet of x.
-  bool takes_closed_form(const Jet& x) const { return !n_.discrete && x.inputs() <= 2; }
+  /// Whether physical_input_jet() takes the closed form for a jet in `inputs` directions.
+  bool takes_closed_form(std::int64_t inputs) const { return !n_.discrete && inputs <= 2; }
   /// The closed form before the clip: the mean's jet (Gaussian policies).
   Jet mean_jet(const Jet& x) const;
 
