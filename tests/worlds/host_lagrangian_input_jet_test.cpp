@@ -5,11 +5,14 @@
 // first and second derivatives, contracted along the Euler–Lagrange directions. Values and the
 // gradients of a random functional in x and in the action's jet, float64.
 #include <catch2/catch.hpp>
+#include <cstring>
+#include <random>
 #include <torch/torch.h>
 
 #include "athletes/batched_matmul.hpp"
 #include "worlds/lnn/euler_lagrange.hpp"
 #include "worlds/lnn/host_lagrangian_function.hpp"
+#include "worlds/lnn/host_lagrangian_inputs_backward.hpp"
 
 using namespace athletes;
 
@@ -135,4 +138,66 @@ TEST_CASE("the Lagrangian's input jet on host kernels serves float32", "[worlds]
     CHECK(max_error(y32[k].to(at::kDouble), y64[k]) <= 1e-5 * (1 + y64[k].abs().max().item<double>()));
   }
   for (std::size_t k = 0; k < g32.size(); ++k) CHECK(max_error(g32[k], g64[k]) <= 1e-5 * (1 + g64[k].abs().max().item<double>()));
+}
+
+namespace {
+
+// Both passes with the coordinate count N fixed at compile time (StaticN = N) and read at run time
+// (StaticN = 0): every output, bit for bit.
+template <class T, int StaticN>
+void check_static_count_agrees(const StateEncoding& enc, std::uint32_t seed) {
+  const std::int64_t B = 5, N = enc.n, K = N + 1, D = 2 * N, U = 2, S = enc.size(), F = S + U;
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> normal;
+  auto random = [&](std::int64_t n) {
+    std::vector<T> v(static_cast<std::size_t>(n));
+    for (T& e : v) e = static_cast<T>(3 * normal(rng));
+    return v;
+  };
+  const auto x = random(B * D), value = random(B * U), jacobian = random(B * U * D), hessian = random(B * U * D * D);
+  const auto mean = random(S), inv_std = random(S), inverse_scale = random(U);
+  const auto z_bar = random(B * F), tangents_bar = random(B * K * F), curvatures_bar = random(B * F * K * K), q_bar = random(B * F * N);
+  const HostActionJet<T> action{U, value.data(), jacobian.data(), hessian.data(), inverse_scale.data()};
+  const HostLagrangianInputsAdjoints<T> bar{z_bar.data(), tangents_bar.data(), curvatures_bar.data(), q_bar.data()};
+  auto run = [&](auto count) {
+    constexpr int n = decltype(count)::value;
+    std::vector<std::vector<T>> out{std::vector<T>(B * F), std::vector<T>(B * K * F), std::vector<T>(B * F * K * K),
+                                    std::vector<T>(B * F * N), std::vector<T>(B * D), std::vector<T>(B * U),
+                                    std::vector<T>(B * U * D), std::vector<T>(B * U * D * D)};
+    host_lagrangian_inputs_for<T, n>(enc, mean.data(), inv_std.data(), x.data(), B, action, out[0].data(), out[1].data(), out[2].data(),
+                                     out[3].data());
+    host_lagrangian_inputs_backward_for<T, n>(enc, mean.data(), inv_std.data(), x.data(), B, action, bar, out[4].data(), out[5].data(),
+                                              out[6].data(), out[7].data());
+    return out;
+  };
+  const auto fixed = run(std::integral_constant<int, StaticN>{}), read = run(std::integral_constant<int, 0>{});
+  for (std::size_t k = 0; k < fixed.size(); ++k) {
+    INFO("output " << k);
+    CHECK(std::memcmp(fixed[k].data(), read[k].data(), sizeof(T) * fixed[k].size()) == 0);
+  }
+  // And the entry points, which choose the count themselves, give the same.
+  std::vector<T> z(B * F), tangents(B * K * F), curvatures(B * F * K * K), q(B * F * N);
+  host_lagrangian_inputs<T>(enc, mean.data(), inv_std.data(), x.data(), B, action, z.data(), tangents.data(), curvatures.data(), q.data());
+  CHECK(std::memcmp(z.data(), read[0].data(), sizeof(T) * z.size()) == 0);
+  CHECK(std::memcmp(curvatures.data(), read[2].data(), sizeof(T) * curvatures.size()) == 0);
+}
+
+}  // namespace
+
+TEST_CASE("the input jet's passes give the same bits with the coordinate count fixed at compile time", "[worlds][lnnc][host]") {
+  auto encoding = [](std::vector<bool> is_angle, bool raw_angles, std::int64_t degree) {
+    Coordinates c;
+    c.is_angle = std::move(is_angle);
+    c.names.resize(c.is_angle.size(), "q");
+    return StateEncoding(c, raw_angles, degree);
+  };
+  for (const bool raw : {false, true})
+    for (const std::int64_t degree : {1, 2}) {
+      INFO("raw angles " << raw << " degree " << degree);
+      check_static_count_agrees<float, 1>(encoding({true}, raw, degree), 1);
+      check_static_count_agrees<double, 1>(encoding({false}, raw, degree), 2);
+      check_static_count_agrees<float, 2>(encoding({false, true}, raw, degree), 3);
+      check_static_count_agrees<double, 2>(encoding({true, true}, raw, degree), 4);
+      check_static_count_agrees<float, 3>(encoding({true, false, true}, raw, degree), 5);
+    }
 }

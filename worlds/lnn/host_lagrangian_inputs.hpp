@@ -7,6 +7,7 @@
 // small ATen operators of the jets (measured at Pendulum size: ~2 ms of a ~6 ms step).
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 #include <vector>
 
 #include "worlds/common/state_encoding.hpp"
@@ -22,16 +23,32 @@ struct HostActionJet {
   const T* inverse_scale = nullptr;  // [U]: the derivatives' scale (the value is scaled already)
 };
 
-/// z [B, F], tangents [B, K, F], curvatures [B, F, K, K] and ∂z/∂q [B, F, N], F = encoding
-/// size + U. `mean`, `inv_std` [encoding size] standardise the features (nullptr: none).
-template <class T>
-void host_lagrangian_inputs(const StateEncoding& enc, const T* mean, const T* inv_std, const T* x, std::int64_t B,
-                            const HostActionJet<T>& action, T* z, T* tangents, T* curvatures, T* jacobian_q) {
-  const std::int64_t N = enc.n, K = N + 1, D = 2 * N, m = enc.base_size(), S = enc.size(), F = S + action.width;
+/// Calls f(std::integral_constant<int, N>) for the coordinate counts of the classic-control
+/// systems (N = 1–3), f(std::integral_constant<int, 0>) — N read at run time — for others. With N a
+/// constant, the rows' loops along the K = N + 1 directions have fixed bounds and unroll
+/// (measured on Pendulum's features, 1,024 float32 rows, with sin and cos taken once a row and no
+/// allocation inside the row loop: forward 211–217 → 78–81 µs, the reverse pass 187–190 → 148–150).
+template <class F>
+void with_coordinate_count(std::int64_t n, F&& f) {
+  switch (n) {
+    case 1: return f(std::integral_constant<int, 1>{});
+    case 2: return f(std::integral_constant<int, 2>{});
+    case 3: return f(std::integral_constant<int, 3>{});
+    default: return f(std::integral_constant<int, 0>{});
+  }
+}
+
+/// host_lagrangian_inputs for StaticN coordinates (0: enc.n, read at run time); the same
+/// operations in the same order either way, so the results agree bit for bit.
+template <class T, int StaticN>
+void host_lagrangian_inputs_for(const StateEncoding& enc, const T* mean, const T* inv_std, const T* x, std::int64_t B,
+                                const HostActionJet<T>& action, T* z, T* tangents, T* curvatures, T* jacobian_q) {
+  const std::int64_t N = StaticN > 0 ? StaticN : enc.n, K = N + 1, D = 2 * N, m = enc.base_size(), S = enc.size(), F = S + action.width;
   // In the model's precision, as the ATen jets compute them (measured: double here did not bring
   // the float32 gradient closer to the float64 one).
   using R = T;
   std::vector<R> bv(m), bt(m * K), bc(m * K * K), bg(m * N), xb(D);  // base features: value, tangent, curvature, ∂/∂q
+  std::vector<R> t(K), c(K * K), g(N);  // a product's tangent, curvature, ∂/∂q
   for (std::int64_t b = 0; b < B; ++b) {
     for (std::int64_t d = 0; d < D; ++d) xb[d] = static_cast<R>(x[b * D + d]);
     std::fill(bt.begin(), bt.end(), R(0));
@@ -52,9 +69,10 @@ void host_lagrangian_inputs(const StateEncoding& enc, const T* mean, const T* in
       const std::int64_t i = enc.angles[a];
       coordinate(i, std::sin(xb[i]), std::cos(xb[i]), -std::sin(xb[i]));
     }
-    for (std::size_t a = 0; a < A; ++a) {
+    for (std::size_t a = 0; a < A; ++a) {  // sin q_i and cos q_i again: the first loop's values
       const std::int64_t i = enc.angles[a];
-      coordinate(i, std::cos(xb[i]), -std::sin(xb[i]), -std::cos(xb[i]));
+      const std::int64_t sin_feature = static_cast<std::int64_t>(a);
+      coordinate(i, bg[sin_feature * N + i], -bv[sin_feature], -bg[sin_feature * N + i]);
     }
     if (enc.raw_angles)
       for (std::size_t a = 0; a < A; ++a) {
@@ -82,7 +100,6 @@ void host_lagrangian_inputs(const StateEncoding& enc, const T* mean, const T* in
     };
     for (std::int64_t i = 0; i < m; ++i) emit(i, bv[i], &bt[i * K], &bc[i * K * K], &bg[i * N]);
     if (enc.degree >= 2) {
-      std::vector<R> t(K), c(K * K), g(N);
       std::int64_t out = m;
       for (std::int64_t i = 0; i < m; ++i)
         for (std::int64_t j = i; j < m; ++j, ++out) {
@@ -131,6 +148,16 @@ void host_lagrangian_inputs(const StateEncoding& enc, const T* mean, const T* in
       c[N * K + N] = static_cast<T>(qq * s);
     }
   }
+}
+
+/// z [B, F], tangents [B, K, F], curvatures [B, F, K, K] and ∂z/∂q [B, F, N], F = encoding
+/// size + U. `mean`, `inv_std` [encoding size] standardise the features (nullptr: none).
+template <class T>
+void host_lagrangian_inputs(const StateEncoding& enc, const T* mean, const T* inv_std, const T* x, std::int64_t B,
+                            const HostActionJet<T>& action, T* z, T* tangents, T* curvatures, T* jacobian_q) {
+  with_coordinate_count(enc.n, [&](auto n) {
+    host_lagrangian_inputs_for<T, decltype(n)::value>(enc, mean, inv_std, x, B, action, z, tangents, curvatures, jacobian_q);
+  });
 }
 
 }  // namespace athletes

@@ -28,12 +28,13 @@ struct HostLagrangianInputsAdjoints {
 /// Writes x_bar [B, 2N] and value_bar [B, U]; jacobian_bar [B, U, 2N] and hessian_bar
 /// [B, U, 2N, 2N] where the action carries those derivatives (action.jacobian, action.hessian).
 /// value_bar is the adjoint of action.value as passed (already scaled).
-template <class T>
-void host_lagrangian_inputs_backward(const StateEncoding& enc, const T* mean, const T* inv_std, const T* x, std::int64_t B,
-                                     const HostActionJet<T>& action, const HostLagrangianInputsAdjoints<T>& bar, T* x_bar,
-                                     T* value_bar, T* jacobian_bar, T* hessian_bar) {
+/// (For StaticN coordinates, 0: enc.n at run time, as host_lagrangian_inputs_for.)
+template <class T, int StaticN>
+void host_lagrangian_inputs_backward_for(const StateEncoding& enc, const T* mean, const T* inv_std, const T* x, std::int64_t B,
+                                         const HostActionJet<T>& action, const HostLagrangianInputsAdjoints<T>& bar, T* x_bar,
+                                         T* value_bar, T* jacobian_bar, T* hessian_bar) {
   (void)mean;  // a constant shift: no adjoint
-  const std::int64_t N = enc.n, K = N + 1, D = 2 * N, m = enc.base_size(), S = enc.size(), F = S + action.width;
+  const std::int64_t N = StaticN > 0 ? StaticN : enc.n, K = N + 1, D = 2 * N, m = enc.base_size(), S = enc.size(), F = S + action.width;
   using R = T;
   // The forward's base features (value, tangent, curvature, ∂/∂q) and their adjoints.
   std::vector<R> bv(m), bt(m * K), bc(m * K * K), bg(m * N), xb(D);
@@ -61,7 +62,11 @@ void host_lagrangian_inputs_backward(const StateEncoding& enc, const T* mean, co
       ++f;
     };
     for (const std::int64_t i : enc.angles) coordinate(i, std::sin(xb[i]), std::cos(xb[i]), -std::sin(xb[i]), -std::cos(xb[i]));
-    for (const std::int64_t i : enc.angles) coordinate(i, std::cos(xb[i]), -std::sin(xb[i]), -std::cos(xb[i]), std::sin(xb[i]));
+    for (std::size_t a = 0; a < enc.angles.size(); ++a) {  // sin q_i and cos q_i again: the first loop's values
+      const std::int64_t i = coordinates[a].i;
+      const R sin = bv[static_cast<std::int64_t>(a)], cos = coordinates[a].d1;
+      coordinate(i, cos, -sin, -cos, sin);
+    }
     if (enc.raw_angles)
       for (const std::int64_t i : enc.angles) {  // the wrapped angle (ops::wrap_angle's remainder): piecewise the identity
         const R shifted = xb[i] + R(M_PI), period = R(2 * M_PI);
@@ -184,6 +189,16 @@ void host_lagrangian_inputs_backward(const StateEncoding& enc, const T* mean, co
     }
     for (std::int64_t j = 0; j < N; ++j) xbar[N + j] += base_v_bar[static_cast<std::int64_t>(coordinates.size()) + j];
   }
+}
+
+template <class T>
+void host_lagrangian_inputs_backward(const StateEncoding& enc, const T* mean, const T* inv_std, const T* x, std::int64_t B,
+                                     const HostActionJet<T>& action, const HostLagrangianInputsAdjoints<T>& bar, T* x_bar,
+                                     T* value_bar, T* jacobian_bar, T* hessian_bar) {
+  with_coordinate_count(enc.n, [&](auto n) {
+    host_lagrangian_inputs_backward_for<T, decltype(n)::value>(enc, mean, inv_std, x, B, action, bar, x_bar, value_bar, jacobian_bar,
+                                                               hessian_bar);
+  });
 }
 
 }  // namespace athletes
