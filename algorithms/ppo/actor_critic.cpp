@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "athletes/host_jet.hpp"
 #include "athletes/nn/host_mlp_function.hpp"
 #include "athletes/nn/host_mlp_hessian.hpp"
 #include "athletes/nn/host_mlp_jet.hpp"
@@ -145,6 +146,13 @@ Jet ActorCritic::observe_states(const Jet& x) const {
   const auto dtype = actor->net->parameters().front().scalar_type();
   if (spec.layout == ObservationLayout::generalized) return x.to(dtype);
   if (!physics) throw std::logic_error(spec.id + ": no physics to observe imagined states with");
+  // Planning's imagined steps record no graph: there the jet is taken on host memory, where the
+  // physics writes its observation in HostJet's ops too, instead of ~30 small ATen operators (25
+  // of a planning step's ~146 µs at 32 rows, measured with perf on the default run).
+  if (config.host_kernels && !x.needs_graph() && x.on_host_float()) {
+    HostJet observed;
+    if (physics->observe_host_jet(to_host(x), observed)) return from_host(observed).to(dtype);
+  }
   return physics->observe_jet(x).to(dtype);
 }
 
@@ -233,7 +241,29 @@ Jet PolicyActor::mean_jet(const Jet& x) const {
 
 namespace {
 
+// ops::clamp's numbers (the value min'd with high, max'd with low; the derivatives times 1 strictly
+// inside, times 0 elsewhere) in one pass over host memory where no graph is recorded (planning).
+Jet clip_jet_on_host(const Jet& mean, const std::vector<double>& low, const std::vector<double>& high) {
+  const std::int64_t B = mean.value.size(0), A = mean.width(), D = mean.inputs(), DD = mean.hessian.defined() ? D * D : 0;
+  const at::Tensor v = mean.value.contiguous(), J = mean.jacobian.contiguous();
+  const at::Tensor H = mean.hessian.defined() ? mean.hessian.contiguous() : at::Tensor();
+  Jet out{at::empty_like(v), at::empty_like(J), H.defined() ? at::empty_like(H) : at::Tensor()};
+  const float *pv = v.data_ptr<float>(), *pJ = J.data_ptr<float>(), *pH = H.defined() ? H.data_ptr<float>() : nullptr;
+  float *ov = out.value.data_ptr<float>(), *oJ = out.jacobian.data_ptr<float>(), *oH = pH ? out.hessian.data_ptr<float>() : nullptr;
+  for (std::int64_t e = 0; e < B * A; ++e) {
+    const float lo = static_cast<float>(low[static_cast<std::size_t>(e % A)]), hi = static_cast<float>(high[static_cast<std::size_t>(e % A)]);
+    const float x = pv[e], inside = x > lo && x < hi ? 1.0f : 0.0f;
+    const float below_high = std::isnan(x) || x <= hi ? x : hi;  // at::min and at::max carry NaN
+    ov[e] = std::isnan(below_high) || below_high >= lo ? below_high : lo;
+    for (std::int64_t k = 0; k < D; ++k) oJ[e * D + k] = pJ[e * D + k] * inside;
+    for (std::int64_t k = 0; k < DD; ++k) oH[e * DD + k] = pH[e * DD + k] * inside;
+  }
+  return out;
+}
+
 Jet clip_jet(const ActorCritic& n, const Jet& mean, at::ScalarType dtype) {
+  if (n.config.host_kernels && !mean.needs_graph() && mean.on_host_float())
+    return clip_jet_on_host(mean, n.spec.action_space.low, n.spec.action_space.high).to(dtype);
   auto bound = [&](const std::vector<double>& b) { return torch::tensor(b, mean.value.options()); };
   return ops::clamp(mean, bound(n.spec.action_space.low), bound(n.spec.action_space.high)).to(dtype);
 }

@@ -2,10 +2,12 @@
 
 #include <ATen/ATen.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
 #include "athletes/batched_matmul.hpp"
+#include "athletes/host_jet.hpp"
 
 namespace athletes {
 namespace {
@@ -48,6 +50,40 @@ Jet Jet::constant(const at::Tensor& v, std::int64_t inputs) {
 
 Jet Jet::to(at::ScalarType dtype) const {
   return {value.to(dtype), jacobian.to(dtype), hessian.defined() ? hessian.to(dtype) : at::Tensor()};
+}
+
+bool Jet::needs_graph() const {
+  if (!at::GradMode::is_enabled()) return false;
+  return value.requires_grad() || jacobian.requires_grad() || (hessian.defined() && hessian.requires_grad());
+}
+
+bool Jet::on_host_float() const {
+  auto host_float = [](const at::Tensor& t) { return t.is_cpu() && t.scalar_type() == at::kFloat; };
+  return host_float(value) && host_float(jacobian) && (!hessian.defined() || host_float(hessian));
+}
+
+HostJet to_host(const Jet& x) {
+  if (!x.on_host_float()) throw std::invalid_argument("to_host: a jet that is not float32 in host memory");
+  const std::int64_t B = x.value.size(0), W = x.width(), D = x.inputs();
+  HostJet h(B, W, D);
+  auto copy = [](const at::Tensor& t, std::vector<float>& to) {
+    const at::Tensor c = t.contiguous();
+    std::copy(c.data_ptr<float>(), c.data_ptr<float>() + c.numel(), to.begin());
+  };
+  copy(x.value, h.value);
+  copy(x.jacobian, h.jacobian);
+  if (x.hessian.defined()) copy(x.hessian, h.hessian);  // else the zeros HostJet starts with
+  return h;
+}
+
+Jet from_host(const HostJet& x) {
+  const auto f32 = at::TensorOptions().dtype(at::kFloat);
+  Jet j{at::empty({x.rows, x.width}, f32), at::empty({x.rows, x.width, x.inputs}, f32),
+        at::empty({x.rows, x.width, x.inputs, x.inputs}, f32)};
+  std::copy(x.value.begin(), x.value.end(), j.value.data_ptr<float>());
+  std::copy(x.jacobian.begin(), x.jacobian.end(), j.jacobian.data_ptr<float>());
+  std::copy(x.hessian.begin(), x.hessian.end(), j.hessian.data_ptr<float>());
+  return j;
 }
 
 at::Tensor Jet::hessian_or_zeros() const {

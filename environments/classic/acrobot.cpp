@@ -42,6 +42,10 @@ class AcrobotPhysics final : public Physics {
   }
   at::Tensor observe(const at::Tensor& x) const override { return observation(x); }
   Jet observe_jet(const Jet& x) const override { return observation(x); }
+  bool observe_host_jet(const HostJet& x, HostJet& out) const override {
+    out = observation(x);
+    return true;
+  }
   bool has_energy() const override { return true; }
   // θ1 = 0 hanging down; d1, d2 as in the equations of motion.
   at::Tensor kinetic_energy(const at::Tensor& x) const override {

@@ -35,6 +35,10 @@ class CartPolePhysics final : public Physics {
   // Gymnasium's order (x, ẋ, θ, θ̇).
   at::Tensor observe(const at::Tensor& x) const override { return ops::columns(x, {0, 2, 1, 3}); }
   Jet observe_jet(const Jet& x) const override { return ops::columns(x, {0, 2, 1, 3}); }
+  bool observe_host_jet(const HostJet& x, HostJet& out) const override {
+    out = ops::columns(x, {0, 2, 1, 3});
+    return true;
+  }
   bool has_energy() const override { return true; }
   // A uniform pole of half-length l (inertia ⅓ m l² about its centre) on a cart; θ = 0 upright.
   at::Tensor kinetic_energy(const at::Tensor& x) const override {

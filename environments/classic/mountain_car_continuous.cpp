@@ -37,6 +37,10 @@ class MountainCarPhysics final : public Physics {
   }
   at::Tensor observe(const at::Tensor& x) const override { return x; }
   Jet observe_jet(const Jet& x) const override { return x; }
+  bool observe_host_jet(const HostJet& x, HostJet& out) const override {
+    out = x;
+    return true;
+  }
 
  private:
   EnvironmentSpec spec_ = Model::spec(ObservationLayout::gymnasium);

@@ -42,6 +42,10 @@ class PendulumPhysics final : public Physics {
   }
   at::Tensor observe(const at::Tensor& x) const override { return observation(x); }
   Jet observe_jet(const Jet& x) const override { return observation(x); }
+  bool observe_host_jet(const HostJet& x, HostJet& out) const override {
+    out = observation(x);
+    return true;
+  }
   bool has_energy() const override { return true; }
   // A uniform rod about one end; θ = 0 upright.
   at::Tensor kinetic_energy(const at::Tensor& x) const override {

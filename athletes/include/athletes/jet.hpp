@@ -34,7 +34,18 @@ struct Jet {
   Jet with_value(const at::Tensor& v) const { return {v, jacobian, hessian}; }
   /// Value and derivatives in another dtype.
   Jet to(at::ScalarType dtype) const;
+  /// Whether autograd records ops on it (grad mode on and a part requiring grad): the host
+  /// copies below would cut that graph.
+  bool needs_graph() const;
+  /// Whether it is float32 in host memory, so to_host() can take it.
+  bool on_host_float() const;
 };
+
+struct HostJet;
+/// A float32 host jet's copy of x (on_host_float(), no graph needed) and back: planning's
+/// imagined steps take the observation's jet on host memory (host_jet.hpp).
+HostJet to_host(const Jet& x);
+Jet from_host(const HostJet& x);
 
 namespace ops {
 

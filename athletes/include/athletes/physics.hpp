@@ -6,6 +6,7 @@
 
 #include "athletes/config/types.hpp"
 #include "athletes/environment.hpp"
+#include "athletes/host_jet.hpp"
 #include "athletes/jet.hpp"
 
 namespace athletes {
@@ -38,6 +39,9 @@ class Physics {
   /// policy of observe(x) twice in x). This default takes observe()'s derivatives from autograd;
   /// a system whose observation is written in jet ops overrides it with one forward pass.
   virtual Jet observe_jet(const Jet& x) const;
+  /// observe_jet on host memory (float32, no autograd graph), where the system writes its
+  /// observation in the ops HostJet has too: false (and `out` untouched) where it does not.
+  virtual bool observe_host_jet(const HostJet& x, HostJet& out) const { return false; }
 
   /// Mechanical energy (where the system defines one), [B].
   virtual bool has_energy() const { return false; }
