@@ -99,9 +99,9 @@ void SurrogateEnvironment::set_start_states(const at::Tensor& states) {
   }
 }
 
-void SurrogateEnvironment::start_episodes(const at::Tensor& mask) {
+bool SurrogateEnvironment::start_episodes(const at::Tensor& mask) {
   const at::Tensor m = mask.to(at::kCPU, at::kBool);
-  if (!m.any().item<bool>()) return;
+  if (!m.any().item<bool>()) return false;
   at::Tensor fresh;
   if (options_.borrow.reset) {
     real_->reset_where(m);
@@ -116,20 +116,21 @@ void SurrogateEnvironment::start_episodes(const at::Tensor& mask) {
   x_ = at::where(dm, fresh, x_);
   elapsed_.masked_fill_(m, 0);
   returns_.masked_fill_(m, 0.0);
+  return true;
 }
 
 StepResult SurrogateEnvironment::result(const at::Tensor& final_obs, const at::Tensor& reward, const at::Tensor& terminated,
                                         const at::Tensor& truncated, const at::Tensor& ep_return,
-                                        const at::Tensor& ep_length, const at::Tensor& final_state) const {
+                                        const at::Tensor& ep_length, const at::Tensor& final_state, bool unchanged) const {
   StepResult r;
-  r.observation = observe(x_);
+  r.observation = unchanged ? final_obs : observe(x_);
   r.final_observation = final_obs;
   r.reward = reward;
   r.terminated = terminated;
   r.truncated = truncated;
   r.episode_return = ep_return;
   r.episode_length = ep_length;
-  r.state = x_.to(at::kCPU, at::kDouble);
+  r.state = unchanged && final_state.defined() ? final_state : x_.to(at::kCPU, at::kDouble);
   r.final_state = final_state.defined() ? final_state : r.state;
   return r;
 }
@@ -193,8 +194,8 @@ StepResult SurrogateEnvironment::step(const at::Tensor& action) {
   const at::Tensor ep_return = at::where(done, returns_, at::zeros_like(returns_));
   const at::Tensor ep_length = at::where(done, elapsed_, at::zeros_like(elapsed_));
   x_ = x_next;
-  start_episodes(done);
-  return result(final_obs, reward, terminated, truncated, ep_return, ep_length, x_next.to(at::kCPU, at::kDouble));
+  const bool restarted = start_episodes(done);  // mostly none: then the final observation is the next one
+  return result(final_obs, reward, terminated, truncated, ep_return, ep_length, x_next.to(at::kCPU, at::kDouble), !restarted);
 }
 
 at::Tensor SurrogateEnvironment::state() const { return x_.to(at::kCPU, at::kDouble); }

@@ -90,11 +90,14 @@ class SurrogateEnvironment final : public Environment,
 
  private:
   void initialise();
-  void start_episodes(const at::Tensor& mask);
+  /// Whether any episode started (x_ changed).
+  bool start_episodes(const at::Tensor& mask);
   at::Tensor observe(const at::Tensor& x) const;
+  /// `unchanged`: whether x_ is still the state final_obs and final_state describe (no episode
+  /// started), so that they serve as the next observation and state too.
   StepResult result(const at::Tensor& final_obs, const at::Tensor& reward, const at::Tensor& terminated,
                     const at::Tensor& truncated, const at::Tensor& ep_return, const at::Tensor& ep_length,
-                    const at::Tensor& final_state = {}) const;
+                    const at::Tensor& final_state = {}, bool unchanged = false) const;
 
   std::shared_ptr<WorldModel> model_;
   std::shared_ptr<Environment> real_;
