@@ -274,6 +274,13 @@ bool host_mlp_jet_serves(const Jet& input, const MlpJetLayers& layers) {
 
 Jet host_mlp_jet(const Jet& input, const MlpJetLayers& layers) {
   if (!host_mlp_jet_serves(input, layers)) throw std::invalid_argument("host_mlp_jet: inputs it does not serve (host_mlp_jet_serves)");
+  if (!at::GradMode::is_enabled()) {  // planning's imagined steps: the same forward pass without the autograd function's bookkeeping
+    Tape tape;
+    const at::Tensor stacked = stack_slots(input);
+    return unstack_slots(input.value.scalar_type() == at::kDouble ? forward_pass<double>(stacked, layers, tape)
+                                                                  : forward_pass<float>(stacked, layers, tape),
+                         input.inputs());
+  }
   const at::Tensor out = HostMlpJet::apply(stack_slots(input), at::TensorList(layers.weights), at::TensorList(layers.biases),
                                            static_cast<std::int64_t>(layers.activation), layers.negative_slope);
   return unstack_slots(out, input.inputs());
