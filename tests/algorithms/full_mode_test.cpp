@@ -16,6 +16,7 @@
 #include "athletes/transition_buffer.hpp"
 #include "environments/surrogate/surrogate_environment.hpp"
 #include "support/environments.hpp"
+#include "support/jets.hpp"
 #include "worlds/common/random_transitions.hpp"
 
 using namespace athletes;
@@ -129,21 +130,6 @@ TEST_CASE("planning rollouts through the collector step a full-mode surrogate wi
 }
 
 namespace {
-
-// A jet of x that is not the identity: x(z) = z + 0.3 (z ⊙ z) C for a random constant C, so the
-// chain rule's Hessian terms are exercised too.
-Jet curved_jet(const at::Tensor& z) {
-  const std::int64_t B = z.size(0), D = z.size(1);
-  const at::Tensor C = at::randn({D, D}, z.options());
-  Jet y;
-  y.value = z + 0.3 * at::mm(z * z, C);
-  y.jacobian = at::eye(D, z.options()).expand({B, D, D}) + 0.6 * (z.unsqueeze(2) * C).transpose(1, 2);  // ∂y_i/∂z_j
-  at::Tensor h = at::zeros({B, D, D, D}, z.options());
-  for (std::int64_t i = 0; i < D; ++i)
-    for (std::int64_t j = 0; j < D; ++j) h.select(1, i).select(1, j).select(1, j).fill_(0.6 * C[j][i].item<double>());
-  y.hessian = h;
-  return y;
-}
 
 double relative(const at::Tensor& a, const at::Tensor& b) {
   return ((a - b).abs().max() / b.abs().max().clamp_min(1e-300)).item<double>();

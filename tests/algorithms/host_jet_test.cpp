@@ -11,22 +11,12 @@
 #include "athletes/host_jet.hpp"
 #include "athletes/physics.hpp"
 #include "support/environments.hpp"
+#include "support/jets.hpp"
 
 using namespace athletes;
 using namespace athletes::testing;
 
 namespace {
-
-// A jet of x that is not the identity (x(z) = z + 0.3 (z ⊙ z) C), so that the rules' Jacobian and
-// Hessian terms are all exercised.
-Jet curved_jet(const at::Tensor& z) {
-  const std::int64_t B = z.size(0), D = z.size(1);
-  const at::Tensor C = at::randn({D, D}, z.options());
-  at::Tensor h = at::zeros({B, D, D, D}, z.options());
-  for (std::int64_t i = 0; i < D; ++i)
-    for (std::int64_t j = 0; j < D; ++j) h.select(1, i).select(1, j).select(1, j).fill_(0.6 * C[j][i].item<double>());
-  return {z + 0.3 * at::mm(z * z, C), at::eye(D, z.options()).expand({B, D, D}) + 0.6 * (z.unsqueeze(2) * C).transpose(1, 2), h};
-}
 
 double relative(const at::Tensor& a, const at::Tensor& b) {
   return ((a.to(at::kDouble) - b.to(at::kDouble)).abs().max() / b.abs().max().to(at::kDouble).clamp_min(1e-300)).item<double>();
