@@ -2,6 +2,7 @@
 
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "athletes/nn/host_layer_kernels.hpp"
@@ -256,6 +257,51 @@ Jet unstack_slots(const at::Tensor& y, std::int64_t K) {
   return {y.select(0, 0), y.narrow(0, 1, K).permute({1, 2, 0}), hessian.permute({2, 3, 0, 1})};
 }
 
+// stack_slots and unstack_slots as loops over host memory, for the forward pass without grad
+// mode (planning's 32 rows a step, where their dozen small ATen operators cost more than the
+// copies); the outputs are contiguous, as the jet's consumers take them.
+template <class T>
+at::Tensor stack_slots_on_host(const Jet& x) {
+  const std::int64_t B = x.value.size(0), I = x.width(), K = x.inputs();
+  const Slots s{K, slot_count(K), B};
+  const at::Tensor v = x.value.contiguous(), J = x.jacobian.contiguous();
+  const at::Tensor H = x.hessian.defined() ? x.hessian.contiguous() : at::Tensor();
+  at::Tensor stacked = at::empty({s.S, B, I}, x.value.options());
+  const T *pv = v.data_ptr<T>(), *pJ = J.data_ptr<T>(), *pH = H.defined() ? H.data_ptr<T>() : nullptr;
+  T* out = stacked.data_ptr<T>();
+  auto slot = [&](std::int64_t index) { return out + index * B * I; };
+  std::copy(pv, pv + B * I, slot(0));
+  for (std::int64_t e = 0; e < B * I; ++e)
+    for (std::int64_t k = 0; k < K; ++k) {
+      slot(s.tangent(k))[e] = pJ[e * K + k];
+      for (std::int64_t l = k; l < K; ++l) slot(s.curvature(k, l))[e] = pH ? pH[(e * K + k) * K + l] : T(0);
+    }
+  return stacked;
+}
+
+template <class T>
+Jet unstack_slots_on_host(const at::Tensor& y, std::int64_t K) {
+  const std::int64_t B = y.size(1), U = y.size(2);
+  const Slots s{K, slot_count(K), B};
+  Jet out{at::empty({B, U}, y.options()), at::empty({B, U, K}, y.options()), at::empty({B, U, K, K}, y.options())};
+  const T* in = y.data_ptr<T>();
+  auto slot = [&](std::int64_t index) { return in + index * B * U; };
+  T *v = out.value.data_ptr<T>(), *J = out.jacobian.data_ptr<T>(), *H = out.hessian.data_ptr<T>();
+  std::copy(slot(0), slot(0) + B * U, v);
+  for (std::int64_t e = 0; e < B * U; ++e)
+    for (std::int64_t k = 0; k < K; ++k) {
+      J[e * K + k] = slot(s.tangent(k))[e];
+      for (std::int64_t l = 0; l < K; ++l) H[(e * K + k) * K + l] = slot(s.curvature(std::min(k, l), std::max(k, l)))[e];
+    }
+  return out;
+}
+
+template <class T>
+Jet forward_without_graph(const Jet& input, const MlpJetLayers& layers) {
+  Tape tape;
+  return unstack_slots_on_host<T>(forward_pass<T>(stack_slots_on_host<T>(input), layers, tape), input.inputs());
+}
+
 }  // namespace
 
 bool host_mlp_jet_serves(const Jet& input, const MlpJetLayers& layers) {
@@ -274,13 +320,9 @@ bool host_mlp_jet_serves(const Jet& input, const MlpJetLayers& layers) {
 
 Jet host_mlp_jet(const Jet& input, const MlpJetLayers& layers) {
   if (!host_mlp_jet_serves(input, layers)) throw std::invalid_argument("host_mlp_jet: inputs it does not serve (host_mlp_jet_serves)");
-  if (!at::GradMode::is_enabled()) {  // planning's imagined steps: the same forward pass without the autograd function's bookkeeping
-    Tape tape;
-    const at::Tensor stacked = stack_slots(input);
-    return unstack_slots(input.value.scalar_type() == at::kDouble ? forward_pass<double>(stacked, layers, tape)
-                                                                  : forward_pass<float>(stacked, layers, tape),
-                         input.inputs());
-  }
+  // Planning's imagined steps: the same forward pass without the autograd function's bookkeeping.
+  if (!at::GradMode::is_enabled())
+    return input.value.scalar_type() == at::kDouble ? forward_without_graph<double>(input, layers) : forward_without_graph<float>(input, layers);
   const at::Tensor out = HostMlpJet::apply(stack_slots(input), at::TensorList(layers.weights), at::TensorList(layers.biases),
                                            static_cast<std::int64_t>(layers.activation), layers.negative_slope);
   return unstack_slots(out, input.inputs());
