@@ -3,6 +3,7 @@
 // parameter and every part of the input jet. The forward-over-reverse Hessian of an MLP and its
 // output map (host_mlp_hessian.hpp) against autograd's double backward of the same function.
 #include <catch2/catch.hpp>
+#include <cstring>
 #include <torch/torch.h>
 
 #include "athletes/config/types.hpp"
@@ -115,6 +116,33 @@ TEST_CASE("the MLP jet on the host kernels equals the jet ops' composition, valu
       }
     }
   }
+}
+
+TEST_CASE("the MLP jet without grad mode (planning's path) gives the autograd function's numbers bit for bit", "[jets][host]") {
+  at::manual_seed(13);
+  auto same_bits = [](const at::Tensor& a, const at::Tensor& b) {
+    const at::Tensor x = a.detach().contiguous(), y = b.detach().contiguous();
+    return x.sizes() == y.sizes() && std::memcmp(x.data_ptr(), y.data_ptr(), x.nbytes()) == 0;
+  };
+  for (const at::ScalarType dtype : {at::kFloat, at::kDouble})
+    for (const std::int64_t K : {1, 2, 4})
+      for (const bool with_hessian : {true, false}) {
+        INFO("dtype " << dtype << " K " << K << " input hessian " << with_hessian);
+        const MlpJetLayers net = random_mlp({3, 16, 12, 2}, Activation::softplus, dtype);
+        const InputJet in = random_input(9, 3, K, dtype);
+        const Jet recorded = host_mlp_jet(in.jet(with_hessian), net);
+        REQUIRE(recorded.value.requires_grad());
+        Jet planned;
+        {
+          torch::NoGradGuard no_grad;
+          planned = host_mlp_jet(in.jet(with_hessian), net);
+        }
+        CHECK_FALSE(planned.value.requires_grad());
+        CHECK(planned.jacobian.is_contiguous());
+        CHECK(same_bits(planned.value, recorded.value));
+        CHECK(same_bits(planned.jacobian, recorded.jacobian));
+        CHECK(same_bits(planned.hessian, recorded.hessian));
+      }
 }
 
 TEST_CASE("the MLP jet on the host kernels in float32 agrees with the float64 reference", "[jets][host]") {
