@@ -1,5 +1,6 @@
 #include "athletes/host_jet.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -42,6 +43,14 @@ HostJet pointwise(const HostJet& x, G&& derivatives) {
   return y;
 }
 
+// Feature `from` of x's row-major features, with its derivatives, into feature `to` of y.
+void copy_feature(const HostJet& x, std::int64_t from, HostJet& y, std::int64_t to) {
+  const std::int64_t D = x.inputs;
+  y.value[to] = x.value[from];
+  std::copy_n(&x.jacobian[from * D], D, &y.jacobian[to * D]);
+  std::copy_n(&x.hessian[from * D * D], D * D, &y.hessian[to * D * D]);
+}
+
 }  // namespace
 
 HostJet columns(const HostJet& x, const std::vector<std::int64_t>& index) {
@@ -50,12 +59,7 @@ HostJet columns(const HostJet& x, const std::vector<std::int64_t>& index) {
   for (const std::int64_t i : index)
     if (i < 0 || i >= x.width) throw std::out_of_range("HostJet columns: column " + std::to_string(i) + " of " + std::to_string(x.width));
   for (std::int64_t b = 0; b < x.rows; ++b)
-    for (std::int64_t c = 0; c < C; ++c) {
-      const std::int64_t from = b * x.width + index[static_cast<std::size_t>(c)], to = b * C + c;
-      y.value[to] = x.value[from];
-      for (std::int64_t k = 0; k < D; ++k) y.jacobian[to * D + k] = x.jacobian[from * D + k];
-      for (std::int64_t k = 0; k < D * D; ++k) y.hessian[to * D * D + k] = x.hessian[from * D * D + k];
-    }
+    for (std::int64_t c = 0; c < C; ++c) copy_feature(x, b * x.width + index[static_cast<std::size_t>(c)], y, b * C + c);
   return y;
 }
 
@@ -87,12 +91,7 @@ HostJet cat(const std::vector<HostJet>& xs) {
   for (std::int64_t b = 0; b < B; ++b) {
     std::int64_t c0 = 0;
     for (const auto& x : xs) {
-      for (std::int64_t c = 0; c < x.width; ++c) {
-        const std::int64_t from = b * x.width + c, to = b * W + c0 + c;
-        y.value[to] = x.value[from];
-        for (std::int64_t k = 0; k < D; ++k) y.jacobian[to * D + k] = x.jacobian[from * D + k];
-        for (std::int64_t k = 0; k < D * D; ++k) y.hessian[to * D * D + k] = x.hessian[from * D * D + k];
-      }
+      for (std::int64_t c = 0; c < x.width; ++c) copy_feature(x, b * x.width + c, y, b * W + c0 + c);
       c0 += x.width;
     }
   }
