@@ -4,6 +4,7 @@
 // compiled once per instruction set (host_lagrangian_kernels.cpp). Included only there.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <type_traits>

@@ -11,18 +11,33 @@ ATHLETES_LNN_TARGET T wrap_angle(T d) {
   return a - period * std::floor(a / period) - T(M_PI);
 }
 
-// Σ_j c_j a_j b_j in double, in eight running sums so that the loop vectorises without
+// Σ_j a_j b_j over doubles in eight running sums, so that the loop vectorises without
 // reassociating one sum (as one sum it ran scalar: ~14 % of a Hopper-size fit step, perf).
-template <class T>
-ATHLETES_LNN_TARGET double weighted_dot(std::int64_t n, const T* __restrict c, const T* __restrict a, const T* __restrict b) {
+ATHLETES_LNN_TARGET inline double lane_dot(std::int64_t n, const double* __restrict a, const double* __restrict b) {
   double lanes[8] = {0, 0, 0, 0, 0, 0, 0, 0};
   std::int64_t j = 0;
   for (; j + 8 <= n; j += 8)
-    for (int q = 0; q < 8; ++q) lanes[q] += static_cast<double>(c[j + q]) * a[j + q] * b[j + q];
+    for (int q = 0; q < 8; ++q) lanes[q] += a[j + q] * b[j + q];
   double sum = 0;
-  for (; j < n; ++j) sum += static_cast<double>(c[j]) * a[j] * b[j];
+  for (; j < n; ++j) sum += a[j] * b[j];
   for (const double lane : lanes) sum += lane;
   return sum;
+}
+
+// One layer's term tᵀ diag(c) t of one row's Hessian in the K directions, added to the upper
+// triangle of hess [K, K]: each entry Σ_j (c_j t_ij) t_kj in double. The products c ⊙ t_i and
+// the tangents are converted to double once a row (`ct`, `td`: [K, H] scratch), not in each of
+// the K(K + 1)/2 sums (that was most of the forward pass's own time at Hopper size, perf).
+template <class T>
+ATHLETES_LNN_TARGET void add_curvature_term(std::int64_t K, std::int64_t H, const T* __restrict c, const T* __restrict t,
+                                            double* __restrict ct, double* __restrict td, double* hess) {
+  for (std::int64_t i = 0; i < K; ++i)
+    for (std::int64_t j = 0; j < H; ++j) {
+      td[i * H + j] = static_cast<double>(t[i * H + j]);
+      ct[i * H + j] = static_cast<double>(c[j]) * td[i * H + j];
+    }
+  for (std::int64_t i = 0; i < K; ++i)
+    for (std::int64_t k = i; k < K; ++k) hess[i * K + k] += lane_dot(H, ct + i * H, td + k * H);
 }
 
 // `stage`: q̈ alone (any integrator; the caller integrates).
@@ -59,10 +74,12 @@ ATHLETES_LNN_TARGET bool forward(const HostLagrangianProblem& p, const HostLagra
     activation_derivatives(p.activation, 0.01, layer.b, B, H, value_used, h[l].data(), d1[l].data(), d2[l].data(), d3[l].data());
     t[l].resize(B * K * H);
     row_major_gemm(false, true, B * K, H, width, below_s, layer.W, false, t[l].data());
-    s[l].resize(B * K * H);
-    for (std::int64_t b = 0; b < B; ++b)
-      for (std::int64_t k = 0; k < K; ++k)
-        for (std::int64_t j = 0; j < H; ++j) s[l][(b * K + k) * H + j] = d1[l][b * H + j] * t[l][(b * K + k) * H + j];
+    if (value_used) {  // the inputs' tangents of the layer above (the top layer's are not needed)
+      s[l].resize(B * K * H);
+      for (std::int64_t b = 0; b < B; ++b)
+        for (std::int64_t k = 0; k < K; ++k)
+          for (std::int64_t j = 0; j < H; ++j) s[l][(b * K + k) * H + j] = d1[l][b * H + j] * t[l][(b * K + k) * H + j];
+    }
     below = h[l].data();
     below_s = s[l].data();
     width = H;
@@ -90,14 +107,14 @@ ATHLETES_LNN_TARGET bool forward(const HostLagrangianProblem& p, const HostLagra
   qdd_all.assign(B * N, 0.0);
   indefinite = 0;
   std::vector<R> hess(K * K), rhs(N);
+  std::int64_t widest = 0;
+  for (const auto& layer : hidden) widest = std::max(widest, layer.out);
+  Buffer<R> ct(K * widest), td(K * widest);
   for (std::int64_t b = 0; b < B; ++b) {
     std::fill(hess.begin(), hess.end(), R(0));
     for (std::size_t l = 0; l < layers; ++l) {
       const std::int64_t H = hidden[l].out;
-      const T* tb = t[l].data() + b * K * H;
-      const T* cb = c[l].data() + b * H;
-      for (std::int64_t i = 0; i < K; ++i)
-        for (std::int64_t k = i; k < K; ++k) hess[i * K + k] += weighted_dot(H, cb, tb + i * H, tb + k * H);
+      add_curvature_term(K, H, c[l].data() + b * H, t[l].data() + b * K * H, ct.data(), td.data(), hess.data());
     }
     for (std::int64_t i = 0; i < K; ++i)
       for (std::int64_t k = 0; k < i; ++k) hess[i * K + k] = hess[k * K + i];
@@ -149,6 +166,56 @@ ATHLETES_LNN_TARGET inline double mass_penalty_row(const double* M, std::int64_t
   return lambda;
 }
 
+// Sixteen floats (eight doubles) as one value: GCC's vector extension, elementwise IEEE
+// arithmetic like the scalar code's (AVX-512 registers in that copy, SSE pairs in the baseline).
+// Loaded and stored by memcpy (unaligned); no function takes or returns one (the baseline
+// copy's calling convention would differ from the AVX-512 copy's).
+template <class T>
+struct Lanes {
+  typedef T type __attribute__((vector_size(64)));
+  static constexpr std::int64_t count = 64 / sizeof(T);
+};
+
+// One row's t̄_i = c ⊙ Σ_k P_ik t_k [K, H] and c̄ = Σ_ik G_ik t_i ⊙ t_k [H] of a layer, a vector
+// of units at a time with the sums in registers: each unit's terms in the order of the plain
+// loops (k inner, i outer), so the numbers are theirs; the K² passes over the row's buffers they
+// made (a load and a store of t̄ and c̄ for every term) were ~13 % of a Hopper-size fit step (perf).
+template <class T>
+ATHLETES_LNN_TARGET void unit_adjoints(std::int64_t K, std::int64_t H, const T* __restrict P, const T* __restrict G, const T* __restrict t,
+                                       const T* __restrict c, T* __restrict t_bar, T* __restrict c_bar) {
+  using V = typename Lanes<T>::type;
+  constexpr std::int64_t width = Lanes<T>::count;
+  std::int64_t j0 = 0;
+  for (; j0 + width <= H; j0 += width) {
+    V cs = {}, ti, tk, cj;
+    std::memcpy(&cj, c + j0, sizeof cj);
+    for (std::int64_t i = 0; i < K; ++i) {
+      V ts = {};
+      std::memcpy(&ti, t + i * H + j0, sizeof ti);
+      for (std::int64_t k = 0; k < K; ++k) {
+        std::memcpy(&tk, t + k * H + j0, sizeof tk);
+        ts += P[i * K + k] * tk;
+        cs += G[i * K + k] * ti * tk;
+      }
+      ts *= cj;
+      std::memcpy(t_bar + i * H + j0, &ts, sizeof ts);
+    }
+    std::memcpy(c_bar + j0, &cs, sizeof cs);
+  }
+  for (std::int64_t j = j0; j < H; ++j) {  // the units the vectors leave, one by one
+    T cs = 0;
+    for (std::int64_t i = 0; i < K; ++i) {
+      T ts = 0;
+      for (std::int64_t k = 0; k < K; ++k) {
+        ts += P[i * K + k] * t[k * H + j];
+        cs += G[i * K + k] * t[i * H + j] * t[k * H + j];
+      }
+      t_bar[i * H + j] = ts * c[j];
+    }
+    c_bar[j] = cs;
+  }
+}
+
 // One row's way back from q̈'s adjoint (and an extra adjoint `extra_G` [K, K] of the row's
 // Hessian block, the mass penalty's) to ∂L/∂z's adjoint and the layers' t̄ and c̄; and, where
 // asked, to the adjoints of the row's input curvatures and ∂z/∂q.
@@ -190,29 +257,13 @@ ATHLETES_LNN_TARGET void row_backward(const HostLagrangianProblem& p, const Host
       for (std::int64_t i = 0; i < N; ++i) jacobian_q_bar[(b * F + f) * N + i] = static_cast<T>(dz[b * F + f] * r_bar[i]);
     dz_bar[b * F + f] = static_cast<T>(sum);
   }
-  // t̄_i = c ⊙ Σ_k P_ik t_k and c̄ = Σ_ik G_ik t_i ⊙ t_k, unit-contiguous so that the loops over
-  // the units vectorise (K terms a unit, in T: the scalar double loop was ~20 % of a Pendulum-size
-  // fit step, perf).
+  // t̄_i = c ⊙ Σ_k P_ik t_k and c̄ = Σ_ik G_ik t_i ⊙ t_k over the units (K terms a unit, in T).
+  std::vector<T> Pt(K * K), Gt(K * K);
+  for (std::int64_t i = 0; i < K * K; ++i) Pt[i] = static_cast<T>(P[i]), Gt[i] = static_cast<T>(G[i]);
   for (std::size_t l = 0; l < hidden.size(); ++l) {
     const std::int64_t H = hidden[l].out;
-    const T* tb = tape.t[l].data() + b * K * H;
-    const T* cb = tape.c[l].data() + b * H;
-    T* tbar = t_bar[l].data() + b * K * H;
-    T* cbar = c_bar[l].data() + b * H;
-    std::fill(cbar, cbar + H, T(0));
-    for (std::int64_t i = 0; i < K; ++i) {
-      T* out = tbar + i * H;
-      std::fill(out, out + H, T(0));
-      for (std::int64_t k = 0; k < K; ++k) {
-        const T pk = static_cast<T>(P[i * K + k]), gk = static_cast<T>(G[i * K + k]);
-        const T *ti = tb + i * H, *tk = tb + k * H;
-        for (std::int64_t j = 0; j < H; ++j) {
-          out[j] += pk * tk[j];
-          cbar[j] += gk * ti[j] * tk[j];
-        }
-      }
-      for (std::int64_t j = 0; j < H; ++j) out[j] *= cb[j];
-    }
+    unit_adjoints<T>(K, H, Pt.data(), Gt.data(), tape.t[l].data() + b * K * H, tape.c[l].data() + b * H, t_bar[l].data() + b * K * H,
+                     c_bar[l].data() + b * H);
   }
 }
 
