@@ -12,20 +12,21 @@ ATHLETES_LNN_TARGET HostLagrangianResult fit(const HostLagrangianProblem& p, con
   const T dt = static_cast<T>(p.dt);
   HostLagrangianResult result;
   Tape<T> tape;
-  if (!forward(p, in, hidden, head, tape)) {
-    result.finite = false;
-    return result;
-  }
-  result.indefinite = tape.indefinite;
+  forward_layers(p, in, hidden, head, tape);
 
-  // ---- per row: the prediction, the loss and its adjoint, the mass penalty ----
+  // ---- per row: q̈, the prediction, the loss and its adjoint, the mass penalty, the way back ----
   using R = double;
   std::vector<R> qdd_bar(N), penalty_G(K * K), eig;
+  RowScratch scratch(p, hidden);
   RowAdjoints<T> adjoints(p, hidden);
   auto& [dz_bar, t_bar, c_bar] = adjoints;
   const double count = static_cast<double>(B * D);
   double state_loss = 0, penalty = 0;
   for (std::int64_t b = 0; b < B; ++b) {
+    if (!row_terms(p, in, hidden, tape, b, scratch)) {  // nothing has been accumulated yet
+      result.finite = false;
+      return result;
+    }
     const R* qdd = tape.qdd.data() + b * N;
     // The prediction in T, as the model predicts it.
     const T* x = in.x + b * D;
@@ -75,6 +76,7 @@ ATHLETES_LNN_TARGET HostLagrangianResult fit(const HostLagrangianProblem& p, con
     row_backward<T>(p, in, hidden, tape, b, qdd_bar.data(), penalised ? penalty_G.data() : nullptr, dz_bar, t_bar, c_bar, nullptr,
                  nullptr);
   }
+  result.indefinite = tape.indefinite;
   result.penalty = penalty / static_cast<double>(B);
   result.loss = state_loss / count + p.mass_penalty * result.penalty;
   reverse_layers<T>(p, in, hidden, tape, std::move(dz_bar), t_bar, c_bar, /*parameters=*/true, grad_head, nullptr, nullptr);
@@ -106,11 +108,13 @@ ATHLETES_LNN_TARGET bool step_backward(const HostLagrangianProblem& p, const Hos
   check_problem(p, hidden);
   const std::int64_t B = p.rows, N = p.coordinates, D = 2 * N;
   Tape<T> tape;
-  if (!forward(p, in, hidden, head, tape)) return false;
+  forward_layers(p, in, hidden, head, tape);
   std::vector<double> qdd_bar(N);
+  RowScratch scratch(p, hidden);
   RowAdjoints<T> adjoints(p, hidden);
   auto& [dz_bar, t_bar, c_bar] = adjoints;
   for (std::int64_t b = 0; b < B; ++b) {
+    if (!row_terms(p, in, hidden, tape, b, scratch)) return false;  // the caller discards what was written
     // q' = q + dt v' (semi-implicit) or q + dt v (explicit), v' = v + dt q̈.
     const T* g = x_next_bar + b * D;
     T* xb = out.x_bar + b * D;
@@ -159,14 +163,16 @@ ATHLETES_LNN_TARGET void accelerations_backward(const HostLagrangianProblem& p, 
   const std::int64_t B = p.rows, N = p.coordinates, K = N + 1;
   Tape<T> evaluated;
   const auto* kept = dynamic_cast<const TapeRecord<T>*>(record);
-  std::int64_t failed = 0;
-  if (!kept) forward(p, in, hidden, head, evaluated, &failed);
+  if (!kept) forward_layers(p, in, hidden, head, evaluated);  // and each row's terms in the loop below
   const Tape<T>& tape = kept ? kept->tape : evaluated;
   std::vector<double> row_qdd_bar(N), G(K * K), eig;
+  RowScratch scratch(p, hidden);
   RowAdjoints<T> adjoints(p, hidden);
   auto& [dz_bar, t_bar, c_bar] = adjoints;
   const double weight = penalty_bar / static_cast<double>(B);
   for (std::int64_t b = 0; b < B; ++b) {
+    if (!kept && !row_terms(p, in, hidden, evaluated, b, scratch))  // as the forward left it: NaN
+      std::fill(evaluated.qdd.begin() + b * N, evaluated.qdd.begin() + (b + 1) * N, std::numeric_limits<double>::quiet_NaN());
     // A failed row's q̈ is NaN: its adjoints come out NaN through the solve's.
     for (std::int64_t i = 0; i < N; ++i) row_qdd_bar[i] = qdd_bar[b * N + i];
     bool penalised = false;

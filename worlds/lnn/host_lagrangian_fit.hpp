@@ -91,7 +91,8 @@ bool host_lagrangian_step(const HostLagrangianProblem& problem, const HostLagran
                           const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, T* x_next);
 
 /// Adjoints, overwritten: z_bar [B, F], tangents_bar [B, K, F], curvatures_bar [B, F, K, K]
-/// (skipped when in.curvatures is null), jacobian_q_bar [B, F, N], x_bar [B, 2N].
+/// (skipped when in.curvatures is null), jacobian_q_bar [B, F, N], x_bar [B, 2N]; where
+/// host_lagrangian_step_backward returns false, partly written.
 template <class T>
 struct HostLagrangianInputAdjoints {
   T* z_bar;

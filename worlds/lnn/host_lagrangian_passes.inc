@@ -48,11 +48,10 @@ ATHLETES_LNN_TARGET void check_problem(const HostLagrangianProblem& p, const std
 }
 
 // Values, σ's derivatives and the tangents in the K directions bottom-up, then the adjoint chain
-// δ top-down; then per row the Euler–Lagrange terms and q̈. False where q̈ is not finite, unless
-// `row_failures` counts such rows (their q̈ stays NaN; an integrator stage's caller drops them).
+// δ top-down: all but the per-row algebra (row_terms), over the whole batch.
 template <class T>
-ATHLETES_LNN_TARGET bool forward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in, const std::vector<HostLagrangianLayer<T>>& hidden,
-             const T* head, Tape<T>& tape, std::int64_t* row_failures = nullptr) {
+ATHLETES_LNN_TARGET void forward_layers(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
+                                        const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, Tape<T>& tape) {
   const std::int64_t B = p.rows, F = p.features, N = p.coordinates, K = N + 1;
   const std::size_t layers = hidden.size();
   auto& [h, d1, d2, d3, t, s, E, c, delta, A_all, M_all, qdd_all, indefinite] = tape;
@@ -97,54 +96,85 @@ ATHLETES_LNN_TARGET bool forward(const HostLagrangianProblem& p, const HostLagra
     delta[l].resize(B * hidden[l].in);
     row_major_gemm(false, false, B, hidden[l].in, H, E[l].data(), hidden[l].W, false, delta[l].data());
   }
-  const Buffer<T>& dz = delta[0];  // ∂L/∂z [B, F]
-
-  // The per-row algebra (a few dozen numbers) runs in double whatever T: the Euler–Lagrange
-  // terms cancel (∇_q L − C q̇) and M⁻¹ amplifies, and double costs nothing at this size.
-  using R = double;
   A_all.assign(B * N * N, 0.0);
   M_all.assign(B * N * N, 0.0);
   qdd_all.assign(B * N, 0.0);
   indefinite = 0;
-  std::vector<R> hess(K * K), rhs(N);
-  std::int64_t widest = 0;
-  for (const auto& layer : hidden) widest = std::max(widest, layer.out);
-  Buffer<R> ct(K * widest), td(K * widest);
-  for (std::int64_t b = 0; b < B; ++b) {
-    std::fill(hess.begin(), hess.end(), R(0));
-    for (std::size_t l = 0; l < layers; ++l) {
-      const std::int64_t H = hidden[l].out;
-      add_curvature_term(K, H, c[l].data() + b * H, t[l].data() + b * K * H, ct.data(), td.data(), hess.data());
+}
+
+// What row_terms works in, allocated once a batch.
+struct RowScratch {
+  std::vector<double> hess, rhs;
+  Buffer<double> ct, td;  // [K, widest layer]
+  template <class T>
+  RowScratch(const HostLagrangianProblem& p, const std::vector<HostLagrangianLayer<T>>& hidden)
+      : hess((p.coordinates + 1) * (p.coordinates + 1)), rhs(p.coordinates) {
+    std::int64_t widest = 0;
+    for (const auto& layer : hidden) widest = std::max(widest, layer.out);
+    ct.resize((p.coordinates + 1) * widest), td.resize((p.coordinates + 1) * widest);
+  }
+};
+
+// One row's Euler–Lagrange terms and q̈ into the tape (A, M, q̈; `indefinite` counted), from
+// forward_layers' tape: false where q̈ is not finite. The per-row algebra (a few dozen numbers)
+// runs in double whatever T: the terms cancel (∇_q L − C q̇) and M⁻¹ amplifies, and double costs
+// nothing at this size. Callers that go back through the row (row_backward) do so right after,
+// while its tangents are still in cache.
+template <class T>
+ATHLETES_LNN_TARGET bool row_terms(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
+                                   const std::vector<HostLagrangianLayer<T>>& hidden, Tape<T>& tape, std::int64_t b, RowScratch& scratch) {
+  using R = double;
+  const std::int64_t F = p.features, N = p.coordinates, K = N + 1;
+  const Buffer<T>& dz = tape.delta[0];  // ∂L/∂z [B, F]
+  std::vector<R>& hess = scratch.hess;
+  std::vector<R>& rhs = scratch.rhs;
+  std::fill(hess.begin(), hess.end(), R(0));
+  for (std::size_t l = 0; l < hidden.size(); ++l) {
+    const std::int64_t H = hidden[l].out;
+    add_curvature_term(K, H, tape.c[l].data() + b * H, tape.t[l].data() + b * K * H, scratch.ct.data(), scratch.td.data(), hess.data());
+  }
+  for (std::int64_t i = 0; i < K; ++i)
+    for (std::int64_t k = 0; k < i; ++k) hess[i * K + k] = hess[k * K + i];
+  if (in.curvatures)
+    for (std::int64_t f = 0; f < F; ++f) {
+      const R w = dz[b * F + f];
+      const T* hf = in.curvatures + (b * F + f) * K * K;
+      for (std::int64_t i = 0; i < K * K; ++i) hess[i] += w * hf[i];
     }
-    for (std::int64_t i = 0; i < K; ++i)
-      for (std::int64_t k = 0; k < i; ++k) hess[i * K + k] = hess[k * K + i];
-    if (in.curvatures)
-      for (std::int64_t f = 0; f < F; ++f) {
-        const R w = dz[b * F + f];
-        const T* hf = in.curvatures + (b * F + f) * K * K;
-        for (std::int64_t i = 0; i < K * K; ++i) hess[i] += w * hf[i];
-      }
-    R* M = M_all.data() + b * N * N;
-    R* A = A_all.data() + b * N * N;
-    R* qdd = qdd_all.data() + b * N;
-    for (std::int64_t i = 0; i < N; ++i) {
-      R gq = 0;
-      for (std::int64_t f = 0; f < F; ++f) gq += static_cast<R>(in.jacobian_q[(b * F + f) * N + i]) * dz[b * F + f];
-      rhs[i] = gq - hess[i * K + N];  // ∇_q L − C q̇
-      for (std::int64_t j = 0; j < N; ++j) {
-        M[i * N + j] = hess[i * K + j] + (i == j ? 2 * p.velocity_regularizer : 0.0);
-        A[i * N + j] = M[i * N + j] + (i == j ? p.mass_regularizer : 0.0);
-      }
+  R* M = tape.M.data() + b * N * N;
+  R* A = tape.A.data() + b * N * N;
+  R* qdd = tape.qdd.data() + b * N;
+  for (std::int64_t i = 0; i < N; ++i) {
+    R gq = 0;
+    for (std::int64_t f = 0; f < F; ++f) gq += static_cast<R>(in.jacobian_q[(b * F + f) * N + i]) * dz[b * F + f];
+    rhs[i] = gq - hess[i * K + N];  // ∇_q L − C q̇
+    for (std::int64_t j = 0; j < N; ++j) {
+      M[i * N + j] = hess[i * K + j] + (i == j ? 2 * p.velocity_regularizer : 0.0);
+      A[i * N + j] = M[i * N + j] + (i == j ? p.mass_regularizer : 0.0);
     }
-    if (!small::cholesky_exists(A, N)) ++indefinite;
-    if (N == 1) qdd[0] = rhs[0] / A[0];
-    else small::solve(A, rhs.data(), N, false, qdd);
-    bool finite = true;
-    for (std::int64_t i = 0; i < N; ++i) finite = finite && std::isfinite(qdd[i]);
-    if (finite) continue;
+  }
+  if (!small::cholesky_exists(A, N)) ++tape.indefinite;
+  if (N == 1) qdd[0] = rhs[0] / A[0];
+  else small::solve(A, rhs.data(), N, false, qdd);
+  bool finite = true;
+  for (std::int64_t i = 0; i < N; ++i) finite = finite && std::isfinite(qdd[i]);
+  return finite;
+}
+
+// forward_layers, then every row's terms and q̈. False where q̈ is not finite, unless
+// `row_failures` counts such rows (their q̈ stays NaN; an integrator stage's caller drops them).
+template <class T>
+ATHLETES_LNN_TARGET bool forward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in, const std::vector<HostLagrangianLayer<T>>& hidden,
+             const T* head, Tape<T>& tape, std::int64_t* row_failures = nullptr) {
+  forward_layers(p, in, hidden, head, tape);
+  RowScratch scratch(p, hidden);
+  const std::int64_t N = p.coordinates;
+  for (std::int64_t b = 0; b < p.rows; ++b) {
+    if (row_terms(p, in, hidden, tape, b, scratch)) continue;
     if (!row_failures) return false;
     ++*row_failures;
-    std::fill(qdd, qdd + N, std::numeric_limits<R>::quiet_NaN());
+    double* qdd = tape.qdd.data() + b * N;
+    std::fill(qdd, qdd + N, std::numeric_limits<double>::quiet_NaN());
   }
   return true;
 }
