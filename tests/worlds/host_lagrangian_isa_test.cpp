@@ -2,11 +2,14 @@
 // the AVX-512 copy computes what the baseline copy computes, bit for bit, in every entry point
 // (the fit step, the model's step and its reverse pass, an integrator stage and its reverse pass
 // to the parameters), float32 and float64, both activations and integrators, on widths and row
-// counts that leave vector tails; and the process runs the best copy its CPU supports.
+// counts that leave vector tails; and the process runs the best copy its CPU supports. Also the
+// fit in blocks of rows against the one-batch fit (to rounding: the products' and ATen's kernels
+// treat a batch's last rows and elements apart).
 #include <catch2/catch.hpp>
 #include <torch/torch.h>
 
 #include <cstdlib>
+#include <limits>
 
 #include "worlds/lnn/host_lagrangian_fit.hpp"
 
@@ -144,4 +147,52 @@ TEST_CASE("the LNNc host kernels run the best copy the CPU supports unless ATHLE
   if (!asked) CHECK(host_lagrangian_isa() == best);
   else CHECK(host_lagrangian_isa() == (std::string(asked) == "baseline" ? HostLagrangianIsa::baseline : HostLagrangianIsa::avx512));
   CHECK(HostLagrangianProblem{}.isa == host_lagrangian_isa());
+}
+
+TEST_CASE("the LNNc host fit in blocks of rows gives the one-batch fit's loss and gradients", "[worlds][lnnc][host]") {
+  for (const auto dtype : {at::kFloat, at::kDouble}) {
+    INFO(c10::toString(dtype));
+    const RandomProblem random(dtype, Activation::softplus, Integrator::semi_implicit_euler, 5);
+    // The fit's loss, penalty, count and gradients with `block_rows` (gradients start from ones:
+    // the fit adds to them).
+    auto fit = [&](std::int64_t block_rows, const RandomProblem& r) {
+      HostLagrangianProblem p = r.problem;
+      p.block_rows = block_rows;
+      std::vector<at::Tensor> grads;
+      auto run = [&](auto zero) {
+        using T = decltype(zero);
+        const auto hidden = r.layers<T>(&grads);
+        for (auto& g : grads) g.fill_(1);
+        grads.push_back(at::ones_like(r.head));
+        return host_lagrangian_fit<T>(p, r.inputs<T>(), hidden, r.head.data_ptr<T>(), grads.back().data_ptr<T>());
+      };
+      const HostLagrangianResult result = dtype == at::kFloat ? run(0.0f) : run(0.0);
+      std::vector<at::Tensor> flat{at::tensor({result.loss, result.penalty, static_cast<double>(result.indefinite)}, at::kDouble)};
+      for (const auto& g : grads) flat.push_back(g.reshape(-1).to(at::kDouble));
+      return std::make_pair(result, at::cat(flat));
+    };
+    const auto [whole_result, whole] = fit(0, random);  // 37 rows: one block
+    REQUIRE(whole_result.finite);
+    CHECK(whole_result.penalty > 0);  // the penalty's rows are in the comparison
+    for (const std::int64_t rows : {1, 8, 36}) {
+      INFO(rows << " rows a block");
+      const auto [result, blocks] = fit(rows, random);
+      REQUIRE(result.finite);
+      const double tolerance = dtype == at::kFloat ? 1e-6 : 1e-12;
+      CHECK(std::abs(result.loss - whole_result.loss) <= tolerance * whole_result.loss);
+      CHECK(std::abs(result.penalty - whole_result.penalty) <= tolerance * whole_result.penalty);
+      CHECK(result.indefinite == whole_result.indefinite);
+      const double scale = (whole.slice(0, 3) - 1).abs().max().item<double>();
+      CHECK((blocks - whole).abs().max().item<double>() <= (dtype == at::kFloat ? 1e-5 : 1e-12) * scale);
+    }
+    // A non-finite target in the last block: nothing reaches the gradients, as with one batch.
+    RandomProblem broken = random;
+    broken.x_next = random.x_next.clone();
+    broken.x_next[broken.problem.rows - 1][0] = std::numeric_limits<double>::quiet_NaN();
+    for (const std::int64_t rows : {0, 8}) {
+      const auto [result, grads] = fit(rows, broken);
+      CHECK_FALSE(result.finite);
+      CHECK((grads.slice(0, 3) == 1).all().item<bool>());
+    }
+  }
 }

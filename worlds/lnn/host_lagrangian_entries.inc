@@ -3,14 +3,22 @@
 // by host_lagrangian_kernels.cpp once per instruction set, after host_lagrangian_passes.inc and
 // in the same namespace.
 
+// The running sums of a fit over its blocks of rows, added to row by row in the rows' order.
+struct FitSums {
+  bool finite = true;
+  double state_loss = 0, penalty = 0;  // Σ of the error terms, Σ relu(−λ_min)²
+  std::int64_t indefinite = 0;
+};
+
+// The fit of rows [0, p.rows) of a batch of `total_rows` (the means' denominators): the loss's
+// terms added to `sums`, the gradients to the layers' and the head's (sums.finite false: a
+// non-finite number appeared, and this block accumulated nothing).
 template <class T>
-ATHLETES_LNN_TARGET HostLagrangianResult fit(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
-                                         const std::vector<HostLagrangianLayer<T>>& hidden, const T* head,
-                                         T* grad_head) {
-  check_problem(p, hidden);
+ATHLETES_LNN_TARGET void fit_block(const HostLagrangianProblem& p, std::int64_t total_rows, const HostLagrangianInputs<T>& in,
+                                   const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, T* grad_head, FitSums& sums) {
   const std::int64_t B = p.rows, N = p.coordinates, K = N + 1, D = 2 * N;
   const T dt = static_cast<T>(p.dt);
-  HostLagrangianResult result;
+  FitSums& result = sums;
   Tape<T> tape;
   forward_layers(p, in, hidden, head, tape);
 
@@ -20,12 +28,13 @@ ATHLETES_LNN_TARGET HostLagrangianResult fit(const HostLagrangianProblem& p, con
   RowScratch scratch(p, hidden);
   RowAdjoints<T> adjoints(p, hidden);
   auto& [dz_bar, t_bar, c_bar] = adjoints;
-  const double count = static_cast<double>(B * D);
-  double state_loss = 0, penalty = 0;
+  const double count = static_cast<double>(total_rows * D);
+  double& state_loss = sums.state_loss;
+  double& penalty = sums.penalty;
   for (std::int64_t b = 0; b < B; ++b) {
     if (!row_terms(p, in, hidden, tape, b, scratch)) {  // nothing has been accumulated yet
       result.finite = false;
-      return result;
+      return;
     }
     const R* qdd = tape.qdd.data() + b * N;
     // The prediction in T, as the model predicts it.
@@ -44,7 +53,7 @@ ATHLETES_LNN_TARGET HostLagrangianResult fit(const HostLagrangianProblem& p, con
         const R e = static_cast<R>(diff / in.delta_scale[d]);
         if (!std::isfinite(e)) {
           result.finite = false;
-          return result;
+          return;
         }
         R e_bar;
         if (p.huber_delta) {
@@ -63,10 +72,10 @@ ATHLETES_LNN_TARGET HostLagrangianResult fit(const HostLagrangianProblem& p, con
     bool penalised = false;
     if (p.mass_penalty > 0) {  // mean relu(−λ_min(sym M))²
       std::fill(penalty_G.begin(), penalty_G.end(), R(0));
-      const R lambda = mass_penalty_row(tape.M.data() + b * N * N, N, p.mass_penalty / static_cast<R>(B), eig, penalty_G.data());
+      const R lambda = mass_penalty_row(tape.M.data() + b * N * N, N, p.mass_penalty / static_cast<R>(total_rows), eig, penalty_G.data());
       if (!std::isfinite(lambda)) {
         result.finite = false;
-        return result;
+        return;
       }
       if (lambda < 0) {
         penalty += lambda * lambda;
@@ -76,10 +85,67 @@ ATHLETES_LNN_TARGET HostLagrangianResult fit(const HostLagrangianProblem& p, con
     row_backward<T>(p, in, hidden, tape, b, qdd_bar.data(), penalised ? penalty_G.data() : nullptr, dz_bar, t_bar, c_bar, nullptr,
                  nullptr);
   }
-  result.indefinite = tape.indefinite;
-  result.penalty = penalty / static_cast<double>(B);
-  result.loss = state_loss / count + p.mass_penalty * result.penalty;
+  result.indefinite += tape.indefinite;
   reverse_layers<T>(p, in, hidden, tape, std::move(dz_bar), t_bar, c_bar, /*parameters=*/true, grad_head, nullptr, nullptr);
+}
+
+// The rows of a block: as asked, or as many as keep its tape and adjoints within 8 MB, so that
+// the passes between the products read what the last product wrote from cache, not memory
+// (bench/lnn_step: a fifth of the step at CartPole and Hopper sizes; 64- to 512-row blocks
+// measured within 5 % of each other); the whole batch where it fits.
+template <class T>
+ATHLETES_LNN_TARGET std::int64_t fit_block_rows(const HostLagrangianProblem& p, const std::vector<HostLagrangianLayer<T>>& hidden) {
+  if (p.block_rows > 0) return p.block_rows;
+  const std::int64_t K = p.coordinates + 1;
+  std::int64_t per_row = 0;  // h, σ', σ'', σ''', E, c, δ, c̄ [H]; t, s, t̄ [K, H]
+  for (const auto& layer : hidden) per_row += (8 + 3 * K) * layer.out * static_cast<std::int64_t>(sizeof(T));
+  constexpr std::int64_t budget = 8 << 20;
+  return std::max<std::int64_t>(64, budget / std::max<std::int64_t>(per_row, 1));
+}
+
+template <class T>
+ATHLETES_LNN_TARGET HostLagrangianResult fit(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
+                                             const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, T* grad_head) {
+  check_problem(p, hidden);
+  const std::int64_t B = p.rows, F = p.features, N = p.coordinates, K = N + 1, D = 2 * N;
+  FitSums sums;
+  const std::int64_t block = fit_block_rows(p, hidden);
+  if (B <= block) {
+    fit_block(p, B, in, hidden, head, grad_head, sums);
+  } else {
+    // The blocks accumulate into gradients of their own, added to the caller's once every block
+    // was finite (one that is not leaves the caller's untouched, as a single batch does).
+    std::vector<Buffer<T>> grads;
+    std::vector<HostLagrangianLayer<T>> layers = hidden;
+    for (auto& layer : layers) {
+      grads.emplace_back(layer.out * layer.in, T(0));
+      layer.grad_W = grads.back().data();
+      grads.emplace_back(layer.out, T(0));
+      layer.grad_b = grads.back().data();
+    }
+    Buffer<T> head_grad(hidden.back().out, T(0));
+    for (std::int64_t b0 = 0; b0 < B && sums.finite; b0 += block) {
+      HostLagrangianProblem part = p;
+      part.rows = std::min(block, B - b0);
+      HostLagrangianInputs<T> rows = in;
+      rows.z += b0 * F, rows.tangents += b0 * K * F, rows.jacobian_q += b0 * F * N, rows.x += b0 * D, rows.x_next += b0 * D;
+      if (rows.curvatures) rows.curvatures += b0 * F * K * K;
+      fit_block(part, B, rows, layers, head, head_grad.data(), sums);
+    }
+    if (sums.finite) {
+      for (std::size_t l = 0; l < hidden.size(); ++l) {
+        for (std::int64_t i = 0; i < hidden[l].out * hidden[l].in; ++i) hidden[l].grad_W[i] += grads[2 * l][i];
+        for (std::int64_t i = 0; i < hidden[l].out; ++i) hidden[l].grad_b[i] += grads[2 * l + 1][i];
+      }
+      for (std::int64_t i = 0; i < hidden.back().out; ++i) grad_head[i] += head_grad[i];
+    }
+  }
+  HostLagrangianResult result;
+  result.finite = sums.finite;
+  if (!sums.finite) return result;
+  result.indefinite = sums.indefinite;
+  result.penalty = sums.penalty / static_cast<double>(B);
+  result.loss = sums.state_loss / static_cast<double>(B * D) + p.mass_penalty * result.penalty;
   return result;
 }
 

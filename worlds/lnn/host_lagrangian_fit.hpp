@@ -37,6 +37,10 @@ struct HostLagrangianProblem {
   double dt = 0, mass_regularizer = 0, velocity_regularizer = 0, mass_penalty = 0;
   std::optional<double> huber_delta;
   HostLagrangianIsa isa = host_lagrangian_isa();
+  /// The fit's rows a block (0: as many as keep a block's buffers within a few MB, so that the
+  /// passes between its products work from cache). The same loss and gradients to rounding (the
+  /// gradients summed block by block); one block where the batch fits.
+  std::int64_t block_rows = 0;
 
   static bool supported(Activation a) { return a == Activation::softplus || a == Activation::tanh; }
   static bool supported(Activation a, Integrator i) {
