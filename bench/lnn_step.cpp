@@ -7,7 +7,7 @@
 // Beside each timing: the step's matrix-product FLOPs (counted below for the N + 1-direction
 // path), the time they take at host_gemm's rate measured in this run on the step's dominant
 // product shape (the FLOP bound; at::mm's rate, OpenBLAS's, printed beside), and PyTorch 1.13's
-// batched double-backward measured on this machine.
+// batched double-backward measured on this machine (bench/python/lnn_step_torch.py re-measures it).
 #include <torch/torch.h>
 
 #include <algorithm>

@@ -18,7 +18,6 @@ ATHLETES_LNN_TARGET void fit_block(const HostLagrangianProblem& p, std::int64_t 
                                    const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, T* grad_head, FitSums& sums) {
   const std::int64_t B = p.rows, N = p.coordinates, K = N + 1, D = 2 * N;
   const T dt = static_cast<T>(p.dt);
-  FitSums& result = sums;
   Tape<T> tape;
   forward_layers(p, in, hidden, head, tape);
 
@@ -33,7 +32,7 @@ ATHLETES_LNN_TARGET void fit_block(const HostLagrangianProblem& p, std::int64_t 
   double& penalty = sums.penalty;
   for (std::int64_t b = 0; b < B; ++b) {
     if (!row_terms(p, in, hidden, tape, b, scratch)) {  // nothing has been accumulated yet
-      result.finite = false;
+      sums.finite = false;
       return;
     }
     const R* qdd = tape.qdd.data() + b * N;
@@ -52,7 +51,7 @@ ATHLETES_LNN_TARGET void fit_block(const HostLagrangianProblem& p, std::int64_t 
         if (in.is_angle[d]) diff = wrap_angle(diff);
         const R e = static_cast<R>(diff / in.delta_scale[d]);
         if (!std::isfinite(e)) {
-          result.finite = false;
+          sums.finite = false;
           return;
         }
         R e_bar;
@@ -74,7 +73,7 @@ ATHLETES_LNN_TARGET void fit_block(const HostLagrangianProblem& p, std::int64_t 
       std::fill(penalty_G.begin(), penalty_G.end(), R(0));
       const R lambda = mass_penalty_row(tape.M.data() + b * N * N, N, p.mass_penalty / static_cast<R>(total_rows), eig, penalty_G.data());
       if (!std::isfinite(lambda)) {
-        result.finite = false;
+        sums.finite = false;
         return;
       }
       if (lambda < 0) {
@@ -85,14 +84,14 @@ ATHLETES_LNN_TARGET void fit_block(const HostLagrangianProblem& p, std::int64_t 
     row_backward<T>(p, in, hidden, tape, b, qdd_bar.data(), penalised ? penalty_G.data() : nullptr, dz_bar, t_bar, c_bar, nullptr,
                  nullptr);
   }
-  result.indefinite += tape.indefinite;
+  sums.indefinite += tape.indefinite;
   reverse_layers<T>(p, in, hidden, tape, std::move(dz_bar), t_bar, c_bar, /*parameters=*/true, grad_head, nullptr, nullptr);
 }
 
 // The rows of a block: as asked, or as many as keep its tape and adjoints within 8 MB, so that
-// the passes between the products read what the last product wrote from cache, not memory
-// (bench/lnn_step: a fifth of the step at CartPole and Hopper sizes; 64- to 512-row blocks
-// measured within 5 % of each other); the whole batch where it fits.
+// the passes between the products read what the last product wrote from cache, not memory (a
+// fifth of bench/lnn_step's step at CartPole and Hopper sizes; 64- to 512-row blocks measured
+// within 5 % of each other on the kernels alone); the whole batch where it fits.
 template <class T>
 ATHLETES_LNN_TARGET std::int64_t fit_block_rows(const HostLagrangianProblem& p, const std::vector<HostLagrangianLayer<T>>& hidden) {
   if (p.block_rows > 0) return p.block_rows;

@@ -27,7 +27,7 @@ ATHLETES_LNN_TARGET inline double lane_dot(std::int64_t n, const double* __restr
 // One layer's term tᵀ diag(c) t of one row's Hessian in the K directions, added to the upper
 // triangle of hess [K, K]: each entry Σ_j (c_j t_ij) t_kj in double. The products c ⊙ t_i and
 // the tangents are converted to double once a row (`ct`, `td`: [K, H] scratch), not in each of
-// the K(K + 1)/2 sums (that was most of the forward pass's own time at Hopper size, perf).
+// the K(K + 1)/2 sums (fewer conversions; what remains is bound by reading the tangents, perf).
 template <class T>
 ATHLETES_LNN_TARGET void add_curvature_term(std::int64_t K, std::int64_t H, const T* __restrict c, const T* __restrict t,
                                             double* __restrict ct, double* __restrict td, double* hess) {
