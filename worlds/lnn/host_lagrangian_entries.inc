@@ -90,8 +90,9 @@ ATHLETES_LNN_TARGET void fit_block(const HostLagrangianProblem& p, std::int64_t 
 
 // The rows of a block: as asked, or as many as keep its tape and adjoints within 8 MB, so that
 // the passes between the products read what the last product wrote from cache, not memory (a
-// fifth of bench/lnn_step's step at CartPole and Hopper sizes; 64- to 512-row blocks measured
-// within 5 % of each other on the kernels alone); the whole batch where it fits.
+// fifth of bench/lnn_step's step at CartPole and Hopper sizes; on the kernels alone 64- and
+// 128-row blocks did as well as this, 256 and 512 rows up to 20 % worse); the whole batch where
+// it fits.
 template <class T>
 ATHLETES_LNN_TARGET std::int64_t fit_block_rows(const HostLagrangianProblem& p, const std::vector<HostLagrangianLayer<T>>& hidden) {
   if (p.block_rows > 0) return p.block_rows;
