@@ -196,3 +196,62 @@ TEST_CASE("the LNNc host fit in blocks of rows gives the one-batch fit's loss an
     }
   }
 }
+
+TEST_CASE("the LNNc host step and an unkept stage give the one-batch numbers in blocks of rows, forward and reverse", "[worlds][lnnc][host]") {
+  for (const auto dtype : {at::kFloat, at::kDouble}) {
+    INFO(c10::toString(dtype));
+    const RandomProblem random(dtype, Activation::softplus, Integrator::semi_implicit_euler, 9);
+    // x', the step's adjoints, q̈ and the stage's counts and penalty, the stage's adjoints and
+    // parameter gradients, with `block_rows` (no record: the stage's backward evaluates again).
+    auto outputs = [&](std::int64_t block_rows) {
+      HostLagrangianProblem p = random.problem;
+      p.block_rows = block_rows;
+      std::vector<at::Tensor> parts;
+      auto run = [&](auto zero) {
+        using T = decltype(zero);
+        auto adjoints = [&](std::vector<at::Tensor>& out) {
+          for (const at::Tensor& t : {random.z, random.tangents, random.curvatures, random.jacobian_q, random.x})
+            out.push_back(at::zeros_like(t));
+          return HostLagrangianInputAdjoints<T>{out[0].data_ptr<T>(), out[1].data_ptr<T>(), out[2].data_ptr<T>(),
+                                                out[3].data_ptr<T>(), out[4].data_ptr<T>()};
+        };
+        at::Tensor y = at::empty_like(random.x);
+        REQUIRE(host_lagrangian_step<T>(p, random.inputs<T>(), random.layers<T>(), random.head.data_ptr<T>(), y.data_ptr<T>()));
+        const at::Tensor y_bar = at::sin(at::arange(y.numel(), y.options()).reshape(y.sizes()));
+        std::vector<at::Tensor> bars;
+        REQUIRE(host_lagrangian_step_backward<T>(p, random.inputs<T>(), random.layers<T>(), random.head.data_ptr<T>(),
+                                                 y_bar.data_ptr<T>(), adjoints(bars)));
+        at::Tensor qdd = at::empty({p.rows, p.coordinates}, random.z.options());
+        const HostLagrangianStage s = host_lagrangian_accelerations<T>(p, random.inputs<T>(), random.layers<T>(),
+                                                                       random.head.data_ptr<T>(), qdd.data_ptr<T>(), true);
+        const at::Tensor qdd_bar = at::cos(at::arange(qdd.numel(), qdd.options()).reshape(qdd.sizes()));
+        std::vector<at::Tensor> stage_bars, grads;
+        const auto hidden = random.layers<T>(&grads);
+        at::Tensor grad_head = at::zeros_like(random.head);
+        host_lagrangian_accelerations_backward<T>(p, random.inputs<T>(), hidden, random.head.data_ptr<T>(), qdd_bar.data_ptr<T>(), 0.7,
+                                                  adjoints(stage_bars), grad_head.data_ptr<T>());
+        parts.push_back(at::tensor({s.penalty, static_cast<double>(s.indefinite), static_cast<double>(s.failed)}, at::kDouble));
+        for (const at::Tensor& t : {y, qdd, grad_head}) parts.push_back(t.reshape(-1).to(at::kDouble));
+        for (const auto* list : {&bars, &stage_bars, &grads})
+          for (const auto& t : *list) parts.push_back(t.reshape(-1).to(at::kDouble));
+      };
+      dtype == at::kFloat ? run(0.0f) : run(0.0);
+      return parts;
+    };
+    const std::vector<at::Tensor> whole = outputs(0);  // 37 rows: one block
+    CHECK(whole[0][0].item<double>() > 0);  // the penalty's rows are in the comparison
+    for (const std::int64_t rows : {1, 8, 36}) {
+      const std::vector<at::Tensor> blocks = outputs(rows);
+      REQUIRE(blocks.size() == whole.size());
+      for (std::size_t i = 0; i < whole.size(); ++i) {
+        // Each output to rounding at its own scale: float32's rounding, which differs where the
+        // products and ATen's kernels treat a block's last rows apart, is amplified by the random
+        // M's conditioning (up to 2.4e-5 of the scale measured for one-row blocks).
+        INFO(rows << " rows a block, output " << i);
+        REQUIRE(whole[i].isfinite().all().item<bool>());
+        const double scale = std::max(1.0, whole[i].abs().max().item<double>());
+        CHECK((blocks[i] - whole[i]).abs().max().item<double>() <= (dtype == at::kFloat ? 1e-4 : 1e-12) * scale);
+      }
+    }
+  }
+}

@@ -94,7 +94,7 @@ ATHLETES_LNN_TARGET void fit_block(const HostLagrangianProblem& p, std::int64_t 
 // 128-row blocks did as well as this, 256 and 512 rows up to 20 % worse); the whole batch where
 // it fits.
 template <class T>
-ATHLETES_LNN_TARGET std::int64_t fit_block_rows(const HostLagrangianProblem& p, const std::vector<HostLagrangianLayer<T>>& hidden) {
+ATHLETES_LNN_TARGET std::int64_t block_rows_of(const HostLagrangianProblem& p, const std::vector<HostLagrangianLayer<T>>& hidden) {
   if (p.block_rows > 0) return p.block_rows;
   const std::int64_t K = p.coordinates + 1;
   std::int64_t per_row = 0;  // h, σ', σ'', σ''', E, c, δ, c̄ [H]; t, s, t̄ [K, H]
@@ -103,14 +103,48 @@ ATHLETES_LNN_TARGET std::int64_t fit_block_rows(const HostLagrangianProblem& p, 
   return std::max<std::int64_t>(64, budget / std::max<std::int64_t>(per_row, 1));
 }
 
+// The inputs of rows [b0, …) of a batch: the per-row pointers offset.
+template <class T>
+ATHLETES_LNN_TARGET HostLagrangianInputs<T> rows_from(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in, std::int64_t b0) {
+  const std::int64_t F = p.features, N = p.coordinates, K = N + 1, D = 2 * N;
+  HostLagrangianInputs<T> rows = in;
+  rows.z += b0 * F, rows.tangents += b0 * K * F, rows.jacobian_q += b0 * F * N, rows.x += b0 * D;
+  if (rows.curvatures) rows.curvatures += b0 * F * K * K;
+  if (rows.x_next) rows.x_next += b0 * D;
+  return rows;
+}
+
+// The adjoints of rows [b0, …) (as rows_from).
+template <class T>
+ATHLETES_LNN_TARGET HostLagrangianInputAdjoints<T> adjoints_from(const HostLagrangianProblem& p, const HostLagrangianInputAdjoints<T>& out,
+                                                                 std::int64_t b0) {
+  const std::int64_t F = p.features, N = p.coordinates, K = N + 1, D = 2 * N;
+  auto offset = [](T* q, std::int64_t by) { return q ? q + by : q; };
+  return {offset(out.z_bar, b0 * F), offset(out.tangents_bar, b0 * K * F), offset(out.curvatures_bar, b0 * F * K * K),
+          offset(out.jacobian_q_bar, b0 * F * N), offset(out.x_bar, b0 * D)};
+}
+
+// `block(part, rows, b0)` over the batch's blocks of rows in order (part: the problem of rows
+// [b0, b0 + part.rows), rows: their inputs); stops at the first that returns false.
+template <class T, class Block>
+ATHLETES_LNN_TARGET bool for_each_block(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
+                                        const std::vector<HostLagrangianLayer<T>>& hidden, Block&& block) {
+  const std::int64_t size = block_rows_of(p, hidden);
+  for (std::int64_t b0 = 0; b0 < p.rows; b0 += size) {
+    HostLagrangianProblem part = p;
+    part.rows = std::min(size, p.rows - b0);
+    if (!block(part, rows_from(p, in, b0), b0)) return false;
+  }
+  return true;
+}
+
 template <class T>
 ATHLETES_LNN_TARGET HostLagrangianResult fit(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
                                              const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, T* grad_head) {
   check_problem(p, hidden);
-  const std::int64_t B = p.rows, F = p.features, N = p.coordinates, K = N + 1, D = 2 * N;
+  const std::int64_t B = p.rows, D = 2 * p.coordinates;
   FitSums sums;
-  const std::int64_t block = fit_block_rows(p, hidden);
-  if (B <= block) {
+  if (B <= block_rows_of(p, hidden)) {
     fit_block(p, B, in, hidden, head, grad_head, sums);
   } else {
     // The blocks accumulate into gradients of their own, added to the caller's once every block
@@ -124,14 +158,10 @@ ATHLETES_LNN_TARGET HostLagrangianResult fit(const HostLagrangianProblem& p, con
       layer.grad_b = grads.back().data();
     }
     Buffer<T> head_grad(hidden.back().out, T(0));
-    for (std::int64_t b0 = 0; b0 < B && sums.finite; b0 += block) {
-      HostLagrangianProblem part = p;
-      part.rows = std::min(block, B - b0);
-      HostLagrangianInputs<T> rows = in;
-      rows.z += b0 * F, rows.tangents += b0 * K * F, rows.jacobian_q += b0 * F * N, rows.x += b0 * D, rows.x_next += b0 * D;
-      if (rows.curvatures) rows.curvatures += b0 * F * K * K;
+    for_each_block(p, in, hidden, [&](const HostLagrangianProblem& part, const HostLagrangianInputs<T>& rows, std::int64_t) {
       fit_block(part, B, rows, layers, head, head_grad.data(), sums);
-    }
+      return sums.finite;
+    });
     if (sums.finite) {
       for (std::size_t l = 0; l < hidden.size(); ++l) {
         for (std::int64_t i = 0; i < hidden[l].out * hidden[l].in; ++i) hidden[l].grad_W[i] += grads[2 * l][i];
@@ -149,10 +179,10 @@ ATHLETES_LNN_TARGET HostLagrangianResult fit(const HostLagrangianProblem& p, con
   return result;
 }
 
+// The model's step of one block of rows (step below).
 template <class T>
-ATHLETES_LNN_TARGET bool step(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
-                          const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, T* x_next) {
-  check_problem(p, hidden);
+ATHLETES_LNN_TARGET bool step_block(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
+                                    const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, T* x_next) {
   const std::int64_t B = p.rows, N = p.coordinates, D = 2 * N;
   Tape<T> tape;
   if (!forward(p, in, hidden, head, tape)) return false;
@@ -167,11 +197,11 @@ ATHLETES_LNN_TARGET bool step(const HostLagrangianProblem& p, const HostLagrangi
   return true;
 }
 
+// The step's reverse pass over one block of rows (step_backward below).
 template <class T>
-ATHLETES_LNN_TARGET bool step_backward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
-                                   const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, const T* x_next_bar,
-                                   const HostLagrangianInputAdjoints<T>& out) {
-  check_problem(p, hidden);
+ATHLETES_LNN_TARGET bool step_backward_block(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
+                                             const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, const T* x_next_bar,
+                                             const HostLagrangianInputAdjoints<T>& out) {
   const std::int64_t B = p.rows, N = p.coordinates, D = 2 * N;
   Tape<T> tape;
   forward_layers(p, in, hidden, head, tape);
@@ -196,46 +226,84 @@ ATHLETES_LNN_TARGET bool step_backward(const HostLagrangianProblem& p, const Hos
   return true;
 }
 
+// Rows are independent in the model's step and its reverse pass: block by block, the tape of
+// one block at a time (bounded memory, the passes from cache).
 template <class T>
-ATHLETES_LNN_TARGET HostLagrangianStage accelerations(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
-                                                  const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, T* qdd,
-                                                  bool penalty, std::unique_ptr<HostLagrangianStepRecord>* record) {
-  check_problem(p, hidden, /*stage=*/true);
+ATHLETES_LNN_TARGET bool step(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
+                              const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, T* x_next) {
+  check_problem(p, hidden);
+  return for_each_block(p, in, hidden, [&](const HostLagrangianProblem& part, const HostLagrangianInputs<T>& rows, std::int64_t b0) {
+    return step_block(part, rows, hidden, head, x_next + b0 * 2 * p.coordinates);
+  });
+}
+
+template <class T>
+ATHLETES_LNN_TARGET bool step_backward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
+                                       const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, const T* x_next_bar,
+                                       const HostLagrangianInputAdjoints<T>& out) {
+  check_problem(p, hidden);
+  return for_each_block(p, in, hidden, [&](const HostLagrangianProblem& part, const HostLagrangianInputs<T>& rows, std::int64_t b0) {
+    return step_backward_block(part, rows, hidden, head, x_next_bar + b0 * 2 * p.coordinates, adjoints_from(p, out, b0));
+  });
+}
+
+// One integrator stage over rows [0, p.rows) into `tape`: q̈ written, the counts and the
+// penalty's Σ relu(−λ_min)² added to `sums` (its mean is the caller's).
+template <class T>
+ATHLETES_LNN_TARGET void accelerations_block(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
+                                             const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, T* qdd, bool penalty,
+                                             Tape<T>& tape, HostLagrangianStage& sums) {
   const std::int64_t B = p.rows, N = p.coordinates, K = N + 1;
-  auto kept = std::make_unique<TapeRecord<T>>();
-  Tape<T>& tape = kept->tape;
-  HostLagrangianStage stage;
-  forward(p, in, hidden, head, tape, &stage.failed);
-  stage.indefinite = tape.indefinite;
+  forward(p, in, hidden, head, tape, &sums.failed);
+  sums.indefinite += tape.indefinite;
   for (std::int64_t i = 0; i < B * N; ++i) qdd[i] = static_cast<T>(tape.qdd[i]);
   if (penalty) {
     std::vector<double> eig, G(K * K);
     for (std::int64_t b = 0; b < B; ++b) {
       const double lambda = mass_penalty_row(tape.M.data() + b * N * N, N, 0.0, eig, G.data());
-      if (lambda < 0) stage.penalty += lambda * lambda;  // false for NaN
+      if (lambda < 0) sums.penalty += lambda * lambda;  // false for NaN
     }
-    stage.penalty /= static_cast<double>(B);
   }
-  if (record) *record = std::move(kept);
+}
+
+// Kept for a backward (`record`), the whole batch's tape; otherwise block by block.
+template <class T>
+ATHLETES_LNN_TARGET HostLagrangianStage accelerations(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
+                                                      const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, T* qdd,
+                                                      bool penalty, std::unique_ptr<HostLagrangianStepRecord>* record) {
+  check_problem(p, hidden, /*stage=*/true);
+  HostLagrangianStage stage;
+  if (record) {
+    auto kept = std::make_unique<TapeRecord<T>>();
+    accelerations_block(p, in, hidden, head, qdd, penalty, kept->tape, stage);
+    *record = std::move(kept);
+  } else {
+    for_each_block(p, in, hidden, [&](const HostLagrangianProblem& part, const HostLagrangianInputs<T>& rows, std::int64_t b0) {
+      Tape<T> tape;
+      accelerations_block(part, rows, hidden, head, qdd + b0 * p.coordinates, penalty, tape, stage);
+      return true;
+    });
+  }
+  stage.penalty /= static_cast<double>(p.rows);
   return stage;
 }
 
+// A stage's reverse pass over rows [0, p.rows) of a batch of `total_rows` (the penalty's mean),
+// from the kept tape or evaluating the forward again.
 template <class T>
-ATHLETES_LNN_TARGET void accelerations_backward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
-                                            const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, const T* qdd_bar,
-                                            double penalty_bar, const HostLagrangianInputAdjoints<T>& out, T* grad_head,
-                                            const HostLagrangianStepRecord* record) {
-  check_problem(p, hidden, /*stage=*/true);
+ATHLETES_LNN_TARGET void accelerations_backward_block(const HostLagrangianProblem& p, std::int64_t total_rows, const HostLagrangianInputs<T>& in,
+                                                      const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, const T* qdd_bar,
+                                                      double penalty_bar, const HostLagrangianInputAdjoints<T>& out, T* grad_head,
+                                                      const Tape<T>* kept) {
   const std::int64_t B = p.rows, N = p.coordinates, K = N + 1;
   Tape<T> evaluated;
-  const auto* kept = dynamic_cast<const TapeRecord<T>*>(record);
   if (!kept) forward_layers(p, in, hidden, head, evaluated);  // and each row's terms in the loop below
-  const Tape<T>& tape = kept ? kept->tape : evaluated;
+  const Tape<T>& tape = kept ? *kept : evaluated;
   std::vector<double> row_qdd_bar(N), G(K * K), eig;
   RowScratch scratch(p, hidden);
   RowAdjoints<T> adjoints(p, hidden);
   auto& [dz_bar, t_bar, c_bar] = adjoints;
-  const double weight = penalty_bar / static_cast<double>(B);
+  const double weight = penalty_bar / static_cast<double>(total_rows);
   for (std::int64_t b = 0; b < B; ++b) {
     if (!kept && !row_terms(p, in, hidden, evaluated, b, scratch))  // as the forward left it: NaN
       std::fill(evaluated.qdd.begin() + b * N, evaluated.qdd.begin() + (b + 1) * N, std::numeric_limits<double>::quiet_NaN());
@@ -251,4 +319,21 @@ ATHLETES_LNN_TARGET void accelerations_backward(const HostLagrangianProblem& p, 
   }
   reverse_layers<T>(p, in, hidden, tape, std::move(dz_bar), t_bar, c_bar, /*parameters=*/grad_head != nullptr, grad_head, out.z_bar,
                     out.tangents_bar);
+}
+
+template <class T>
+ATHLETES_LNN_TARGET void accelerations_backward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
+                                                const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, const T* qdd_bar,
+                                                double penalty_bar, const HostLagrangianInputAdjoints<T>& out, T* grad_head,
+                                                const HostLagrangianStepRecord* record) {
+  check_problem(p, hidden, /*stage=*/true);
+  if (const auto* kept = dynamic_cast<const TapeRecord<T>*>(record)) {
+    accelerations_backward_block(p, p.rows, in, hidden, head, qdd_bar, penalty_bar, out, grad_head, &kept->tape);
+    return;
+  }
+  for_each_block(p, in, hidden, [&](const HostLagrangianProblem& part, const HostLagrangianInputs<T>& rows, std::int64_t b0) {
+    accelerations_backward_block(part, p.rows, rows, hidden, head, qdd_bar + b0 * p.coordinates, penalty_bar, adjoints_from(p, out, b0),
+                                 grad_head, static_cast<const Tape<T>*>(nullptr));
+    return true;
+  });
 }

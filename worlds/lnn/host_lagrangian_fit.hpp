@@ -37,9 +37,10 @@ struct HostLagrangianProblem {
   double dt = 0, mass_regularizer = 0, velocity_regularizer = 0, mass_penalty = 0;
   std::optional<double> huber_delta;
   HostLagrangianIsa isa = host_lagrangian_isa();
-  /// The fit's rows a block (0: as many as keep a block's buffers within a few MB, so that the
-  /// passes between its products work from cache). The same loss and gradients to rounding (the
-  /// gradients summed block by block); one block where the batch fits.
+  /// Rows a block (0: as many as keep a block's buffers within a few MB, so that the passes
+  /// between its products work from cache and memory stays bounded) in the fit, the model's step
+  /// and its reverse pass, and a stage kept for no backward and its reverse pass. The same numbers
+  /// to rounding (the gradients summed block by block); one block where the batch fits.
   std::int64_t block_rows = 0;
 
   static bool supported(Activation a) { return a == Activation::softplus || a == Activation::tanh; }
