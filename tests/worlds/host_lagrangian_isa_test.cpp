@@ -3,7 +3,7 @@
 // (the fit step, the model's step and its reverse pass, an integrator stage and its reverse pass
 // to the parameters), float32 and float64, both activations and integrators, on widths and row
 // counts that leave vector tails; and the process runs the best copy its CPU supports. Also the
-// fit in blocks of rows against the one-batch fit (to rounding: the products' and ATen's kernels
+// entry points in blocks of rows against one batch (to rounding: the products' and ATen's kernels
 // treat a batch's last rows and elements apart).
 #include <catch2/catch.hpp>
 #include <torch/torch.h>
