@@ -62,7 +62,7 @@ double sgemm_gflops(std::int64_t m, std::int64_t k, std::int64_t n) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int main(int argc, char** argv) try {
   const std::string steps = argc > 1 ? argv[1] : "40960";
   const int runs = argc > 2 ? std::stoi(argv[2]) : 5;
   const std::string root = ATHLETES_BENCH_CONFIGS;
@@ -92,7 +92,7 @@ int main(int argc, char** argv) {
     const double host_cpu = median(cpu_rates[0]), autograd_cpu = median(cpu_rates[1]);
     for (int path = 0; path < 2; ++path) {
       const double cpu = path == 0 ? host_cpu : autograd_cpu;
-      // SB3's 1.7k steps per CPU second was measured with the CartPole (rl-zoo) settings only.
+      // SB3's figure was measured with the CartPole (rl-zoo) settings only.
       char vs_sb3[32] = "-";
       if (name == "ppo/cartpole") std::snprintf(vs_sb3, sizeof vs_sb3, "%.1fx", cpu / kStableBaselines3);
       std::printf("%-14s %-10s %10s %8.2f %13.0f %12.0f %11.2fx %8s\n", name.c_str(), path == 0 ? "host" : "autograd",
@@ -110,4 +110,7 @@ int main(int argc, char** argv) {
                   100 * host_cpu / (rate * 1e9 / flop), 20 * kStableBaselines3, large, large * 1e9 / flop);
     }
   }
+} catch (const std::exception& e) {
+  std::fprintf(stderr, "ppo_sps: %s\nusage: ppo_sps [ENV_STEPS (default 40960)] [RUNS (default 5)]\n", e.what());
+  return 2;
 }
