@@ -197,7 +197,8 @@ ATHLETES_LNN_TARGET inline double mass_penalty_row(const double* M, std::int64_t
 }
 
 // Sixteen floats (eight doubles) as one value: GCC's vector extension, elementwise IEEE
-// arithmetic like the scalar code's (AVX-512 registers in that copy, SSE pairs in the baseline).
+// arithmetic like the scalar code's (one AVX-512 register in that copy, four SSE registers in the
+// baseline).
 // Loaded and stored by memcpy (unaligned); no function takes or returns one (the baseline
 // copy's calling convention would differ from the AVX-512 copy's).
 template <class T>
@@ -210,8 +211,9 @@ struct Lanes {
 // of units at a time with the sums in registers: each unit's terms in the order of the plain
 // loops (k inner, i outer), so the numbers are theirs; the K² passes over the row's buffers they
 // made (a load and a store of t̄ and c̄ for every term) were ~13 % of a Hopper-size fit step (perf).
+// P and G [K, K] in double, each term's weight rounded to T as the plain loops rounded it.
 template <class T>
-ATHLETES_LNN_TARGET void unit_adjoints(std::int64_t K, std::int64_t H, const T* __restrict P, const T* __restrict G, const T* __restrict t,
+ATHLETES_LNN_TARGET void unit_adjoints(std::int64_t K, std::int64_t H, const double* __restrict P, const double* __restrict G, const T* __restrict t,
                                        const T* __restrict c, T* __restrict t_bar, T* __restrict c_bar) {
   using V = typename Lanes<T>::type;
   constexpr std::int64_t width = Lanes<T>::count;
@@ -224,8 +226,8 @@ ATHLETES_LNN_TARGET void unit_adjoints(std::int64_t K, std::int64_t H, const T* 
       std::memcpy(&ti, t + i * H + j0, sizeof ti);
       for (std::int64_t k = 0; k < K; ++k) {
         std::memcpy(&tk, t + k * H + j0, sizeof tk);
-        ts += P[i * K + k] * tk;
-        cs += G[i * K + k] * ti * tk;
+        ts += static_cast<T>(P[i * K + k]) * tk;
+        cs += static_cast<T>(G[i * K + k]) * ti * tk;
       }
       ts *= cj;
       std::memcpy(t_bar + i * H + j0, &ts, sizeof ts);
@@ -237,8 +239,8 @@ ATHLETES_LNN_TARGET void unit_adjoints(std::int64_t K, std::int64_t H, const T* 
     for (std::int64_t i = 0; i < K; ++i) {
       T ts = 0;
       for (std::int64_t k = 0; k < K; ++k) {
-        ts += P[i * K + k] * t[k * H + j];
-        cs += G[i * K + k] * t[i * H + j] * t[k * H + j];
+        ts += static_cast<T>(P[i * K + k]) * t[k * H + j];
+        cs += static_cast<T>(G[i * K + k]) * t[i * H + j] * t[k * H + j];
       }
       t_bar[i * H + j] = ts * c[j];
     }
@@ -288,11 +290,9 @@ ATHLETES_LNN_TARGET void row_backward(const HostLagrangianProblem& p, const Host
     dz_bar[b * F + f] = static_cast<T>(sum);
   }
   // t̄_i = c ⊙ Σ_k P_ik t_k and c̄ = Σ_ik G_ik t_i ⊙ t_k over the units (K terms a unit, in T).
-  std::vector<T> Pt(K * K), Gt(K * K);
-  for (std::int64_t i = 0; i < K * K; ++i) Pt[i] = static_cast<T>(P[i]), Gt[i] = static_cast<T>(G[i]);
   for (std::size_t l = 0; l < hidden.size(); ++l) {
     const std::int64_t H = hidden[l].out;
-    unit_adjoints<T>(K, H, Pt.data(), Gt.data(), tape.t[l].data() + b * K * H, tape.c[l].data() + b * H, t_bar[l].data() + b * K * H,
+    unit_adjoints<T>(K, H, P.data(), G.data(), tape.t[l].data() + b * K * H, tape.c[l].data() + b * H, t_bar[l].data() + b * K * H,
                      c_bar[l].data() + b * H);
   }
 }
