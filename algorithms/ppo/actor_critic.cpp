@@ -114,12 +114,16 @@ at::Tensor ActorCritic::encode_action(const at::Tensor& action) const { return a
 at::Tensor ActorCritic::to_environment(const at::Tensor& action) const {
   if (discrete) return action.to(at::kCPU, at::kLong);
   if (action.is_cpu() && action.scalar_type() == at::kFloat) {  // in one pass, as the tensor ops below
-    auto clipped = action.contiguous().clone();
+    // Written into a fresh tensor straight from the source (a clone first was 5 % of a
+    // 4-environment PPO run, perf).
+    const at::Tensor source = action.contiguous();
+    at::Tensor clipped = at::empty(source.sizes(), source.options());
+    const float* in = source.data_ptr<float>();
     float* a = clipped.data_ptr<float>();
     const std::int64_t A = action_dim, rows = clipped.numel() / A;
     for (std::int64_t i = 0; i < rows; ++i)
       for (std::int64_t k = 0; k < A; ++k)
-        a[i * A + k] = std::max(std::min(a[i * A + k], static_cast<float>(spec.action_space.high[k])),
+        a[i * A + k] = std::max(std::min(in[i * A + k], static_cast<float>(spec.action_space.high[k])),
                                 static_cast<float>(spec.action_space.low[k]));
     return clipped;
   }

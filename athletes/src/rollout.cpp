@@ -62,7 +62,12 @@ void assign_reached(at::Tensor& rows, std::int64_t t, const at::Tensor& done, co
 
 at::Tensor encode_action(const Space& space, const at::Tensor& action) {
   const std::int64_t B = action.size(0);
-  if (!space.is_discrete()) return action.reshape({B, space.flat_size()}).to(at::kFloat);
+  if (!space.is_discrete()) {
+    // Most often already [B, flat] float32: returned as it is (the reshape was 4 % of a 4-environment
+    // PPO run, perf: more than the environment's own step).
+    if (action.dim() == 2 && action.size(1) == space.flat_size() && action.scalar_type() == at::kFloat) return action;
+    return action.reshape({B, space.flat_size()}).to(at::kFloat);
+  }
   if (at::isFloatingType(action.scalar_type())) return action;  // already one-hot or relaxed
   if (action.is_cpu()) {
     auto out = at::zeros({B, space.n}, at::kFloat);

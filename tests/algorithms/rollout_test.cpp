@@ -1,5 +1,6 @@
 // The agent/rollout seam: the collector's Rollout saved and loaded mid-collection, the rollout
-// length set once (by the collector), updaters typed for the agents they update.
+// length set once (by the collector), updaters typed for the agents they update, and what the
+// collector reports and encodes each step.
 #include <catch2/catch.hpp>
 #include <torch/torch.h>
 
@@ -7,9 +8,13 @@
 #include "athletes/agent.hpp"
 #include "athletes/collector.hpp"
 #include "athletes/config/error.hpp"
+#include "athletes/environment.hpp"
 #include "athletes/registry.hpp"
+#include "athletes/rollout.hpp"
 #include "athletes/run_config.hpp"
+#include "athletes/space.hpp"
 #include "athletes/spec.hpp"
+#include "athletes/src/runners/loop_steps.hpp"
 #include "athletes/training.hpp"
 #include "support/helpers.hpp"
 #include "support/training.hpp"
@@ -197,4 +202,37 @@ TEST_CASE("an updater given to an agent it cannot update is refused when the con
   auto listed = run_command(cli() + " list ActorCriticUpdater");
   CHECK(listed.exit_code == 0);
   CHECK_THAT(listed.output, Contains("Proximal") && Contains("Dreaming") && Contains("metrics_prefix"));
+}
+
+TEST_CASE("the report counts the episodes that ended by either flag and the encoded actions keep their values", "[rollout][report]") {
+  // The flags are read in place where they are host booleans and through the tensor ops
+  // otherwise: both give the same episodes.
+  StepResult r;
+  r.episode_return = torch::tensor({-1.0, -2.0, -4.0, -8.0}, torch::kDouble);
+  r.episode_length = torch::tensor({10, 20, 30, 40}, torch::kLong);
+  const auto as_flags = [](std::vector<std::int64_t> v) { return torch::tensor(v, torch::kLong).to(torch::kBool); };
+  const auto count = [&](const at::Tensor& terminated, const at::Tensor& truncated) {
+    r.terminated = terminated;
+    r.truncated = truncated;
+    Reporting report(1000);
+    report.add_episodes(r);
+    const Evaluation none(1000, 0);
+    const Metrics row = report.row(4, 1.0, 4, none);
+    return std::make_tuple(report.episodes(), row.at("return_mean"), row.at("episode_length"));
+  };
+  const auto in_place = count(as_flags({1, 0, 0, 0}), as_flags({0, 0, 1, 0}));
+  CHECK(in_place == std::make_tuple(std::int64_t{2}, -2.5, 20.0));
+  CHECK(count(as_flags({1, 0, 0, 0}).to(torch::kUInt8), as_flags({0, 0, 1, 0}).to(torch::kUInt8)) == in_place);
+  const at::Tensor strided = as_flags({1, 9, 0, 9, 0, 9, 0, 9}).view({4, 2}).select(1, 0);  // 1 0 0 0, not contiguous
+  CHECK(count(strided, as_flags({0, 0, 1, 0})) == in_place);
+  CHECK(std::get<0>(count(as_flags({0, 0, 0, 0}), as_flags({0, 0, 0, 0}))) == 0);
+
+  const Space box = Space::box({-2.0}, {2.0});
+  const at::Tensor flat = torch::tensor({0.5f, -1.5f, 3.0f}).view({3, 1});
+  CHECK(torch::equal(encode_action(box, flat), flat));
+  const at::Tensor other = encode_action(box, torch::tensor({0.5, -1.5, 3.0}, torch::kDouble));
+  CHECK(other.scalar_type() == torch::kFloat);
+  CHECK(torch::equal(other, flat));
+  const at::Tensor one_hot = encode_action(Space::discrete(3), torch::tensor({2, 0}, torch::kLong));
+  CHECK(torch::equal(one_hot, torch::tensor({0.0f, 0.0f, 1.0f, 1.0f, 0.0f, 0.0f}).view({2, 3})));
 }
