@@ -134,22 +134,20 @@ void Rollout::begin(const at::Tensor& observation, const at::Tensor& state, cons
   has_pending_ = true;
 }
 
-// terminated ∨ truncated [B], in a buffer of the rollout's on the host (a tensor op per step
-// would cost more than the loop).
-const at::Tensor& Rollout::episode_ended(const StepResult& reply) {
+const at::Tensor& episodes_ended(const StepResult& reply, at::Tensor& buffer) {
   const at::Tensor& term = reply.terminated;
   const at::Tensor& trunc = reply.truncated;
   if (!(term.is_cpu() && trunc.is_cpu() && term.scalar_type() == at::kBool && trunc.scalar_type() == at::kBool &&
         term.is_contiguous() && trunc.is_contiguous())) {
-    done_ = term.to(at::kBool).logical_or(trunc.to(at::kBool)).to(at::kCPU).contiguous();
-    return done_;
+    buffer = term.to(at::kBool).logical_or(trunc.to(at::kBool)).to(at::kCPU).contiguous();
+    return buffer;
   }
-  if (!done_.defined() || done_.numel() != term.numel()) done_ = at::empty({term.numel()}, at::kBool);
+  if (!buffer.defined() || buffer.numel() != term.numel() || buffer.scalar_type() != at::kBool) buffer = at::empty({term.numel()}, at::kBool);
   const bool* a = term.data_ptr<bool>();
   const bool* b = trunc.data_ptr<bool>();
-  bool* d = done_.data_ptr<bool>();
-  for (std::int64_t e = 0; e < done_.numel(); ++e) d[e] = a[e] || b[e];
-  return done_;
+  bool* d = buffer.data_ptr<bool>();
+  for (std::int64_t e = 0; e < buffer.numel(); ++e) d[e] = a[e] || b[e];
+  return buffer;
 }
 
 void Rollout::complete(const StepResult& reply) {
@@ -165,7 +163,7 @@ void Rollout::complete(const StepResult& reply) {
   assign_row(rewards, t, reply.reward);  // (copy_ converts another dtype)
   assign_row(terminated, t, reply.terminated);
   assign_row(truncated, t, reply.truncated);
-  const at::Tensor done = episode_ended(reply);
+  const at::Tensor done = episodes_ended(reply, done_);
   assign_reached(next_observations, t, done, reply.final_observation.contiguous(), reply.observation.contiguous());
   if (states.defined()) {
     assign_row(states, t, pending_state);

@@ -28,6 +28,11 @@ struct StepResult;
 /// the value itself for a Box.
 at::Tensor encode_action(const Space& action_space, const at::Tensor& action);
 
+/// terminated ∨ truncated [B] on the host, in `buffer` (kept from step to step) where both flags
+/// are contiguous host booleans — a tensor op per step would cost more than the loop — and
+/// through the tensor ops otherwise.
+const at::Tensor& episodes_ended(const StepResult& reply, at::Tensor& buffer);
+
 class Rollout {
  public:
   /// `steps` rows of spec.num_envs sub-environments, on `device`.
@@ -75,14 +80,13 @@ class Rollout {
  private:
   // Every tensor by its checkpoint name (undefined ones are skipped).
   std::vector<std::pair<const char*, at::Tensor*>> named_tensors();
-  const at::Tensor& episode_ended(const StepResult& reply);
 
   Space action_space_;
   std::int64_t steps_, envs_, action_width_;
   std::int64_t size_ = 0;
   bool has_pending_ = false;
   at::Tensor previous_action_;
-  at::Tensor done_;  // episode_ended()'s buffer
+  at::Tensor done_;  // episodes_ended()'s buffer
 };
 
 }  // namespace athletes

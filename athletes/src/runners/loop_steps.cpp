@@ -9,6 +9,7 @@
 #include "athletes/build_context.hpp"
 #include "athletes/environment.hpp"
 #include "athletes/registry.hpp"
+#include "athletes/rollout.hpp"
 #include "athletes/run_config.hpp"
 #include "athletes/run_directory.hpp"
 #include "athletes/runner.hpp"
@@ -92,17 +93,11 @@ void Evaluation::load(const TensorMap& in, const std::string& p) {
 // ---- reporting ------------------------------------------------------------------------------------
 
 void Reporting::add_episodes(const StepResult& r) {
-  // Read in place where the flags are plain host booleans: a tensor op per step was 5 % of a
-  // 4-environment PPO run (perf, configs/ppo/pendulum_rltools.yaml).
-  const auto host_flags = [](const at::Tensor& t) { return t.is_cpu() && t.scalar_type() == at::kBool && t.is_contiguous(); };
-  const bool in_place = host_flags(r.terminated) && host_flags(r.truncated);
-  const at::Tensor done = in_place ? at::Tensor() : r.terminated.logical_or(r.truncated).contiguous();
-  const bool* term = in_place ? r.terminated.data_ptr<bool>() : done.data_ptr<bool>();
-  const bool* trunc = in_place ? r.truncated.data_ptr<bool>() : term;
+  const bool* done = episodes_ended(r, ended_).data_ptr<bool>();
   const double* ret = r.episode_return.data_ptr<double>();
   const std::int64_t* len = r.episode_length.data_ptr<std::int64_t>();
-  for (std::int64_t i = 0; i < r.terminated.numel(); ++i)
-    if (term[i] || trunc[i]) {
+  for (std::int64_t i = 0; i < ended_.numel(); ++i)
+    if (done[i]) {
       returns_.push_back(ret[i]);
       lengths_.push_back(static_cast<double>(len[i]));
       ++episodes_;

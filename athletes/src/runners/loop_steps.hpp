@@ -60,6 +60,7 @@ class Reporting {
   };
   std::int64_t every_, next_, episodes_ = 0, updates_ = 0;
   std::vector<double> returns_, lengths_;  // episodes finished since the last row
+  at::Tensor ended_;                        // episodes_ended()'s buffer (not state)
   // A metric some updates lack (planning's, when the gate skipped it) is averaged over those that have it.
   std::map<std::string, Accumulated> window_;
 };
