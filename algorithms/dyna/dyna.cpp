@@ -17,6 +17,7 @@
 #include <torch/torch.h>
 
 #include <chrono>
+#include <cmath>
 
 #include "athletes/agent.hpp"
 #include "athletes/build_context.hpp"
@@ -39,6 +40,21 @@ namespace athletes {
 // imagined returns of -100 while the real ones stayed at -1100).
 ATHLETES_ENUM(PlanningGate, always, model_beats_constant_velocity)
 
+// The length of branched imagined episodes by iteration (MBPO: 1 → 15 between epochs 20 and 100).
+struct BranchSchedule {
+  config::Bounded<std::int64_t, 1, 100000> from = 1;
+  config::Bounded<std::int64_t, 1, 100000> to = 1;
+  config::Bounded<std::int64_t, 0, 1000000> first_iteration = 0;  // `from` up to here
+  config::Bounded<std::int64_t, 0, 1000000> last_iteration = 0;   // `to` from here on
+
+  std::int64_t at(std::int64_t iteration) const {
+    if (iteration <= first_iteration || last_iteration <= first_iteration) return iteration <= first_iteration ? from : to;
+    if (iteration >= last_iteration) return to;
+    const double f = static_cast<double>(iteration - first_iteration) / static_cast<double>(last_iteration - first_iteration);
+    return from + static_cast<std::int64_t>(std::floor(f * static_cast<double>(to - from)));
+  }
+};
+
 class Dyna final : public Agent {
  public:
   struct Config {
@@ -57,7 +73,17 @@ class Dyna final : public Agent {
     // its extent (for states without natural bounds, MuJoCo's); unset: the spec's bounds only.
     std::optional<config::Bounded<double, 0.0, 1000.0>> data_bounds_margin;
     std::optional<std::int64_t> planning_episode_steps;  // when the time limit is not borrowed
+    // MBPO's branched rollouts: with `borrow.time_limit: false`, imagined episodes of k steps from
+    // real states, k growing linearly from `from` to `to` between these iterations.
+    std::optional<BranchSchedule> branch_length;
     PlanningGate planning_gate = PlanningGate::always;
+    ImaginedEpisodeGuards guards;
+
+    std::optional<config::Invalid> invalid() const {
+      if (branch_length && borrow.time_limit)
+        return config::Invalid{"branch_length", "branched rollouts need `borrow.time_limit: false` (their length is the time limit)"};
+      return std::nullopt;
+    }
 
     static std::optional<std::string> retired(std::string_view key) {
       if (key == "rollout_steps")
@@ -78,7 +104,7 @@ class Dyna final : public Agent {
     EnvironmentSpec planning = spec_;
     planning.num_envs = c.planning_batch_size;
     SurrogateEnvironment::Options o{c.borrow, c.end_outside_bounds, c.planning_episode_steps, Precision::float64, ctx.device,
-                                    derive_seed(ctx.seed, "planning"), std::nullopt};
+                                    derive_seed(ctx.seed, "planning"), std::nullopt, c.guards};
     if (c.data_bounds_margin) o.data_bounds_margin = c.data_bounds_margin->value;
     surrogate_ = std::make_unique<SurrogateEnvironment>(world_, planning, ctx.physics, o);
     if (c.num_planning_steps > 0) planner_ = std::make_unique<Collector>(*surrogate_, c.num_planning_steps, ctx.device);
@@ -100,13 +126,14 @@ class Dyna final : public Agent {
       const Transitions fresh = transitions(real);
       if (buffer_.size() > 0) model_trusted_ = measure_model(fresh, m) || config_.planning_gate == PlanningGate::always;
       buffer_.append(fresh);
+      m["real.reward_per_step"] = fresh.reward.mean().item<double>();
     }
     auto start = clock::now();
     merge_metrics(m, world_->update(buffer_, model_free_->actor()), "world_model");
     m["time.world_update"] = seconds(start);
     start = clock::now();
     if (config_.allow_update_from_real) {
-      UpdateContext context{world_.get()};
+      UpdateContext context = update_context(false);
       merge_metrics(m, model_free_->update(real, context), "model_free_agent");
     }
     m["time.real_update"] = seconds(start);
@@ -166,13 +193,36 @@ class Dyna final : public Agent {
     return model < baseline;  // false for a non-finite error too
   }
 
+  // What the model-free agent's updates are told: the world model, whether the gate trusts it,
+  // and the range of the states in D_off (where the model was fitted).
+  UpdateContext update_context(bool imagined) const {
+    UpdateContext c{world_.get(), imagined, model_trusted_};
+    if (buffer_.size() > 0) {
+      const Transitions& d = buffer_.all();
+      c.support_low = at::minimum(std::get<0>(d.x.min(0)), std::get<0>(d.x_next.min(0)));
+      c.support_high = at::maximum(std::get<0>(d.x.max(0)), std::get<0>(d.x_next.max(0)));
+    }
+    return c;
+  }
+
   // A rollout of the model-free agent in the world model, from states drawn from D_off, then its
-  // update on it. The real rollout is the runner's and is not touched.
+  // update on it. The real rollout is the runner's and is not touched. Beside it, what the
+  // imagined episodes were like: how they ended, their reward per step (beside the real one), the
+  // share of their states outside D_off's range.
   void plan(Metrics& m) {
     using clock = std::chrono::steady_clock;
     const auto start = clock::now();
-    surrogate_->set_start_states(buffer_.all().x);
+    const Transitions& data = buffer_.all();
+    surrogate_->set_start_states(data.x);
+    surrogate_->set_data_ranges(data.reward.min().item<double>(), data.reward.max().item<double>(),
+                                (data.continues < 0.5).any().item<bool>());
+    if (config_.branch_length) {
+      const std::int64_t k = config_.branch_length->at(iterations_);
+      surrogate_->set_max_episode_steps(k);
+      m["planning.branch_length"] = static_cast<double>(k);
+    }
     planner_->start(surrogate_->reset(derive_seed(ctx_.seed, "planning") + static_cast<std::uint64_t>(iterations_)), *model_free_);
+    surrogate_->take_end_counts();
     double imagined_return = 0;
     std::int64_t imagined_episodes = 0;
     while (!planner_->rollout().full()) {
@@ -183,11 +233,27 @@ class Dyna final : public Agent {
       imagined_return += at::where(done, r.episode_return, at::zeros_like(r.episode_return)).sum().item<double>();
     }
     m["time.planning_rollout"] = std::chrono::duration<double>(clock::now() - start).count();
+    const Rollout& rollout = planner_->rollout();
+    const UpdateContext context = update_context(true);
+    {
+      const at::Tensor x = rollout.next_states.narrow(0, 0, rollout.size()).reshape({-1, context.support_low.size(0)});
+      const at::Tensor low = context.support_low.to(x.options()), high = context.support_high.to(x.options());
+      m["planning.outside_support"] = (x < low).logical_or(x > high).any(1).to(at::kDouble).mean().item<double>();
+      m["planning.reward_per_step"] = rollout.rewards.narrow(0, 0, rollout.size()).to(at::kDouble).mean().item<double>();
+      const ImaginedEnds ends = surrogate_->take_end_counts();
+      m["planning.ends.time_limit"] = static_cast<double>(ends.time_limit);
+      m["planning.ends.bounds"] = static_cast<double>(ends.bounds);
+      m["planning.ends.terminated"] = static_cast<double>(ends.terminated);
+      m["planning.ends.diverged"] = static_cast<double>(ends.diverged);
+      m["planning.ends.uncertain"] = static_cast<double>(ends.uncertain);
+      if (ends.disagreement_count > 0) m["planning.disagreement"] = ends.mean_disagreement();
+    }
     const auto update_start = clock::now();
-    UpdateContext imagined{world_.get()};
-    merge_metrics(m, model_free_->update(planner_->rollout(), imagined), "model_free_agent.planning");
+    UpdateContext imagined = context;
+    merge_metrics(m, model_free_->update(rollout, imagined), "model_free_agent.planning");
     m["time.planning_update"] = std::chrono::duration<double>(clock::now() - update_start).count();
     m["planning.episodes"] = static_cast<double>(imagined_episodes);
+    // Only the episodes that ended: earlier ends raise it by themselves (reward_per_step does not).
     if (imagined_episodes > 0) m["planning.return_mean"] = imagined_return / static_cast<double>(imagined_episodes);
   }
 

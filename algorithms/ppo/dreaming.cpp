@@ -17,6 +17,14 @@
 // whose gradients are accumulated, so the graph stays bounded. On the host kernels (PPO's
 // `host_kernels`, CPU) the actor and critic are HostMlp autograd functions (host_policy/host_value);
 // where the world model takes the actor's jet at x, the policy at x is that jet's (PolicyAtState).
+//
+// Guards against exploiting the model (each off by default, the thesis's Alg. 4 as printed):
+// `support_margin` counts values only while the imagined state stays inside the range of the data
+// the model was fitted on (the update context's support, widened by margin × extent); `from_imagined:
+// false` dreams from real rollouts only; `when_model_distrusted: false` skips dreaming while the
+// owner's gate distrusts the model; `clip_critic_action` gives the critic the action the
+// environment would apply; `kl_coef` adds KL(π_before ‖ π_θ) on the start states (a trust region
+// around the policy the update began with) and `lr` gives the actor its own learning rate here.
 #include <ATen/CPUGeneratorImpl.h>
 #include <torch/torch.h>
 
@@ -40,6 +48,15 @@ class Dreaming final : public ActorCriticUpdater {
     config::Bounded<double, 0.0, 100.0> action_noise = 0.1;        // ε's standard deviation
     config::Bounded<double, 0.0, 1000.0> max_grad_norm = 0.5;
     bool borrow_termination = false;  // true: the real environment's rule instead of the continue head
+    std::optional<config::Bounded<double, 0.0, 1000.0>> support_margin;  // unset: values count anywhere
+    bool from_imagined = true;          // false: planning's rollouts get no dreaming step
+    bool when_model_distrusted = true;  // false: no dreaming while the context distrusts the model
+    bool clip_critic_action = false;    // the critic sees clip(a) instead of the unclipped a
+    config::Bounded<double, 0.0, 1000.0> kl_coef = 0.0;  // KL(π_before ‖ π_θ) at the start states
+    std::optional<config::Bounded<double, 0.0, 1.0>> lr;  // unset: the actor's learning rate
+    // With an ensemble world model: values count only while its members' disagreement on the
+    // step stays within this (M2AC's mask); unset: wherever.
+    std::optional<config::Bounded<double, 0.0, 1e6>> max_disagreement;
     Spec<WorldModel> world_model;    // used when the update context carries none
     std::string metrics_prefix = "Dreaming";  // its metrics as Dreaming.loss, ...
 
@@ -64,10 +81,21 @@ class Dreaming final : public ActorCriticUpdater {
     WorldModel* world = context.world_model ? context.world_model : own_world_.get();
     if (!world) throw std::invalid_argument("Dreaming needs a world model: run it inside Dyna or give it `world_model:`");
     if (!b.states.defined()) throw std::invalid_argument("Dreaming needs the generalised states of a physical environment");
+    if ((context.imagined && !config_.from_imagined) || (!context.model_trusted && !config_.when_model_distrusted))
+      return {{"skipped_updates", 1.0}};
     const std::int64_t N = b.states.size(0);
     const std::int64_t M = config_.batch_size.value == 0 ? N : std::min<std::int64_t>(config_.batch_size.value, N);
     const PolicyActor actor(n);
-    double first = NAN, last = NAN, loss_sum = 0;
+    Support support = support_of(context, b.states);
+    Diagnostics seen;
+    ActionDistribution before;  // π at the start states before this update (the trust region's centre)
+    if (config_.kl_coef > 0) {
+      torch::NoGradGuard no_grad;
+      before = n.policy(b.observations).detached_copy();
+    }
+    const double actor_lr = n.actor_optimizer->lr();
+    if (config_.lr) n.actor_optimizer->set_lr(config_.lr->value);
+    double first = NAN, last = NAN, loss_sum = 0, kl_sum = 0;
     std::int64_t dropped = 0, skipped = 0;
     for (std::int64_t it = 0; it < config_.num_sgd_iters; ++it) {
       throw_if_interrupted();
@@ -76,21 +104,28 @@ class Dreaming final : public ActorCriticUpdater {
       double value_sum = 0;
       for (std::int64_t start = 0; start < M; start += config_.chunk_size) {
         const std::int64_t size = std::min<std::int64_t>(config_.chunk_size, M - start);
-        at::Tensor x = rows.defined() ? b.states.index_select(0, rows.narrow(0, start, size).to(b.states.device()))
-                                      : b.states.narrow(0, start, size);
-        Imagined im = imagine(n, *world, actor, x);
+        at::Tensor chunk = rows.defined() ? rows.narrow(0, start, size).to(b.states.device())
+                                          : at::arange(start, start + size, at::TensorOptions().dtype(at::kLong).device(b.states.device()));
+        at::Tensor x = b.states.index_select(0, chunk);
+        Imagined im = imagine(n, *world, actor, x, support, seen);
         // A diverged trajectory's graph holds non-finite numbers that a zero mask does not keep
         // out of the backward pass (0 · NaN), so the chunk is imagined again without it.
         for (int attempt = 0; attempt < 2 && !im.finite.all().item<bool>(); ++attempt) {
           const at::Tensor keep = im.finite.nonzero().squeeze(1);
           dropped += x.size(0) - keep.size(0);
           x = x.index_select(0, keep.to(x.device()));
-          im = x.size(0) > 0 ? imagine(n, *world, actor, x) : Imagined{};
+          chunk = chunk.index_select(0, keep.to(chunk.device()));
+          im = x.size(0) > 0 ? imagine(n, *world, actor, x, support, seen) : Imagined{};
           if (x.size(0) == 0) break;
         }
         if (!im.value.defined()) continue;
         const at::Tensor v = at::where(im.finite.to(im.value.device()), im.value, at::zeros_like(im.value));
-        const at::Tensor loss = -v.sum() / static_cast<double>(M);
+        at::Tensor loss = -v.sum() / static_cast<double>(M);
+        if (config_.kl_coef > 0) {
+          const at::Tensor kl = before.rows(chunk).kl(n.policy(b.observations.index_select(0, chunk))).sum() / static_cast<double>(M);
+          kl_sum += kl.item<double>();
+          loss = loss + config_.kl_coef.value * kl;
+        }
         loss.backward();
         value_sum += v.sum().item<double>();
       }
@@ -101,9 +136,12 @@ class Dreaming final : public ActorCriticUpdater {
       loss_sum += -mean_value;
     }
     n.critic_optimizer->zero_grad();  // the critic was only a path for the gradient
+    n.actor_optimizer->set_lr(actor_lr);
     const double iters = std::max<double>(1.0, static_cast<double>(config_.num_sgd_iters.value));
-    return {{"loss", loss_sum / iters}, {"value_first", first}, {"value_last", last},
-            {"diverged_trajectories", static_cast<double>(dropped)}, {"skipped_steps", static_cast<double>(skipped)}};
+    Metrics m{{"loss", loss_sum / iters}, {"value_first", first}, {"value_last", last}, {"kl", kl_sum / iters},
+              {"diverged_trajectories", static_cast<double>(dropped)}, {"skipped_steps", static_cast<double>(skipped)}};
+    seen.report(m, b.returns);
+    return m;
   }
 
   void save(TensorMap& out, const std::string& prefix) const override {
@@ -121,7 +159,58 @@ class Dreaming final : public ActorCriticUpdater {
     at::Tensor finite;  // [B] bool: every imagined state and value of the trajectory is a number
   };
 
-  Imagined imagine(const ActorCritic& n, WorldModel& world, const PolicyActor& actor, at::Tensor x) {
+  // The states whose values count: the data's range widened by margin × extent per entry (an
+  // extent of 0 still leaves margin × 1e-3); undefined bounds where no support applies.
+  struct Support {
+    at::Tensor low, high;    // where values count (support_margin), undefined: anywhere
+    at::Tensor data_low, data_high;  // the data's own range, for the diagnostics
+  };
+  Support support_of(const UpdateContext& context, const at::Tensor& states) const {
+    Support s;
+    s.data_low = context.support_low.defined() ? context.support_low : std::get<0>(states.min(0));
+    s.data_high = context.support_high.defined() ? context.support_high : std::get<0>(states.max(0));
+    s.data_low = s.data_low.to(states.options());
+    s.data_high = s.data_high.to(states.options());
+    if (config_.support_margin) {
+      const at::Tensor width = (s.data_high - s.data_low).clamp_min(1e-3) * config_.support_margin->value;
+      s.low = s.data_low - width;
+      s.high = s.data_high + width;
+    }
+    return s;
+  }
+
+  // What the dreamed states and the critic's values there looked like: the share of states
+  // outside the data's range and the values' range, beside the range of the returns the critic
+  // was fitted to (values far outside it are the critic's extrapolation, not its knowledge).
+  struct Diagnostics {
+    double states = 0, outside = 0, value_min = INFINITY, value_max = -INFINITY, disagreement = 0;
+    void see(const at::Tensor& x_next, const at::Tensor& v, const at::Tensor& alive, const Support& s) {
+      const at::Tensor counted = alive.to(at::kBool);
+      const std::int64_t c = counted.sum().item<std::int64_t>();
+      if (c == 0) return;
+      const at::Tensor out = (x_next < s.data_low).logical_or(x_next > s.data_high).any(1).logical_and(counted);
+      states += static_cast<double>(c);
+      outside += static_cast<double>(out.sum().item<std::int64_t>());
+      const at::Tensor vc = v.masked_select(counted);
+      value_min = std::min(value_min, vc.min().item<double>());
+      value_max = std::max(value_max, vc.max().item<double>());
+    }
+    void see_disagreement(const at::Tensor& d, const at::Tensor& live) {
+      disagreement += d.masked_select(live.to(d.device())).to(at::kDouble).nan_to_num(0.0, 1e30, 1e30).sum().item<double>();
+    }
+    void report(Metrics& m, const at::Tensor& returns) const {
+      if (states == 0) return;
+      if (disagreement > 0) m["disagreement"] = disagreement / states;
+      m["outside_support"] = outside / states;
+      m["value_min"] = value_min;
+      m["value_max"] = value_max;
+      m["fitted_return_min"] = returns.min().item<double>();
+      m["fitted_return_max"] = returns.max().item<double>();
+    }
+  };
+
+  Imagined imagine(const ActorCritic& n, WorldModel& world, const PolicyActor& actor, at::Tensor x, const Support& support,
+                   Diagnostics& seen) {
     const std::int64_t H = config_.horizon;
     at::Tensor total = torch::zeros({x.size(0)}, torch::TensorOptions().dtype(at::kFloat).device(x.device()));
     at::Tensor alive = torch::ones_like(total);
@@ -142,11 +231,26 @@ class Dreaming final : public ActorCriticUpdater {
         u = n.clip_to_box(action);
       }
       const Actor* inside = at_x ? static_cast<const Actor*>(&*at_x) : &actor;
-      const at::Tensor x_next = world.dynamics(x, u.to(x.scalar_type()), inside).to(x.scalar_type());
-      const at::Tensor v = n.host_value(n.observe_states(x_next), n.encode_action(action));
+      const Prediction predicted = world.predict(x, u.to(x.scalar_type()), inside);
+      const at::Tensor x_next = predicted.next.to(x.scalar_type());
+      const at::Tensor critic_action = config_.clip_critic_action && !n.discrete ? u : action;
+      const at::Tensor v = n.host_value(n.observe_states(x_next), n.encode_action(critic_action));
       {
         torch::NoGradGuard no_grad;
         finite = finite.logical_and(x_next.isfinite().all(1).to(finite.device())).logical_and(v.isfinite().to(finite.device()));
+        const at::Tensor live = alive.to(at::kBool).logical_and(finite.to(alive.device()));
+        seen.see(x_next.detach(), v.detach(), live, support);
+        if (support.low.defined()) {  // a state outside the support ends what counts of the trajectory
+          const at::Tensor inside = (x_next >= support.low).logical_and(x_next <= support.high).all(1);
+          alive = alive * inside.to(alive.dtype());
+        }
+        if (predicted.disagreement.defined()) {
+          seen.see_disagreement(predicted.disagreement.detach(), live);
+          if (config_.max_disagreement) {  // so does a step the members disagree on
+            const at::Tensor agreed = predicted.disagreement.detach().le(config_.max_disagreement->value);
+            alive = alive * agreed.to(alive.device()).to(alive.dtype());
+          }
+        }
       }
       // Masked by selection, not by a product: alive · NaN would be NaN.
       const at::Tensor counted = alive.to(at::kBool).logical_and(finite.to(alive.device()));

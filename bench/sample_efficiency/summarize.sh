@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Steps to threshold per arm: the first evaluation whose mean return reaches THRESHOLD, per seed,
 # with the median and range over seeds (a seed that never reaches it counts as "never", and the
-# median is then taken with it as +inf), and the final evaluation's mean.
+# median is then taken with it as +inf), and the final evaluation (of the last policy): how many
+# seeds end at or above the threshold, its median and range, mean and spread.
 #   bench/sample_efficiency/summarize.sh OUT THRESHOLD
 set -euo pipefail
 out=$1; threshold=$2
-printf '| arm | reached | steps to threshold per seed | median | min–max | final evaluation (mean over seeds) | wall s / CPU s per run (median) |\n|---|---|---|---|---|---|---|\n'
+printf '| arm | reached | steps to threshold per seed | median | min–max | final ≥ threshold | final evaluation: median (min … max) | mean ± std | wall s / CPU s per run (median) |\n|---|---|---|---|---|---|---|---|---|\n'
 for arm in $(ls -d "$out"/*/ | xargs -n1 basename); do
   steps=(); finals=(); reached=0; n=0
   for run in $(ls -d "$out/$arm"/seed-*/ | sed 's:/$::' | sort -t- -k2 -n); do
@@ -23,6 +24,8 @@ for arm in $(ls -d "$out"/*/ | xargs -n1 basename); do
   median=$(echo "$sorted" | awk '{a[NR] = $1} END { if (NR % 2) m = a[(NR + 1) / 2]; else if (a[NR / 2 + 1] >= 999999999) m = 999999999; else m = (a[NR / 2] + a[NR / 2 + 1]) / 2; print (m >= 999999999 ? "never" : m) }')
   range=$(echo "$sorted" | awk 'NR == 1 {lo = $1} {hi = $1} END { printf "%s–%s", (lo >= 999999999 ? "never" : lo), (hi >= 999999999 ? "never" : hi) }')
   final=$(printf '%s\n' "${finals[@]}" | awk '{s += $1; q += $1 * $1; n++} END { m = s / n; printf "%.0f ± %.0f", m, sqrt(q / n - m * m) }')
+  held=$(printf '%s\n' "${finals[@]}" | awk -v t="$threshold" '$1 + 0 >= t {k++} END {printf "%d/%d", k, NR}')
+  final_median=$(printf '%s\n' "${finals[@]}" | sort -g | awk '{a[NR] = $1} END { m = NR % 2 ? a[(NR + 1) / 2] : (a[NR / 2] + a[NR / 2 + 1]) / 2; printf "%.0f (%.0f … %.0f)", m, a[1], a[NR] }')
   times=$( (grep "^$arm " "$out/times.txt" 2>/dev/null || true) | awk '{print $4, $6}' | sort -n | awk '{w[NR] = $1; c[NR] = $2} END { if (NR) printf "%.0f / %.0f", w[int((NR + 1) / 2)], c[int((NR + 1) / 2)] }')
-  printf '| %s | %d/%d | %s | %s | %s | %s | %s |\n' "$arm" "$reached" "$n" "${steps[*]}" "$median" "$range" "$final" "$times"
+  printf '| %s | %d/%d | %s | %s | %s | %s | %s | %s | %s |\n' "$arm" "$reached" "$n" "${steps[*]}" "$median" "$range" "$held" "$final_median" "$final" "$times"
 done

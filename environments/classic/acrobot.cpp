@@ -85,7 +85,9 @@ EnvironmentSpec Model::spec(ObservationLayout layout) {
   s.coordinates = {{"theta1", "theta2"}, {true, true}};
   s.reward_threshold = -100.0;
   s.state_names = {"theta1", "theta2", "dtheta1", "dtheta2"};
-  return with_layout(s, layout, {-M_PI, -M_PI, -kMaxVel1, -kMaxVel2}, {M_PI, M_PI, kMaxVel1, kMaxVel2});
+  s = with_layout(s, layout, {-M_PI, -M_PI, -kMaxVel1, -kMaxVel2}, {M_PI, M_PI, kMaxVel1, kMaxVel2});
+  s.state_clipped = {false, false, true, true};  // the velocities are clipped (the angles wrapped)
+  return s;
 }
 
 ATHLETES_REGISTER(Environment, Acrobot, "Acrobot-v1");

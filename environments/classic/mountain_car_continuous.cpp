@@ -64,7 +64,9 @@ EnvironmentSpec Model::spec(ObservationLayout layout) {
   s.coordinates = {{"position"}, {false}};
   s.reward_threshold = 90.0;
   s.state_names = {"position", "velocity"};
-  return with_layout(s, layout, {kMinPosition, -kMaxSpeed}, {kMaxPosition, kMaxSpeed});
+  s = with_layout(s, layout, {kMinPosition, -kMaxSpeed}, {kMaxPosition, kMaxSpeed});
+  s.state_clipped = {true, true};  // position and velocity are clipped every step
+  return s;
 }
 
 ATHLETES_REGISTER(Environment, MountainCarContinuous, "MountainCarContinuous-v0");

@@ -79,7 +79,9 @@ EnvironmentSpec Model::spec(ObservationLayout layout) {
   s.action_space = Space::box({-kMaxTorque}, {kMaxTorque});
   s.coordinates = {{"theta"}, {true}};
   s.state_names = {"th", "thdot"};
-  return with_layout(s, layout, {-HUGE_VAL, -kMaxSpeed}, {HUGE_VAL, kMaxSpeed});
+  s = with_layout(s, layout, {-HUGE_VAL, -kMaxSpeed}, {HUGE_VAL, kMaxSpeed});
+  s.state_clipped = {false, true};  // θ̇ is clipped to ±8 every step
+  return s;
 }
 
 ATHLETES_REGISTER(Environment, Pendulum, "Pendulum-v1");

@@ -4,6 +4,7 @@
 #include <ATen/CPUGeneratorImpl.h>
 
 #include <stdexcept>
+#include <utility>
 
 #include "athletes/physics.hpp"
 #include "athletes/registry.hpp"
@@ -21,7 +22,7 @@ std::shared_ptr<WorldModel> build_model(const Spec<WorldModel>& spec, BuildConte
 SurrogateEnvironment::Options options_of(const SurrogateEnvironment::Config& c, const BuildContext& ctx) {
   std::optional<double> margin;
   if (c.data_bounds_margin) margin = c.data_bounds_margin->value;
-  return {c.borrow, c.end_outside_bounds, c.max_episode_steps, c.precision, ctx.device, ctx.seed, margin};
+  return {c.borrow, c.end_outside_bounds, c.max_episode_steps, c.precision, ctx.device, ctx.seed, margin, c.guards};
 }
 
 std::shared_ptr<Environment> build_real(const Spec<Environment>& spec, BuildContext& ctx) {
@@ -77,6 +78,26 @@ void SurrogateEnvironment::initialise() {
     low_ = at::tensor(spec_.state_low, opts);
     high_ = at::tensor(spec_.state_high, opts);
   }
+  if (options_.guards.clip_state && !spec_.state_clipped.empty()) {
+    std::vector<double> lo(D, -INFINITY), hi(D, INFINITY);
+    for (std::int64_t i = 0; i < D; ++i)
+      if (spec_.state_clipped[i]) lo[i] = spec_.state_low[i], hi[i] = spec_.state_high[i];
+    clip_low_ = at::tensor(lo, opts);
+    clip_high_ = at::tensor(hi, opts);
+  }
+}
+
+void SurrogateEnvironment::set_data_ranges(double reward_low, double reward_high, bool terminations_seen) {
+  reward_low_ = reward_low;
+  reward_high_ = reward_high;
+  terminations_seen_ = terminations_seen;
+}
+
+ImaginedEnds SurrogateEnvironment::take_end_counts() { return std::exchange(ends_, ImaginedEnds{}); }
+
+void SurrogateEnvironment::set_max_episode_steps(std::int64_t steps) {
+  if (options_.borrow.time_limit) throw std::logic_error(spec_.id + ": the time limit is borrowed from the real environment");
+  spec_.max_episode_steps = steps;
 }
 
 at::Tensor SurrogateEnvironment::observe(const at::Tensor& x) const {
@@ -163,39 +184,76 @@ StepResult SurrogateEnvironment::reset_where(const at::Tensor& mask) {
 StepResult SurrogateEnvironment::step(const at::Tensor& action) {
   at::NoGradGuard no_grad;
   const at::Tensor u = physical_input(spec_, action.to(x_.device())).to(x_.scalar_type());
-  at::Tensor x_next = model_->dynamics(x_, u, actor_).detach().to(x_.scalar_type());
-  // A diverged model (non-finite state) ends the episode as a termination from the last finite
-  // state with no reward; leaving the state bounds truncates it (the critic bootstraps, so an
-  // imagined episode's end is neither a reward nor a punishment: Pendulum's rewards are all
-  // negative, and ending there as a termination taught the agent to spin out of bounds).
+  const Prediction predicted = model_->predict(x_, u, actor_);
+  at::Tensor x_next = predicted.next.detach().to(x_.scalar_type());
+  const ImaginedEpisodeGuards& guards = options_.guards;
+  at::Tensor uncertain = at::zeros({x_next.size(0)}, at::kBool);
+  at::Tensor spread;  // [B] float64 on the host, where the model has members
+  if (predicted.disagreement.defined()) {
+    spread = predicted.disagreement.detach().to(at::kCPU, at::kDouble).nan_to_num(INFINITY);
+    ends_.disagreement_sum += spread.clamp_max(1e30).sum().item<double>();
+    ends_.disagreement_count += spread.size(0);
+    if (guards.max_disagreement) uncertain = spread > guards.max_disagreement->value;
+  }
+  // A diverged model (non-finite state) ends the episode from the last finite state with no
+  // reward: as a termination, or as a truncation with the guard. Leaving the state bounds
+  // truncates it (the critic bootstraps, so an imagined episode's end is neither a reward nor a
+  // punishment: Pendulum's rewards are all negative, and ending there as a termination taught
+  // the agent to spin out of bounds).
   const at::Tensor diverged = x_next.isfinite().logical_not().any(1);
   const bool any_diverged = options_.end_outside_bounds && diverged.any().item<bool>();
   if (any_diverged) x_next = at::where(diverged.unsqueeze(1), x_, x_next);
+  if (clip_low_.defined()) x_next = at::maximum(at::minimum(x_next, clip_high_), clip_low_);
   at::Tensor reward = (options_.borrow.reward ? physics_->reward(x_, u, x_next) : model_->reward(x_, u, x_next))
                           .to(at::kCPU, at::kDouble);
+  if (guards.bound_reward && !options_.borrow.reward) reward = reward.clamp(reward_low_, reward_high_);
+  if (spread.defined() && guards.disagreement_penalty > 0)
+    reward = reward - guards.disagreement_penalty.value * spread.clamp_max(1e30);
   at::Tensor terminated = options_.borrow.termination ? physics_->terminated(x_next) : model_->continues(x_next) < 0.5;
+  terminated = terminated.to(at::kCPU);
+  if (guards.continue_needs_terminations && !options_.borrow.termination && !terminations_seen_)
+    terminated = at::zeros_like(terminated);
+  const at::Tensor model_terminated = terminated.clone();
   at::Tensor outside = at::zeros({x_next.size(0)}, at::kBool);
+  at::Tensor d = at::zeros({x_next.size(0)}, at::kBool);
   if (options_.end_outside_bounds) {
     if (low_.defined()) outside = (x_next < low_).any(1).logical_or((x_next > high_).any(1)).to(at::kCPU);
     if (any_diverged) {
-      const at::Tensor d = diverged.to(at::kCPU);
-      terminated = terminated.to(at::kCPU).logical_or(d);
+      d = diverged.to(at::kCPU);
+      if (guards.divergence_truncates) {
+        terminated = terminated.logical_and(d.logical_not());
+        outside = outside.logical_or(d);
+      } else {
+        terminated = terminated.logical_or(d);
+      }
       reward = reward.masked_fill(d, 0.0);
     }
   }
-  terminated = terminated.to(at::kCPU);
   elapsed_ += 1;
   returns_ += reward;
   const std::int64_t limit = spec_.max_episode_steps;
-  at::Tensor truncated = limit > 0 ? elapsed_ >= limit : at::zeros_like(terminated);
-  truncated = truncated.logical_or(outside.logical_and(terminated.logical_not()));
+  const at::Tensor at_limit = limit > 0 ? elapsed_ >= limit : at::zeros_like(terminated);
+  const at::Tensor out_truncated = outside.logical_and(terminated.logical_not());
+  const at::Tensor unsure = uncertain.logical_and(terminated.logical_not()).logical_and(out_truncated.logical_not());
+  at::Tensor truncated = at_limit.logical_or(out_truncated).logical_or(unsure);
   const at::Tensor done = terminated.logical_or(truncated);
-  const at::Tensor final_obs = observe(x_next);
+  ends_.diverged += d.logical_and(done).sum().item<std::int64_t>();
+  ends_.terminated += model_terminated.logical_and(d.logical_not()).logical_and(terminated).sum().item<std::int64_t>();
+  ends_.bounds += out_truncated.logical_and(d.logical_not()).sum().item<std::int64_t>();
+  ends_.uncertain += unsure.sum().item<std::int64_t>();
+  ends_.time_limit += at_limit.logical_and(terminated.logical_not()).logical_and(out_truncated.logical_not())
+                          .logical_and(unsure.logical_not()).sum().item<std::int64_t>();
+  at::Tensor final_state = x_next;
+  if (guards.clip_bootstrap && low_.defined() && out_truncated.any().item<bool>()) {
+    const at::Tensor clipped = at::maximum(at::minimum(x_next, high_), low_);
+    final_state = at::where(out_truncated.to(x_next.device()).unsqueeze(1), clipped, x_next);
+  }
+  const at::Tensor final_obs = observe(final_state);
   const at::Tensor ep_return = at::where(done, returns_, at::zeros_like(returns_));
   const at::Tensor ep_length = at::where(done, elapsed_, at::zeros_like(elapsed_));
   x_ = x_next;
   const bool restarted = start_episodes(done);  // mostly none: then the final observation is the next one
-  return result(final_obs, reward, terminated, truncated, ep_return, ep_length, x_next.to(at::kCPU, at::kDouble), !restarted);
+  return result(final_obs, reward, terminated, truncated, ep_return, ep_length, final_state.to(at::kCPU, at::kDouble), !restarted);
 }
 
 at::Tensor SurrogateEnvironment::state() const { return x_.to(at::kCPU, at::kDouble); }

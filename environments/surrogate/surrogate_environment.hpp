@@ -5,6 +5,7 @@
 // state bounds and terminated when the model diverges (non-finite states).
 #include <ATen/core/Generator.h>
 
+#include <cmath>
 #include <memory>
 #include <optional>
 
@@ -30,6 +31,40 @@ struct Borrowing {
   bool reset = true;  // false: episodes start from states given to set_start_states()
 };
 
+/// Guards on imagined episodes against an agent exploiting the model's errors (each off by
+/// default: the thesis's Alg. 6 as printed).
+struct ImaginedEpisodeGuards {
+  // A diverged model ends the episode as a truncation at the last finite state (the critic
+  // bootstraps there) instead of a termination worth 0 — better than any Pendulum return.
+  bool divergence_truncates = false;
+  // The entries the real environment clips (spec.state_clipped, Pendulum's θ̇) are clipped to its
+  // bounds as the simulator does, instead of ending the episode there.
+  bool clip_state = false;
+  // A bounds exit bootstraps from the observation of the state clipped into the bounds, where the
+  // critic has seen data, not from one it never saw.
+  bool clip_bootstrap = false;
+  // Learned rewards are clamped to the range of the rewards in the data (set_data_ranges).
+  bool bound_reward = false;
+  // The continue head ends episodes only once the data holds a termination: where none was ever
+  // seen, it was fitted to ones alone and its extrapolation is no evidence of an end.
+  bool continue_needs_terminations = false;
+  // With an ensemble world model (WorldModel::predict's disagreement): an episode whose step the
+  // members disagree on by more than this ends there, truncated (MOReL's unknown-state detector,
+  // the critic bootstrapping where it was still known) ...
+  std::optional<config::Bounded<double, 0.0, 1e6>> max_disagreement;
+  // ... and the imagined reward is lowered by this multiple of the disagreement (MOPO's λ).
+  config::Bounded<double, 0.0, 1e6> disagreement_penalty = 0.0;
+};
+
+/// How the imagined episodes of a stretch of steps ended (take_end_counts() resets them), and
+/// the members' mean disagreement over its steps (NaN without an ensemble).
+struct ImaginedEnds {
+  std::int64_t time_limit = 0, bounds = 0, terminated = 0, diverged = 0, uncertain = 0;
+  double disagreement_sum = 0;
+  std::int64_t disagreement_count = 0;
+  double mean_disagreement() const { return disagreement_count ? disagreement_sum / static_cast<double>(disagreement_count) : NAN; }
+};
+
 class WorldModel;
 class Physics;
 
@@ -49,6 +84,7 @@ class SurrogateEnvironment final : public Environment,
     // states widened by this multiple of its extent on each side -- where the model has no data.
     // For environments whose states have no natural bounds (MuJoCo's); unset: the spec's bounds only.
     std::optional<config::Bounded<double, 0.0, 1000.0>> data_bounds_margin;
+    ImaginedEpisodeGuards guards;
   };
   struct Options {
     Borrowing borrow;
@@ -58,6 +94,7 @@ class SurrogateEnvironment final : public Environment,
     c10::Device device{c10::DeviceType::CPU};
     std::uint64_t seed = 0;
     std::optional<double> data_bounds_margin;
+    ImaginedEpisodeGuards guards;
   };
 
   SurrogateEnvironment(const Config& config, BuildContext& ctx);
@@ -86,6 +123,12 @@ class SurrogateEnvironment final : public Environment,
 
   /// Start states for episodes when the reset is not borrowed: rows are drawn uniformly.
   void set_start_states(const at::Tensor& states);
+  /// What the guards bound by: the data's range of rewards and whether it holds a termination.
+  void set_data_ranges(double reward_low, double reward_high, bool terminations_seen);
+  /// How episodes ended since the last call.
+  ImaginedEnds take_end_counts();
+  /// The time limit of imagined episodes from now on (branched rollouts); needs an own time limit.
+  void set_max_episode_steps(std::int64_t steps);
   WorldModel& world_model() { return *model_; }
 
  private:
@@ -111,6 +154,10 @@ class SurrogateEnvironment final : public Environment,
   at::Tensor low_, high_;
   at::Generator generator_;  // draws start states from recorded data
   const Actor* actor_ = nullptr;  // the acting policy, handed over by whoever steps this
+  at::Tensor clip_low_, clip_high_;  // the simulator's clipping bounds (±inf where it does not clip)
+  double reward_low_ = -INFINITY, reward_high_ = INFINITY;
+  bool terminations_seen_ = true;
+  ImaginedEnds ends_;
 };
 
 }  // namespace athletes

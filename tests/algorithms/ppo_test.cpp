@@ -14,6 +14,7 @@
 #include "athletes/tensor_map.hpp"
 #include "athletes/training.hpp"
 #include "support/helpers.hpp"
+#include "support/csv.hpp"
 #include "support/run_files.hpp"
 #include "support/training.hpp"
 
@@ -52,9 +53,73 @@ TEST_CASE("a train run writes config, metrics, events, checkpoints and summary",
   // The saved config is complete: it runs again as it is.
   CHECK(run_command(cli() + " config " + (dir / "config.yaml").string()).exit_code == 0);
   int checkpoints = 0;
-  for (const auto& f : std::filesystem::directory_iterator(dir / "checkpoints")) checkpoints += f.path().extension() == ".ckpt";
+  for (const auto& f : std::filesystem::directory_iterator(dir / "checkpoints")) checkpoints += is_step_checkpoint(f.path());
   CHECK(checkpoints >= 1);
   CHECK(checkpoints <= 3);
+  CHECK(std::filesystem::exists(dir / "checkpoints" / "best.ckpt"));
+}
+
+TEST_CASE("best.ckpt holds the best evaluation's state; eval, render and export take --checkpoint best|last|FILE",
+          "[ppo][runner][best]") {
+  auto dir = scratch_dir("best-run") / "run";
+  // Every evaluation is beside a step checkpoint of the same state, and all of them are kept.
+  auto r = run_command(cli() + " train " + config_path("ppo/pendulum.yaml") +
+                       " runner.total_steps=8192 runner.report_every=1024 runner.checkpoint_every=1024 "
+                       "runner.keep_checkpoints=100 --run-dir " + dir.string());
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  // The best evaluation in the metrics is the summary's and best.ckpt's.
+  const CsvTable rows = read_csv((dir / "metrics.csv").string());
+  double best = -INFINITY, best_steps = -1;
+  for (std::size_t i = 0; i < rows.rows.size(); ++i)
+    if (rows.num(i, "eval_return_mean") > best) best = rows.num(i, "eval_return_mean"), best_steps = rows.num(i, "env_steps");
+  // The final evaluation (of the same last policy, other episodes) may be the best too.
+  const std::string summary = read(dir / "summary.json");
+  auto number_after = [&](const std::string& key) {
+    const auto at = summary.find("\"" + key + "\": ");
+    REQUIRE(at != std::string::npos);
+    return std::stod(summary.substr(at + key.size() + 4));
+  };
+  if (number_after("eval_return_mean") > best) best = number_after("eval_return_mean"), best_steps = 8192;
+  CHECK(number_after("best_eval_return_mean") == Approx(best).epsilon(1e-9));
+  CHECK(number_after("best_eval_env_steps") == best_steps);
+  const TensorMap kept = load_checkpoint(dir / "checkpoints" / "best.ckpt");
+  CHECK(kept.at("runner.best.mean").item<double>() == Approx(best).epsilon(1e-9));
+  CHECK(kept.at("runner.env_steps").item<double>() == best_steps);
+  char name[64];
+  std::snprintf(name, sizeof name, "step-%012lld.ckpt", static_cast<long long>(best_steps));
+  const TensorMap at_step = load_checkpoint(dir / "checkpoints" / name);
+  for (const auto& [key, t] : kept)
+    if (key.rfind("agent.", 0) == 0) {
+      INFO(key);
+      CHECK(at::equal(t, at_step.at(key)));
+    }
+  // The commands load what they are told to: best.ckpt's policy evaluates as its step's file
+  // does, and otherwise than a checkpoint of other parameters; a wrong choice is refused by name.
+  std::string first;
+  for (const auto& f : std::filesystem::directory_iterator(dir / "checkpoints")) {
+    if (!is_step_checkpoint(f.path())) continue;
+    const TensorMap other = load_checkpoint(f.path());
+    if (!at::equal(other.at("agent.actor.net.0.weight"), kept.at("agent.actor.net.0.weight"))) first = f.path().string();
+  }
+  REQUIRE_FALSE(first.empty());  // some policy of the run differs from the best (else the comparison says nothing)
+  auto eval_best = run_command(cli() + " eval " + dir.string() + " --checkpoint best --episodes 3");
+  auto eval_step = run_command(cli() + " eval " + dir.string() + " --checkpoint " + (dir / "checkpoints" / name).string() + " --episodes 3");
+  auto eval_first = run_command(cli() + " eval " + dir.string() + " --checkpoint " + first + " --episodes 3");
+  auto eval_last = run_command(cli() + " eval " + dir.string() + " --episodes 3");
+  for (const auto* e : {&eval_best, &eval_step, &eval_first, &eval_last}) {
+    INFO(e->output);
+    REQUIRE(e->exit_code == 0);
+  }
+  auto returned = [](const std::string& out) { return out.substr(out.find("return "), out.find(" over") - out.find("return ")); };
+  CHECK_THAT(eval_best.output, Contains("(best.ckpt)"));
+  CHECK_THAT(eval_last.output, Contains("step-000000008192.ckpt"));  // last: the default
+  CHECK(returned(eval_best.output) == returned(eval_step.output));
+  CHECK(returned(eval_best.output) != returned(eval_first.output));
+  auto bad = run_command(cli() + " eval " + dir.string() + " --checkpoint nowhere.ckpt");
+  CHECK(bad.exit_code != 0);
+  CHECK_THAT(bad.output, Contains("nowhere.ckpt") && Contains("best, last"));
+  CHECK(run_command(cli() + " export " + dir.string() + " --checkpoint best -o " + (dir / "exported").string()).exit_code == 0);
 }
 
 TEST_CASE("an interrupted run resumes to exactly the metrics of an uninterrupted one", "[ppo][runner][resume]") {

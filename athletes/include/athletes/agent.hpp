@@ -25,6 +25,11 @@ class WorldModel;
 /// Dyna agent to its model-free agent and on to that agent's updaters.
 struct UpdateContext {
   WorldModel* world_model = nullptr;
+  bool imagined = false;       // the rollout was planned in the world model, not collected for real
+  bool model_trusted = true;   // the owner's verdict on the world model (Dyna's planning gate)
+  // The range of the states the world model was fitted on, per state entry ([2N]; undefined:
+  // unknown): where a model's predictions and a critic's values are backed by data.
+  at::Tensor support_low, support_high;
 };
 
 /// What an agent sees when it acts for a batch of sub-environments.

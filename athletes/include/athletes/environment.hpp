@@ -38,6 +38,9 @@ struct EnvironmentSpec {
   Coordinates coordinates;               // empty for a non-physical environment
   std::vector<std::string> state_names;  // the entries of state() as the original simulator names them
   std::vector<double> state_low, state_high;  // bounds of state() (may be ±inf)
+  // Entries the simulator clips to [state_low, state_high] each step (Pendulum's θ̇), where the
+  // others' bounds are ends of an episode or of the valid range; empty: none clipped.
+  std::vector<bool> state_clipped;
   std::vector<double> action_forces;     // Discrete: the physical input of each action value
   std::optional<double> reward_threshold;  // "solved" (Gymnasium's registration)
   // How closely this port reproduces its reference simulator, as an absolute error per float64

@@ -10,6 +10,9 @@
 
 namespace athletes {
 
+/// Whether `file` is one of the step checkpoints the runner writes and prunes (step-*.ckpt).
+bool is_step_checkpoint(const std::filesystem::path& file);
+
 class RunDirectory {
  public:
   /// Creates `path` (which must not exist or be empty), or reopens it when `resume`.
@@ -21,8 +24,13 @@ class RunDirectory {
   const std::filesystem::path& path() const { return path_; }
   std::filesystem::path file(const std::string& name) const { return path_ / name; }
   std::filesystem::path checkpoint_dir() const { return path_ / "checkpoints"; }
-  /// The newest complete checkpoint, or empty.
+  /// The newest complete step checkpoint (checkpoints/step-*.ckpt), or empty.
   std::filesystem::path latest_checkpoint() const;
+  /// checkpoints/best.ckpt: the state at the best evaluation (it may not exist).
+  std::filesystem::path best_checkpoint() const { return checkpoint_dir() / "best.ckpt"; }
+  /// `last` (latest_checkpoint), `best` (best_checkpoint) or a checkpoint file's path; throws
+  /// naming what is missing.
+  std::filesystem::path checkpoint(const std::string& which) const;
 
   void write_config(const std::string& yaml) const;
   /// Appends a row to metrics.csv; the header is the keys of the first row (later new keys are

@@ -29,11 +29,21 @@ class Actor {
 
 class TransitionBuffer;
 
+/// A prediction of the next state with how far its model is unsure of it.
+struct Prediction {
+  at::Tensor next;          // x' [B, 2N], as dynamics() gives it
+  at::Tensor disagreement;  // [B] an ensemble's spread of x' (epistemic); undefined for a single model
+};
+
 class WorldModel {
  public:
   virtual ~WorldModel() = default;
   /// x [B, 2N], u [B, U] -> x' [B, 2N]; `actor` may be null.
   virtual at::Tensor dynamics(const at::Tensor& x, const at::Tensor& u, const Actor* actor = nullptr) const = 0;
+  /// dynamics() with the disagreement of the model's members, where it has members.
+  virtual Prediction predict(const at::Tensor& x, const at::Tensor& u, const Actor* actor = nullptr) const {
+    return {dynamics(x, u, actor), {}};
+  }
   /// Predicted reward [B] of x --u--> x_next.
   virtual at::Tensor reward(const at::Tensor& x, const at::Tensor& u, const at::Tensor& x_next) const = 0;
   /// Probability [B] that the episode continues after reaching x_next.

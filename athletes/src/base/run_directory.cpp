@@ -82,14 +82,32 @@ fs::path RunDirectory::default_path(const fs::path& config_file) {
   return p;
 }
 
+bool is_step_checkpoint(const fs::path& file) {
+  // Temporaries end in .tmp; best.ckpt is not one of the steps.
+  return file.extension() == ".ckpt" && file.filename().string().rfind("step-", 0) == 0;
+}
+
 fs::path RunDirectory::latest_checkpoint() const {
-  fs::path best;
+  fs::path newest;
   std::error_code ec;
   for (const auto& f : fs::directory_iterator(checkpoint_dir(), ec)) {
-    if (f.path().extension() != ".ckpt") continue;  // temporaries end in .tmp
-    if (best.empty() || f.path().filename() > best.filename()) best = f.path();
+    if (!is_step_checkpoint(f.path())) continue;
+    if (newest.empty() || f.path().filename() > newest.filename()) newest = f.path();
   }
-  return best;
+  return newest;
+}
+
+fs::path RunDirectory::checkpoint(const std::string& which) const {
+  if (which == "last") {
+    fs::path f = latest_checkpoint();
+    if (f.empty()) throw std::runtime_error("no checkpoint in " + checkpoint_dir().string());
+    return f;
+  }
+  const fs::path f = which == "best" ? best_checkpoint() : fs::path(which);
+  if (!fs::is_regular_file(f))
+    throw std::runtime_error(which == "best" ? "no best.ckpt in " + checkpoint_dir().string() + " (the run was never evaluated)"
+                                             : "no checkpoint file " + f.string() + " (give best, last or a file)");
+  return f;
 }
 
 void RunDirectory::write_config(const std::string& yaml) const { write_file_atomically(file("config.yaml"), yaml); }

@@ -49,8 +49,9 @@ Command add_render(CLI::App& app, GlobalOptions& global);
 Command add_world(CLI::App& app, GlobalOptions& global);
 Command add_experiment(CLI::App& app, GlobalOptions& global);
 
-/// A finished run's agent, rebuilt from its config.yaml and loaded from its latest checkpoint
-/// (eval, export). The session refers to the loaded config, so both live here.
+/// A finished run's agent, rebuilt from its config.yaml and loaded from one of its checkpoints
+/// (eval, render, export): `last` (the newest), `best` (the best evaluation's) or a file. The
+/// session refers to the loaded config, so both live here.
 struct TrainedRun {
   std::unique_ptr<LoadedRun> run;
   std::unique_ptr<Session> session;
@@ -59,7 +60,10 @@ struct TrainedRun {
   TrainedRun(TrainedRun&&) noexcept;
   ~TrainedRun();
 };
-TrainedRun load_trained_run(const std::filesystem::path& dir, const std::vector<std::string>& plugins);
+TrainedRun load_trained_run(const std::filesystem::path& dir, const std::vector<std::string>& plugins,
+                            const std::string& checkpoint = "last");
+/// `--checkpoint best|last|FILE` on a command that loads a trained run.
+void add_checkpoint_option(CLI::App& command, std::string& which);
 
 /// What `athletes render` (and `eval --render`) draws.
 struct RenderRequest {

@@ -28,14 +28,20 @@ TrainedRun::TrainedRun() = default;
 TrainedRun::TrainedRun(TrainedRun&&) noexcept = default;
 TrainedRun::~TrainedRun() = default;
 
-TrainedRun load_trained_run(const std::filesystem::path& dir, const std::vector<std::string>& plugins) {
+TrainedRun load_trained_run(const std::filesystem::path& dir, const std::vector<std::string>& plugins,
+                            const std::string& checkpoint) {
   TrainedRun t;
+  const std::filesystem::path file = RunDirectory(dir, true).checkpoint(checkpoint);  // before any building
   t.run = std::make_unique<LoadedRun>(load_run((dir / "config.yaml").string(), {}, plugins));
   t.session = std::make_unique<Session>(*t.run);
-  t.checkpoint = RunDirectory(dir, true).latest_checkpoint();
-  if (t.checkpoint.empty()) throw std::runtime_error("no checkpoint in " + dir.string());
+  t.checkpoint = file;
   t.session->agent().load(load_checkpoint(t.checkpoint), "agent.");
   return t;
+}
+
+void add_checkpoint_option(CLI::App& command, std::string& which) {
+  command.add_option("--checkpoint", which, "best (the best evaluation's), last (the newest) or a checkpoint file")
+      ->capture_default_str();
 }
 
 Command add_eval(CLI::App& app, GlobalOptions& global) {
@@ -45,6 +51,7 @@ Command add_eval(CLI::App& app, GlobalOptions& global) {
     std::int64_t episodes = 10;
     std::uint64_t seed = 12345;
     std::string actions, render, render_size;
+    std::string checkpoint = "last";
   };
   auto o = std::make_shared<Options>();
   sub->add_option("run_dir", o->run_dir, "Run directory")->required()->check(CLI::ExistingDirectory);
@@ -53,12 +60,13 @@ Command add_eval(CLI::App& app, GlobalOptions& global) {
   sub->add_option("--actions", o->actions, "Write every step's action to this CSV (episode, step, action_0..)");
   sub->add_option("--render", o->render, "Also draw the evaluated episodes into this GIF (as athletes render)");
   sub->add_option("--render-size", o->render_size, "Picture size WIDTHxHEIGHT for --render");
+  add_checkpoint_option(*sub, o->checkpoint);
   auto* g = &global;
   return {sub, [o, g] {
             const std::filesystem::path dir = o->run_dir;
             const RenderSize render_size = parse_render_size(o->render_size);
             // The registered time limit, one sub-environment per episode.
-            TrainedRun trained = load_trained_run(dir, g->plugins);  // the agent exactly as trained
+            TrainedRun trained = load_trained_run(dir, g->plugins, o->checkpoint);  // the agent exactly as trained
             Session& session = *trained.session;
             const auto& ckpt = trained.checkpoint;
             LoadedRun eval_run = load_run((dir / "config.yaml").string(),

@@ -45,15 +45,17 @@ Command add_export(CLI::App& app, GlobalOptions& global) {
   auto* sub = app.add_subcommand("export", "Write a run's policy as a self-contained C++17 header (no libtorch)");
   struct Options {
     std::string run_dir, out, name;
+    std::string checkpoint = "last";
   };
   auto o = std::make_shared<Options>();
   sub->add_option("run_dir", o->run_dir, "Run directory")->required()->check(CLI::ExistingDirectory);
   sub->add_option("-o,--output", o->out, "Folder to write NAME.hpp and README.md into")->required();
   sub->add_option("--name", o->name, "C++ namespace and file name (default: from the environment, e.g. cartpole_v1_policy)");
+  add_checkpoint_option(*sub, o->checkpoint);
   auto* g = &global;
   return {sub, [o, g] {
             const std::filesystem::path dir = o->run_dir;
-            const TrainedRun trained = load_trained_run(dir, g->plugins);
+            const TrainedRun trained = load_trained_run(dir, g->plugins, o->checkpoint);
             const auto& ckpt = trained.checkpoint;
             const DensePolicy policy = trained.session->agent().dense_policy();
             const std::string name = o->name.empty() ? default_name(policy.environment) : o->name;

@@ -124,6 +124,7 @@ Command add_render(CLI::App& app, GlobalOptions& global) {
   auto* sub = app.add_subcommand("render", "Draw the saved policy's deterministic episodes as an animated GIF");
   struct Options {
     std::string run_dir, output, size;
+    std::string checkpoint = "last";
     std::int64_t episodes = 1;
     std::uint64_t seed = 12345;
     std::optional<std::int64_t> every;
@@ -136,11 +137,12 @@ Command add_render(CLI::App& app, GlobalOptions& global) {
   sub->add_option("--every", o->every, "Draw every K-th step (default: as many as keep at most 50 frames a second)")
       ->check(CLI::PositiveNumber);
   sub->add_option("--size", o->size, "Picture size WIDTHxHEIGHT (default: Gymnasium's for the environment)");
+  add_checkpoint_option(*sub, o->checkpoint);
   auto* g = &global;
   return {sub, [o, g] {
             const std::filesystem::path dir = o->run_dir;
             const RenderSize size = parse_render_size(o->size);
-            const TrainedRun trained = load_trained_run(dir, g->plugins);
+            const TrainedRun trained = load_trained_run(dir, g->plugins, o->checkpoint);
             const RenderSummary s = render_episodes(trained, dir, {o->output, o->episodes, o->seed, o->every, size}, g->plugins);
             print_render_summary(s, o->output);
             return int(kOk);

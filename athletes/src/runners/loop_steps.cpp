@@ -164,10 +164,10 @@ void Checkpointing::write(const TensorMap& state, const RunDirectory& dir, std::
   char name[64];
   std::snprintf(name, sizeof name, "step-%012lld.ckpt", static_cast<long long>(env_steps));
   save_tensor_map(state, dir.checkpoint_dir() / name);
-  // Keep the newest few.
+  // Keep the newest few (best.ckpt is BestKeeping's).
   std::vector<std::filesystem::path> all;
   for (const auto& f : std::filesystem::directory_iterator(dir.checkpoint_dir()))
-    if (f.path().extension() == ".ckpt") all.push_back(f.path());
+    if (is_step_checkpoint(f.path())) all.push_back(f.path());
   std::sort(all.begin(), all.end());
   while (static_cast<std::int64_t>(all.size()) > keep_) {
     std::filesystem::remove(all.front());
@@ -177,5 +177,28 @@ void Checkpointing::write(const TensorMap& state, const RunDirectory& dir, std::
 
 void Checkpointing::save(TensorMap& out, const std::string& p) const { out[p + "next"] = scalar(next_); }
 void Checkpointing::load(const TensorMap& in, const std::string& p) { next_ = integer(in, p + "next"); }
+
+// ---- the best policy ------------------------------------------------------------------------------
+
+bool BestKeeping::improves(double mean, std::int64_t env_steps) {
+  if (!std::isfinite(mean) || (std::isfinite(mean_) && mean <= mean_)) return false;
+  mean_ = mean;
+  env_steps_ = env_steps;
+  return true;
+}
+
+void BestKeeping::write(const TensorMap& state, const RunDirectory& dir) { save_tensor_map(state, dir.best_checkpoint()); }
+
+void BestKeeping::save(TensorMap& out, const std::string& p) const {
+  out[p + "mean"] = scalar(mean_);
+  out[p + "env_steps"] = scalar(env_steps_);
+}
+
+void BestKeeping::load(const TensorMap& in, const std::string& p) {
+  // Checkpoints written before the best was kept have none: the best starts afresh.
+  if (in.find(p + "mean") == in.end()) return;
+  mean_ = real(in, p + "mean");
+  env_steps_ = integer(in, p + "env_steps");
+}
 
 }  // namespace athletes

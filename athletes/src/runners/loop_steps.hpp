@@ -80,6 +80,24 @@ class Checkpointing {
   std::int64_t every_, keep_, next_;
 };
 
+/// The best evaluation so far and its step (SB3's EvalCallback): `checkpoints/best.ckpt` holds
+/// the whole state at that evaluation, so `--checkpoint best` gives its policy.
+class BestKeeping {
+ public:
+  /// Whether `mean` (an evaluation at `env_steps`) beats every earlier one; then it is the best.
+  bool improves(double mean, std::int64_t env_steps);
+  double mean() const { return mean_; }
+  std::int64_t env_steps() const { return env_steps_; }
+  /// Writes `state` atomically as checkpoints/best.ckpt.
+  static void write(const TensorMap& state, const RunDirectory& dir);
+  void save(TensorMap& out, const std::string& prefix) const;
+  void load(const TensorMap& in, const std::string& prefix);
+
+ private:
+  double mean_ = NAN;
+  std::int64_t env_steps_ = -1;
+};
+
 double mean_of(const std::vector<double>& v);
 double stddev_of(const std::vector<double>& v);
 

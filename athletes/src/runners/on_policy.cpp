@@ -60,6 +60,7 @@ class OnPolicy final : public Runner {
     std::optional<std::int64_t> checkpoint_every;  // env steps (default: every report)
     config::Bounded<std::int64_t, 1, 1000> keep_checkpoints = 3;
     std::optional<double> stop_at_eval_return;     // end early once evaluation reaches this mean
+    bool keep_best = true;                         // checkpoints/best.ckpt at the best evaluation
     bool progress_bar = true;                      // on a terminal; plain lines otherwise
   };
 
@@ -119,6 +120,7 @@ class OnPolicy final : public Runner {
       if (evaluation_.due(env_steps_)) {
         evaluation_.run(ctx, env_steps_);
         policy_evaluated = true;
+        keep_if_best(ctx, collector);
       }
       if (reporting_.due(env_steps_)) {
         const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - report_start).count();
@@ -140,8 +142,10 @@ class OnPolicy final : public Runner {
     if (!outcome.non_finite) {
       // The final evaluation, unless the run stopped on an evaluation of the very policy it ends with
       // (evaluating it again would only redraw its episodes, and could contradict the stop).
-      if (config_.eval_episodes > 0 && !outcome.interrupted && !(reached_threshold && policy_evaluated))
+      if (config_.eval_episodes > 0 && !outcome.interrupted && !(reached_threshold && policy_evaluated)) {
         evaluation_.run(ctx, env_steps_);
+        keep_if_best(ctx, collector);
+      }
       if (ctx.dir && !(outcome.interrupted && interrupted_state_written_)) checkpointing_.write(state(ctx, collector), *ctx.dir, env_steps_);
     }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
@@ -149,6 +153,8 @@ class OnPolicy final : public Runner {
                        {"episodes", static_cast<double>(reporting_.episodes())},
                        {"eval_return_mean", evaluation_.mean()},
                        {"eval_return_std", evaluation_.std()},
+                       {"best_eval_return_mean", best_.mean()},
+                       {"best_eval_env_steps", static_cast<double>(best_.env_steps())},
                        {"wall_seconds", wall},
                        {"cpu_seconds", cpu_seconds() - cpu_start},
                        {"interrupted", outcome.interrupted ? 1.0 : 0.0},
@@ -190,6 +196,12 @@ class OnPolicy final : public Runner {
     }
   }
 
+  // After an evaluation: the state is the best's when the evaluation beats every earlier one.
+  void keep_if_best(RunContext& ctx, const Collector& collector) {
+    if (!best_.improves(evaluation_.mean(), env_steps_) || !ctx.dir || !config_.keep_best) return;
+    BestKeeping::write(state(ctx, collector), *ctx.dir);
+  }
+
   // Everything needed to continue exactly from the top of the loop.
   TensorMap state(RunContext& ctx, const Collector& collector) const {
     TensorMap s;
@@ -201,6 +213,7 @@ class OnPolicy final : public Runner {
     evaluation_.save(s, "runner.evaluation.");
     reporting_.save(s, "runner.report.");
     checkpointing_.save(s, "runner.checkpoint.");
+    best_.save(s, "runner.best.");
     return s;
   }
 
@@ -215,6 +228,7 @@ class OnPolicy final : public Runner {
     evaluation_.load(s, "runner.evaluation.");
     reporting_.load(s, "runner.report.");
     checkpointing_.load(s, "runner.checkpoint.");
+    best_.load(s, "runner.best.");
     ctx.dir->truncate_after(static_cast<double>(env_steps_));
     ctx.build.logger->info("resumed from {} at {} env steps", file.string(), env_steps_);
   }
@@ -260,6 +274,7 @@ class OnPolicy final : public Runner {
   Evaluation evaluation_;
   Reporting reporting_;
   Checkpointing checkpointing_;
+  BestKeeping best_;
   std::int64_t env_steps_ = 0;
   double last_update_seconds_ = -1;  // none yet
   bool interrupted_state_written_ = false;
