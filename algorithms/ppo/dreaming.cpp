@@ -32,6 +32,7 @@
 #include "algorithms/ppo/actor_critic_updater.hpp"
 #include "athletes/build_context.hpp"
 #include "athletes/interrupt.hpp"
+#include "athletes/optim/flat_adamw.hpp"
 #include "athletes/physics.hpp"
 #include "athletes/registry.hpp"
 #include "athletes/world_model.hpp"
@@ -54,6 +55,9 @@ class Dreaming final : public ActorCriticUpdater {
     bool clip_critic_action = false;    // the critic sees clip(a) instead of the unclipped a
     config::Bounded<double, 0.0, 1000.0> kl_coef = 0.0;  // KL(π_before ‖ π_θ) at the start states
     std::optional<config::Bounded<double, 0.0, 1.0>> lr;  // unset: the actor's learning rate
+    // Adam moments of its own for the actor's dreaming steps, instead of sharing Proximal's: the
+    // two objectives' gradients differ in scale, and each then sets the other's step sizes.
+    bool own_optimizer_state = false;
     // With an ensemble world model: values count only while its members' disagreement on the
     // step stays within this (M2AC's mask); unset: wherever.
     std::optional<config::Bounded<double, 0.0, 1e6>> max_disagreement;
@@ -93,8 +97,9 @@ class Dreaming final : public ActorCriticUpdater {
       torch::NoGradGuard no_grad;
       before = n.policy(b.observations).detached_copy();
     }
-    const double actor_lr = n.actor_optimizer->lr();
-    if (config_.lr) n.actor_optimizer->set_lr(config_.lr->value);
+    const double lr = config_.lr ? config_.lr->value : n.actor_optimizer->lr();
+    if (config_.own_optimizer_state && !moments_.exp_avg.defined()) moments_ = n.actor_optimizer->fresh_moments();
+    FlatAdamW::Moments* own = config_.own_optimizer_state ? &moments_ : nullptr;
     double first = NAN, last = NAN, loss_sum = 0, kl_sum = 0;
     std::int64_t dropped = 0, skipped = 0;
     for (std::int64_t it = 0; it < config_.num_sgd_iters; ++it) {
@@ -129,14 +134,15 @@ class Dreaming final : public ActorCriticUpdater {
         loss.backward();
         value_sum += v.sum().item<double>();
       }
-      if (!n.actor_optimizer->step_if_finite(config_.max_grad_norm)) ++skipped;
+      const bool stepped = own ? n.actor_optimizer->step_if_finite(config_.max_grad_norm, *own, lr)
+                               : step_shared(*n.actor_optimizer, lr, config_.max_grad_norm);
+      if (!stepped) ++skipped;
       const double mean_value = value_sum / static_cast<double>(M);
       if (it == 0) first = mean_value;
       last = mean_value;
       loss_sum += -mean_value;
     }
     n.critic_optimizer->zero_grad();  // the critic was only a path for the gradient
-    n.actor_optimizer->set_lr(actor_lr);
     const double iters = std::max<double>(1.0, static_cast<double>(config_.num_sgd_iters.value));
     Metrics m{{"loss", loss_sum / iters}, {"value_first", first}, {"value_last", last}, {"kl", kl_sum / iters},
               {"diverged_trajectories", static_cast<double>(dropped)}, {"skipped_steps", static_cast<double>(skipped)}};
@@ -146,10 +152,20 @@ class Dreaming final : public ActorCriticUpdater {
 
   void save(TensorMap& out, const std::string& prefix) const override {
     out[prefix + "generator"] = generator_.get_state();
+    if (moments_.exp_avg.defined()) {
+      out[prefix + "moments.exp_avg"] = moments_.exp_avg.cpu().clone();
+      out[prefix + "moments.exp_avg_sq"] = moments_.exp_avg_sq.cpu().clone();
+      out[prefix + "moments.steps"] = at::scalar_tensor(moments_.steps, at::kLong);
+    }
     if (own_world_) own_world_->save(out, prefix + "world_model.");
   }
   void load(const TensorMap& in, const std::string& prefix) override {
     generator_.set_state(require(in, prefix + "generator"));
+    if (auto it = in.find(prefix + "moments.exp_avg"); it != in.end()) {
+      moments_.exp_avg = it->second.clone();
+      moments_.exp_avg_sq = require(in, prefix + "moments.exp_avg_sq").clone();
+      moments_.steps = require(in, prefix + "moments.steps").item<std::int64_t>();
+    }
     if (own_world_) own_world_->load(in, prefix + "world_model.");
   }
 
@@ -268,7 +284,17 @@ class Dreaming final : public ActorCriticUpdater {
     return {total / static_cast<double>(H), finite};
   }
 
+  // A step with the optimizer's own moments at this updater's learning rate.
+  static bool step_shared(FlatAdamW& optimizer, double lr, double max_grad_norm) {
+    const double before = optimizer.lr();
+    optimizer.set_lr(lr);
+    const bool stepped = optimizer.step_if_finite(max_grad_norm);
+    optimizer.set_lr(before);
+    return stepped;
+  }
+
   Config config_;
+  FlatAdamW::Moments moments_;  // own_optimizer_state's (undefined until the first update)
   std::shared_ptr<const Physics> physics_;
   std::shared_ptr<WorldModel> own_world_;
   at::Generator generator_;

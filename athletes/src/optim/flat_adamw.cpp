@@ -23,9 +23,10 @@ FlatAdamW::FlatAdamW(std::vector<torch::Tensor> params, double lr, double weight
     p.set_data(view.view(p.sizes()));  // the parameter now lives inside the flat buffer
     offset += p.numel();
   }
-  exp_avg_ = torch::zeros_like(flat_);
-  exp_avg_sq_ = torch::zeros_like(flat_);
+  moments_ = fresh_moments();
 }
+
+FlatAdamW::Moments FlatAdamW::fresh_moments() const { return {torch::zeros_like(flat_), torch::zeros_like(flat_), 0}; }
 
 void FlatAdamW::zero_grad() {
   for (auto& p : params_) p.mutable_grad().reset();
@@ -39,15 +40,15 @@ torch::Tensor FlatAdamW::flat_gradient() const {
   return torch::cat(grads);
 }
 
-void FlatAdamW::apply(const torch::Tensor& g) {
-  ++steps_;
-  flat_.mul_(1 - lr_ * weight_decay_);
-  exp_avg_.mul_(beta1_).add_(g, 1 - beta1_);
-  exp_avg_sq_.mul_(beta2_).addcmul_(g, g, 1 - beta2_);
-  const double bias1 = 1 - std::pow(beta1_, static_cast<double>(steps_));
-  const double bias2 = 1 - std::pow(beta2_, static_cast<double>(steps_));
-  auto denom = (exp_avg_sq_.sqrt() / std::sqrt(bias2)).add_(eps_);
-  flat_.addcdiv_(exp_avg_, denom, -lr_ / bias1);
+void FlatAdamW::apply(const torch::Tensor& g, Moments& m, double lr) {
+  ++m.steps;
+  flat_.mul_(1 - lr * weight_decay_);
+  m.exp_avg.mul_(beta1_).add_(g, 1 - beta1_);
+  m.exp_avg_sq.mul_(beta2_).addcmul_(g, g, 1 - beta2_);
+  const double bias1 = 1 - std::pow(beta1_, static_cast<double>(m.steps));
+  const double bias2 = 1 - std::pow(beta2_, static_cast<double>(m.steps));
+  auto denom = (m.exp_avg_sq.sqrt() / std::sqrt(bias2)).add_(eps_);
+  flat_.addcdiv_(m.exp_avg, denom, -lr / bias1);
 }
 
 double FlatAdamW::step(double max_norm) {
@@ -58,18 +59,20 @@ double FlatAdamW::step(double max_norm) {
     norm = g.norm().item<double>();
     if (norm > max_norm) g.mul_(max_norm / (norm + 1e-6));
   }
-  apply(g);
+  apply(g, moments_, lr_);
   return norm;
 }
 
-bool FlatAdamW::step_if_finite(double max_norm, double* norm_out) {
+bool FlatAdamW::step_if_finite(double max_norm, double* norm_out) { return step_if_finite(max_norm, moments_, lr_, norm_out); }
+
+bool FlatAdamW::step_if_finite(double max_norm, Moments& moments, double lr, double* norm_out) {
   torch::NoGradGuard no_grad;
   auto g = flat_gradient();
   const double norm = g.norm().item<double>();
   if (norm_out) *norm_out = norm;
   if (!std::isfinite(norm)) return false;
   if (max_norm > 0 && norm > max_norm) g.mul_(max_norm / (norm + 1e-6));
-  apply(g);
+  apply(g, moments, lr);
   return true;
 }
 
@@ -87,9 +90,9 @@ double FlatAdamW::step_host(float* g, double max_norm) {
     norm = std::sqrt(vec::sum_squares(g, n));
     if (norm > max_norm) vec::scale(g, n, static_cast<float>(max_norm / (norm + 1e-6)));
   }
-  ++steps_;
-  const double bias1 = 1 - std::pow(beta1_, static_cast<double>(steps_));
-  const double bias2 = 1 - std::pow(beta2_, static_cast<double>(steps_));
+  ++moments_.steps;
+  const double bias1 = 1 - std::pow(beta1_, static_cast<double>(moments_.steps));
+  const double bias2 = 1 - std::pow(beta2_, static_cast<double>(moments_.steps));
   vec::AdamWStep c;
   c.decay = static_cast<float>(1 - lr_ * weight_decay_);
   c.beta1 = static_cast<float>(beta1_);
@@ -99,21 +102,21 @@ double FlatAdamW::step_host(float* g, double max_norm) {
   c.sqrt_bias2 = static_cast<float>(std::sqrt(bias2));
   c.eps = static_cast<float>(eps_);
   c.step = static_cast<float>(-lr_ / bias1);
-  vec::adamw(flat_.data_ptr<float>(), exp_avg_.data_ptr<float>(), exp_avg_sq_.data_ptr<float>(), g, n, c);
+  vec::adamw(flat_.data_ptr<float>(), moments_.exp_avg.data_ptr<float>(), moments_.exp_avg_sq.data_ptr<float>(), g, n, c);
   return norm;
 }
 
 void FlatAdamW::save(TensorMap& out, const std::string& prefix) const {
-  out[prefix + "exp_avg"] = exp_avg_.cpu().clone();
-  out[prefix + "exp_avg_sq"] = exp_avg_sq_.cpu().clone();
-  out[prefix + "step"] = torch::scalar_tensor(steps_, torch::kLong);
+  out[prefix + "exp_avg"] = moments_.exp_avg.cpu().clone();
+  out[prefix + "exp_avg_sq"] = moments_.exp_avg_sq.cpu().clone();
+  out[prefix + "step"] = torch::scalar_tensor(moments_.steps, torch::kLong);
   out[prefix + "lr"] = torch::scalar_tensor(lr_, torch::kDouble);
 }
 
 void FlatAdamW::load(const TensorMap& in, const std::string& prefix) {
-  exp_avg_.copy_(require(in, prefix + "exp_avg"));
-  exp_avg_sq_.copy_(require(in, prefix + "exp_avg_sq"));
-  steps_ = require(in, prefix + "step").item<std::int64_t>();
+  moments_.exp_avg.copy_(require(in, prefix + "exp_avg"));
+  moments_.exp_avg_sq.copy_(require(in, prefix + "exp_avg_sq"));
+  moments_.steps = require(in, prefix + "step").item<std::int64_t>();
   lr_ = require(in, prefix + "lr").item<double>();
 }
 

@@ -13,6 +13,15 @@ namespace athletes {
 
 class FlatAdamW {
  public:
+  /// Adam's moments and step count. An updater that steps the same parameters with another
+  /// objective may keep its own, so that neither objective's gradient scale sets the other's step
+  /// sizes (Adam divides by the running second moment: a gradient far larger than the ones the
+  /// moments saw gives steps of up to ~30× the learning rate).
+  struct Moments {
+    torch::Tensor exp_avg, exp_avg_sq;
+    std::int64_t steps = 0;
+  };
+
   FlatAdamW(std::vector<torch::Tensor> params, double lr, double weight_decay, double beta1 = 0.9, double beta2 = 0.999,
             double eps = 1e-8);
 
@@ -21,6 +30,9 @@ class FlatAdamW {
   double step(double max_norm = 0);
   /// As step(), but a non-finite gradient is refused (nothing changes): returns false then.
   bool step_if_finite(double max_norm, double* norm = nullptr);
+  /// The same step with other moments (fresh_moments()) and learning rate.
+  bool step_if_finite(double max_norm, Moments& moments, double lr, double* norm = nullptr);
+  Moments fresh_moments() const;
   /// The same step from a gradient the caller computed by hand (no autograd), in one pass over
   /// host memory; `gradient` (one float per parameter, flat order) is clipped in place. CPU
   /// float32 parameters only (see on_host()).
@@ -39,11 +51,11 @@ class FlatAdamW {
 
  private:
   torch::Tensor flat_gradient() const;
-  void apply(const torch::Tensor& g);
+  void apply(const torch::Tensor& g, Moments& moments, double lr);
   std::vector<torch::Tensor> params_;
-  torch::Tensor flat_, exp_avg_, exp_avg_sq_;
+  torch::Tensor flat_;
+  Moments moments_;
   double lr_, weight_decay_, beta1_, beta2_, eps_;
-  std::int64_t steps_ = 0;
 };
 
 }  // namespace athletes
