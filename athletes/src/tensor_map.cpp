@@ -50,7 +50,12 @@ void write_file_atomically(const fs::path& file, const std::string& content) {
     if (!out) throw std::runtime_error("cannot write " + tmp.string());
     out.write(content.data(), static_cast<std::streamsize>(content.size()));
     out.flush();
-    if (!out) throw std::runtime_error("cannot write " + tmp.string());
+    if (!out) {  // a full disk: nothing of the partial write is left behind
+      out.close();
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw std::runtime_error("cannot write " + tmp.string());
+    }
   }
   fsync_path(tmp, O_RDONLY);
   fs::rename(tmp, file);

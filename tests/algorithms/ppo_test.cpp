@@ -149,6 +149,26 @@ TEST_CASE("an interrupted run resumes to exactly the metrics of an uninterrupted
   CHECK(metrics_without_timing(dir) == metrics_without_timing(base / "whole"));
 }
 
+TEST_CASE("a torn newest checkpoint is skipped on resume: the run goes on from the previous one", "[runner][checkpoint][resume]") {
+  auto dir = scratch_dir("torn-resume") / "run";
+  auto whole = run_command(cli() + " train " + config_path("ppo/cartpole.yaml") +
+                           " runner.total_steps=8192 runner.report_every=2048 --run-dir " + dir.string());
+  REQUIRE(whole.exit_code == 0);
+  const auto finished = metrics_without_timing(dir);
+  // The newest (the final state's) cut in half, as a full disk or a lost machine leaves it.
+  const auto newest = RunDirectory(dir, true).latest_checkpoint();
+  REQUIRE(newest.filename() == "step-000000008192.ckpt");
+  const std::string bytes = read(newest);
+  write_text(newest, bytes.substr(0, bytes.size() / 2));
+  auto resumed = run_command(cli() + " train --resume " + dir.string());
+  INFO(resumed.output);
+  REQUIRE(resumed.exit_code == 0);
+  CHECK_THAT(resumed.output, Contains("skipping step-000000008192.ckpt") && Contains("truncated"));
+  CHECK_THAT(resumed.output, Contains("resumed from") && Contains("step-000000006144.ckpt"));
+  CHECK(metrics_without_timing(dir) == finished);  // the last report redone, the same numbers
+  CHECK(load_checkpoint(newest).count("agent.actor.net.0.weight") == 1);  // written whole again
+}
+
 TEST_CASE("checkpoints are atomic and a torn one is refused", "[runner][checkpoint]") {
   auto dir = scratch_dir("atomic");
   TensorMap m{{"a", at::arange(10)}, {"b", at::ones({2, 3}, at::kDouble)}};

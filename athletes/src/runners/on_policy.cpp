@@ -6,6 +6,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -218,9 +219,27 @@ class OnPolicy final : public Runner {
   }
 
   void resume(RunContext& ctx, Collector& collector) {
-    const auto file = ctx.dir->latest_checkpoint();
-    if (file.empty()) throw std::runtime_error("no checkpoint in " + ctx.dir->path().string() + " to resume from");
-    const TensorMap s = load_checkpoint(file);
+    // The newest checkpoint that reads back whole: a torn newest one (a full disk, a lost machine)
+    // is skipped with a warning for the older ones kept beside it.
+    std::vector<std::filesystem::path> files;
+    for (const auto& f : std::filesystem::directory_iterator(ctx.dir->checkpoint_dir()))
+      if (is_step_checkpoint(f.path())) files.push_back(f.path());
+    std::sort(files.rbegin(), files.rend());
+    if (files.empty()) throw std::runtime_error("no checkpoint in " + ctx.dir->path().string() + " to resume from");
+    std::filesystem::path file;
+    TensorMap s;
+    std::string skipped;
+    for (const auto& f : files) {
+      try {
+        s = load_checkpoint(f);
+        file = f;
+        break;
+      } catch (const std::runtime_error& e) {
+        ctx.build.logger->warn("skipping {}: {}", f.filename().string(), e.what());
+        skipped += std::string(skipped.empty() ? "" : "; ") + e.what();
+      }
+    }
+    if (file.empty()) throw std::runtime_error("no readable checkpoint in " + ctx.dir->checkpoint_dir().string() + ": " + skipped);
     ctx.agent.load(s, "agent.");
     ctx.env.load(s, "env.");
     collector.load(s, "collector.");
