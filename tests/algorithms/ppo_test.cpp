@@ -57,6 +57,18 @@ TEST_CASE("a train run writes config, metrics, events, checkpoints and summary",
   CHECK(checkpoints >= 1);
   CHECK(checkpoints <= 3);
   CHECK(std::filesystem::exists(dir / "checkpoints" / "best.ckpt"));
+  // The curve is named after the run, its label printed as written (no subscripts for "_").
+  CHECK_THAT(read(dir / "learning_curve.gp"), Contains("PPO on CartPole-v1, seed 0") && Contains("noenhanced"));
+}
+
+TEST_CASE("a run with a single evaluation draws its curve without gnuplot warnings", "[runner][plot]") {
+  auto dir = scratch_dir("one-eval") / "run";
+  auto r = run_command(cli() + " train " + config_path("ppo/cartpole.yaml") +
+                       " runner.total_steps=2048 runner.report_every=2048 runner.eval_every=100000 --run-dir " + dir.string());
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK(std::filesystem::exists(dir / "learning_curve.png"));
+  CHECK_THAT(r.output, !Contains("Warning") && !Contains("empty x range"));
 }
 
 TEST_CASE("best.ckpt holds the best evaluation's state; eval, render and export take --checkpoint best|last|FILE",

@@ -2,6 +2,7 @@
 
 #include "athletes/csv.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -74,9 +75,11 @@ void plot_learning_curves(const std::vector<CurveGroup>& groups, const std::file
   const auto stem = output.parent_path() / output.stem();
   static const char* colours[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf"};
   std::ostringstream plots;
+  double first_step = INFINITY, last_step = -INFINITY, lowest = INFINITY, highest = -INFINITY;
   for (std::size_t i = 0; i < groups.size(); ++i) {
     const auto& points = any_eval ? series[i].eval : series[i].train;
     if (points.empty()) throw std::runtime_error("no returns to plot for " + groups[i].label);
+    for (const auto& [step, v] : points) first_step = std::min<double>(first_step, step), last_step = std::max<double>(last_step, step);
     const auto data = stem.string() + "." + std::to_string(i) + ".dat";
     std::ofstream out(data);
     for (const auto& [step, v] : points) {
@@ -86,6 +89,7 @@ void plot_learning_curves(const std::vector<CurveGroup>& groups, const std::file
       for (double x : v) var += (x - m) * (x - m);
       const double sd = std::sqrt(var / static_cast<double>(v.size()));
       out << step << " " << m << " " << m - sd << " " << m + sd << "\n";
+      lowest = std::min(lowest, m - sd), highest = std::max(highest, m + sd);
     }
     const std::string colour = colours[i % 8];
     const std::size_t n = groups[i].runs.size();
@@ -101,7 +105,10 @@ void plot_learning_curves(const std::vector<CurveGroup>& groups, const std::file
     gp << terminal << "set output " << quoted(output.string()) << "\n";
     gp << "set xlabel 'real environment steps'\nset ylabel '" << (any_eval ? "evaluation" : "training") << " return'\n";
     if (options.max_steps) gp << "set xrange [0:" << *options.max_steps << "]\n";
-    gp << "set grid\nset key bottom right\nplot " << plots.str() << "\n";
+    else if (first_step == last_step) gp << "set xrange [0:" << 2 * last_step + 1 << "]\n";  // one point: no empty ranges
+    if (lowest == highest && !options.threshold) gp << "set yrange [" << lowest - 1 << ":" << highest + 1 << "]\n";
+    // Labels as written: run and config names hold underscores, which enhanced text would subscript.
+    gp << "set grid\nset key bottom right noenhanced\nplot " << plots.str() << "\n";
   }
   run_gnuplot(script);
 }

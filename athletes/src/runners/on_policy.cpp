@@ -164,7 +164,9 @@ class OnPolicy final : public Runner {
       ctx.dir->write_summary(outcome.summary);
       ctx.dir->event("end", outcome.summary);
       try {
-        plot_learning_curves({ctx.dir->path()}, ctx.dir->file("learning_curve.png"));
+        // Named after the run, not the file: what learned where, with which seed.
+        const std::string label = ctx.run.config.agent.type() + " on " + ctx.env.spec().id + ", seed " + std::to_string(ctx.run.config.seed);
+        plot_learning_curves({CurveGroup{label, {ctx.dir->path()}}}, ctx.dir->file("learning_curve.png"));
       } catch (const std::exception& e) {
         log->warn("no learning curve drawn: {}", e.what());
       }
