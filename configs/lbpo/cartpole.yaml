@@ -30,6 +30,7 @@ agent:
         entropy_coef: 0.0   # thesis §4.1.2: the entropy bonus for exploration (off here: not measured to help)
         kl_coef: 0.0        # thesis §4.1.2: the KL(π_old‖π_θ) penalty that stabilises the update (off here)
       - type: Dreaming
+        lr: 1.0e-4        # the dreaming step bounded by its own learning rate (docs/lbpo-recipes.md: with the actor's 1e-3 the policies collapsed)
         horizon: 5
         num_sgd_iters: 5
         batch_size: 1024
