@@ -22,7 +22,8 @@ list=$(mktemp)
 # Seed-major order: should the session end early, every arm has the same seeds done.
 for s in ${seeds//,/ }; do
   grep -v '^#' "$arms" | grep -v '^shared ' | grep -v '^$' | while read -r label config overrides; do
-    [ -f "$out/$label/seed-$s/summary.json" ] && continue  # done before: keep it
+    # Done before: keep it (an interrupted run writes a summary too, and is run again).
+    grep -qs '"interrupted": 0' "$out/$label/seed-$s/summary.json" && continue
     echo "$label $s $config $shared $overrides"
   done
 done > "$list"

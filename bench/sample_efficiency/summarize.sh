@@ -10,7 +10,7 @@ printf '| arm | reached | steps to threshold per seed | median | min–max | fin
 for arm in $(ls -d "$out"/*/ | xargs -n1 basename); do
   steps=(); finals=(); reached=0; n=0
   for run in $(ls -d "$out/$arm"/seed-*/ | sed 's:/$::' | sort -t- -k2 -n); do
-    [ -f "$run/summary.json" ] && [ -f "$run/metrics.csv" ] || continue  # finished runs only
+    grep -qs '"interrupted": 0' "$run/summary.json" && [ -f "$run/metrics.csv" ] || continue  # finished runs only
     n=$((n + 1))
     read -r first final < <(awk -F, -v t="$threshold" '
       NR == 1 { for (i = 1; i <= NF; ++i) { if ($i == "env_steps") s = i; if ($i == "eval_return_mean") e = i }; next }

@@ -161,6 +161,29 @@ TEST_CASE("an interrupted run resumes to exactly the metrics of an uninterrupted
   CHECK(metrics_without_timing(dir) == metrics_without_timing(base / "whole"));
 }
 
+TEST_CASE("a finished run resumed with a larger budget gives the metrics of the longer run", "[ppo][runner][resume]") {
+  auto base = scratch_dir("resume-longer");
+  const std::string cartpole = config_path("ppo/cartpole.yaml");
+  auto longer = run_command(cli() + " train " + cartpole + " runner.total_steps=8192 runner.report_every=1024 --run-dir " + (base / "long").string());
+  REQUIRE(longer.exit_code == 0);
+  const auto dir = base / "short";
+  auto shorter = run_command(cli() + " train " + cartpole + " runner.total_steps=4096 runner.report_every=1024 --run-dir " + dir.string());
+  REQUIRE(shorter.exit_code == 0);
+  // What the run learns with cannot change on resume: refused by name, nothing written.
+  auto refused = run_command(cli() + " train --resume " + dir.string() + " agent.lr_actor=0.1");
+  CHECK(refused.exit_code == 2);
+  CHECK_THAT(refused.output, Contains("agent.lr_actor=0.1") && Contains("runner.total_steps"));
+  CHECK_FALSE(std::filesystem::exists(dir / "config_history"));
+  auto resumed = run_command(cli() + " train --resume " + dir.string() + " runner.total_steps=8192");
+  INFO(resumed.output);
+  REQUIRE(resumed.exit_code == 0);
+  CHECK(metrics_without_timing(dir) == metrics_without_timing(base / "long"));
+  CHECK_THAT(read(dir / "config.yaml"), Contains("total_steps: 8192"));
+  CHECK_THAT(read(dir / "config_history" / "1.yaml"), Contains("total_steps: 4096"));
+  CHECK_THAT(read(dir / "events.jsonl"), Contains("config_changed") && Contains("runner.total_steps=8192"));
+  CHECK_THAT(read(dir / "summary.json"), Contains("\"env_steps\": 8192"));
+}
+
 TEST_CASE("a torn newest checkpoint is skipped on resume: the run goes on from the previous one", "[runner][checkpoint][resume]") {
   auto dir = scratch_dir("torn-resume") / "run";
   auto whole = run_command(cli() + " train " + config_path("ppo/cartpole.yaml") +

@@ -4,8 +4,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <csignal>
+#include <filesystem>
 #include <iostream>
 
 #include "athletes/agent.hpp"
@@ -57,6 +59,32 @@ std::vector<std::uint64_t> parse_seed_list(const std::string& s) {
   return out;
 }
 
+// What a resumed run may change: how long it runs and how it reports, evaluates and checkpoints,
+// not what it learns (SB3's learn(..., reset_num_timesteps=False) continues a run for longer).
+const std::vector<std::string> kResumableKeys = {"runner.total_steps",     "runner.report_every",  "runner.eval_every",
+                                                 "runner.eval_episodes",   "runner.checkpoint_every", "runner.keep_checkpoints",
+                                                 "runner.keep_best",       "runner.stop_at_eval_return", "runner.progress_bar"};
+
+void check_resumable(const std::vector<std::string>& overrides) {
+  for (const auto& o : overrides) {
+    const auto eq = o.find('=');
+    const std::string key = o.substr(0, eq);
+    if (eq != std::string::npos && std::find(kResumableKeys.begin(), kResumableKeys.end(), key) != kResumableKeys.end()) continue;
+    std::string allowed;
+    for (const auto& k : kResumableKeys) allowed += (allowed.empty() ? "" : ", ") + k;
+    throw CLI::ValidationError("--resume", "'" + o + "': a resumed run keeps what it learns with; it may change only " + allowed);
+  }
+}
+
+// The run's config before a resume changed it, kept as config_history/N.yaml (oldest first).
+void keep_config_history(const RunDirectory& dir, const std::vector<std::string>& overrides) {
+  const auto history = dir.file("config_history");
+  std::filesystem::create_directories(history);
+  std::size_t n = 1;
+  while (std::filesystem::exists(history / (std::to_string(n) + ".yaml"))) ++n;
+  std::filesystem::copy_file(dir.file("config.yaml"), history / (std::to_string(n) + ".yaml"));
+}
+
 int train_one(const TrainOptions& o, const GlobalOptions& g) {
   std::string config;
   std::vector<std::string> overrides;
@@ -64,8 +92,10 @@ int train_one(const TrainOptions& o, const GlobalOptions& g) {
   const bool resume = !o.resume.empty();
   std::filesystem::path dir_path;
   if (resume) {
-    if (!config.empty() || !overrides.empty())
-      throw CLI::ValidationError("--resume", "a resumed run uses its saved config; give no CONFIG or overrides");
+    // split_config_and_overrides takes a first argument without '=' for the config.
+    if (!config.empty()) throw CLI::ValidationError("--resume", "a resumed run uses its saved config; give no CONFIG");
+    if (o.seed) throw CLI::ValidationError("--resume", "a resumed run keeps its seed");
+    check_resumable(overrides);
     dir_path = o.resume;
     config = (dir_path / "config.yaml").string();
   } else if (config.empty()) {
@@ -82,6 +112,14 @@ int train_one(const TrainOptions& o, const GlobalOptions& g) {
   RunDirectory dir(dir_path, resume);
   add_log_file(dir.file("train.log"));
   if (!resume) dir.write_config(config::emit_yaml(run.resolved));
+  if (resume && !overrides.empty()) {
+    keep_config_history(dir, overrides);
+    dir.write_config(config::emit_yaml(run.resolved));
+    std::string changed;
+    for (const auto& ov : overrides) changed += (changed.empty() ? "" : " ") + ov;
+    dir.event("config_changed", {}, changed);
+    logger()->info("resumed with {} (the config before: config_history/)", changed);
+  }
   logger()->info("run directory {}", dir.path().string());
 
   g_stop.store(false);

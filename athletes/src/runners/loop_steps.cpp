@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <tuple>
 
 #include "athletes/agent.hpp"
 #include "athletes/build_context.hpp"
@@ -47,6 +48,13 @@ double stddev_of(const std::vector<double>& v) {
 // ---- evaluation -----------------------------------------------------------------------------------
 
 void Evaluation::run(RunContext& ctx, std::int64_t env_steps) {
+  std::tie(mean_, std_) = episodes(ctx, ++count_);
+  if (due(env_steps)) next_ += every_;
+}
+
+std::pair<double, double> Evaluation::peek(RunContext& ctx) { return episodes(ctx, count_ + 1); }
+
+std::pair<double, double> Evaluation::episodes(RunContext& ctx, std::int64_t count) {
   if (!env_) {
     config::Node node = ctx.run.config.env.to_node();
     node.erase("max_episode_steps");
@@ -56,7 +64,7 @@ void Evaluation::run(RunContext& ctx, std::int64_t env_steps) {
     env_ = spec.build(b);
   }
   const std::int64_t B = env_->spec().num_envs;
-  StepResult r = env_->reset(ctx.run.config.seed + 1000003ULL * static_cast<std::uint64_t>(++count_));
+  StepResult r = env_->reset(ctx.run.config.seed + 1000003ULL * static_cast<std::uint64_t>(count));
   std::vector<double> finished(static_cast<std::size_t>(B), NAN);
   std::int64_t remaining = B;
   while (remaining > 0) {
@@ -71,9 +79,7 @@ void Evaluation::run(RunContext& ctx, std::int64_t env_steps) {
         --remaining;
       }
   }
-  mean_ = mean_of(finished);
-  std_ = stddev_of(finished);
-  if (due(env_steps)) next_ += every_;
+  return {mean_of(finished), stddev_of(finished)};
 }
 
 void Evaluation::save(TensorMap& out, const std::string& p) const {

@@ -8,6 +8,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "athletes/metrics.hpp"
@@ -29,12 +30,17 @@ class Evaluation {
   bool due(std::int64_t env_steps) const { return episodes_ > 0 && env_steps >= next_; }
   /// Evaluates now (whether due or not); a due evaluation also moves the schedule on.
   void run(RunContext& ctx, std::int64_t env_steps);
+  /// The episodes the next evaluation would run, without moving the schedule or changing mean():
+  /// a run's final evaluation, so that a run resumed with a larger budget evaluates as an
+  /// uninterrupted longer one. Returns {mean, std}.
+  std::pair<double, double> peek(RunContext& ctx);
   double mean() const { return mean_; }
   double std() const { return std_; }
   void save(TensorMap& out, const std::string& prefix) const;
   void load(const TensorMap& in, const std::string& prefix);
 
  private:
+  std::pair<double, double> episodes(RunContext& ctx, std::int64_t count);
   std::int64_t every_, episodes_, next_, count_ = 0;
   double mean_ = NAN, std_ = NAN;
   std::unique_ptr<Environment> env_;

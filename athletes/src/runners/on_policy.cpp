@@ -121,7 +121,7 @@ class OnPolicy final : public Runner {
       if (evaluation_.due(env_steps_)) {
         evaluation_.run(ctx, env_steps_);
         policy_evaluated = true;
-        keep_if_best(ctx, collector);
+        keep_if_best(ctx, collector, evaluation_.mean());
       }
       if (reporting_.due(env_steps_)) {
         const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - report_start).count();
@@ -144,16 +144,16 @@ class OnPolicy final : public Runner {
       // The final evaluation, unless the run stopped on an evaluation of the very policy it ends with
       // (evaluating it again would only redraw its episodes, and could contradict the stop).
       if (config_.eval_episodes > 0 && !outcome.interrupted && !(reached_threshold && policy_evaluated)) {
-        evaluation_.run(ctx, env_steps_);
-        keep_if_best(ctx, collector);
+        final_ = evaluation_.peek(ctx);  // the schedule's state stays as a longer run would have it
+        keep_if_best(ctx, collector, final_->first);
       }
       if (ctx.dir && !(outcome.interrupted && interrupted_state_written_)) checkpointing_.write(state(ctx, collector), *ctx.dir, env_steps_);
     }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
     outcome.summary = {{"env_steps", static_cast<double>(env_steps_)},
                        {"episodes", static_cast<double>(reporting_.episodes())},
-                       {"eval_return_mean", evaluation_.mean()},
-                       {"eval_return_std", evaluation_.std()},
+                       {"eval_return_mean", final_ ? final_->first : evaluation_.mean()},
+                       {"eval_return_std", final_ ? final_->second : evaluation_.std()},
                        {"best_eval_return_mean", best_.mean()},
                        {"best_eval_env_steps", static_cast<double>(best_.env_steps())},
                        {"wall_seconds", wall},
@@ -172,7 +172,8 @@ class OnPolicy final : public Runner {
       }
     }
     if (bar_drawn_) std::fputc('\n', stderr);
-    log->info("finished: {} env steps, evaluation {:.2f} ± {:.2f}, {:.1f} s", env_steps_, evaluation_.mean(), evaluation_.std(), wall);
+    log->info("finished: {} env steps, evaluation {:.2f} ± {:.2f}, {:.1f} s", env_steps_, outcome.summary["eval_return_mean"],
+              outcome.summary["eval_return_std"], wall);
     return outcome;
   }
 
@@ -200,8 +201,8 @@ class OnPolicy final : public Runner {
   }
 
   // After an evaluation: the state is the best's when the evaluation beats every earlier one.
-  void keep_if_best(RunContext& ctx, const Collector& collector) {
-    if (!best_.improves(evaluation_.mean(), env_steps_) || !ctx.dir || !config_.keep_best) return;
+  void keep_if_best(RunContext& ctx, const Collector& collector, double evaluated) {
+    if (!best_.improves(evaluated, env_steps_) || !ctx.dir || !config_.keep_best) return;
     BestKeeping::write(state(ctx, collector), *ctx.dir);
   }
 
@@ -296,6 +297,7 @@ class OnPolicy final : public Runner {
   Reporting reporting_;
   Checkpointing checkpointing_;
   BestKeeping best_;
+  std::optional<std::pair<double, double>> final_;  // the final evaluation's {mean, std}
   std::int64_t env_steps_ = 0;
   double last_update_seconds_ = -1;  // none yet
   bool interrupted_state_written_ = false;
