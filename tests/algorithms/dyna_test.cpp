@@ -126,32 +126,12 @@ TEST_CASE("Dyna's planning gate skips planning while the model is worse than con
   }
 }
 
-namespace {
-// The pendulum's true dynamics, except that it "diverges" (returns NaN) wherever θ̇ > 1: a world
-// model failing on part of the state space, as an untrained LNNc with a singular mass matrix does.
-class DivergingGroundTruth final : public WorldModel {
- public:
-  struct Config {};
-  DivergingGroundTruth(const Config&, BuildContext& ctx) : truth_(ctx.physics) {}
-  at::Tensor dynamics(const at::Tensor& x, const at::Tensor& u, const Actor* actor) const override {
-    const at::Tensor next = truth_.dynamics(x, u, actor);
-    const at::Tensor bad = x.select(1, x.size(1) - 1).gt(1.0).unsqueeze(1);
-    return at::where(bad, at::full_like(next, NAN), next);
-  }
-  at::Tensor reward(const at::Tensor& x, const at::Tensor& u, const at::Tensor& n) const override { return truth_.reward(x, u, n); }
-  at::Tensor continues(const at::Tensor& x_next) const override { return truth_.continues(x_next); }
-  Metrics update(const TransitionBuffer&, const Actor*) override { return {}; }
-  void save(TensorMap&, const std::string&) const override {}
-  void load(const TensorMap&, const std::string&) override {}
-
- private:
-  GroundTruth truth_;
-};
-ATHLETES_REGISTER(WorldModel, DivergingGroundTruth, "DivergingGroundTruthForTests");
-}  // namespace
-
 TEST_CASE("dreaming drops imagined trajectories that diverge: no NaN reaches the loss or the actor", "[dyna][dreaming][nan]") {
-  auto run = pendulum_ppo_run("dreaming_nan", "    - {type: Dreaming, world_model: DivergingGroundTruthForTests, horizon: 5, num_sgd_iters: 3}\n");
+  // The pendulum's true dynamics diverging (NaN) wherever θ̇ > 1: a world model failing on part of
+  // the state space, as an untrained LNNc with a singular mass matrix does
+  // (ShiftedGroundTruthForTests, registered in model_exploitation_test.cpp).
+  auto run = pendulum_ppo_run("dreaming_nan", "    - {type: Dreaming, world_model: {type: ShiftedGroundTruthForTests, diverge_above: 1.0}, "
+                                              "horizon: 5, num_sgd_iters: 3}\n");
   Session session(run);
   auto metrics = train_updates(session, run, 1);
   check_finite(metrics.back());
