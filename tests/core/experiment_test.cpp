@@ -163,7 +163,8 @@ TEST_CASE("an experiment runs its grid, resumes after an interrupt and reports w
 TEST_CASE("an experiment under MPI runs every run exactly once and reports as the local run", "[experiment][cli][mpi]") {
   const auto dir = scratch_dir("experiment-mpi");
   write_text(dir / "grid.yaml", kGrid);
-  auto local = run_command(cli() + " experiment " + (dir / "grid.yaml").string() + " size=ci -o " + (dir / "local").string());
+  // --run-dir, as train takes it (the other cases use -o).
+  auto local = run_command(cli() + " experiment " + (dir / "grid.yaml").string() + " size=ci --run-dir " + (dir / "local").string());
   REQUIRE(local.exit_code == 0);
   for (const int ranks : {2, 3}) {
     CAPTURE(ranks);

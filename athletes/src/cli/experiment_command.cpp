@@ -37,7 +37,7 @@ Command add_experiment(CLI::App& app, GlobalOptions& global) {
   auto o = std::make_shared<Options>();
   sub->add_option("file", o->file, "The experiment (configs/experiments/*.yaml)")->required()->check(CLI::ExistingFile);
   sub->add_option("size", o->size, "size=NAME: a smaller variant the file defines (e.g. size=ci)");
-  sub->add_option("-o,--output", o->output, "The experiment's folder (default: runs/experiments/NAME[-SIZE])");
+  sub->add_option("-o,--output,--run-dir", o->output, "The experiment's folder (default: runs/experiments/NAME[-SIZE]); --run-dir as for train");
   sub->add_option("--jobs", o->jobs, "Runs at a time on this machine (default: one per core)")->check(CLI::PositiveNumber);
   sub->add_option("--arms", o->selection.arms, "Run only these arms (comma-separated names)")->delimiter(',');
   sub->add_option("--environments", o->selection.environments, "Run only on these environments")->delimiter(',');
