@@ -31,6 +31,24 @@ std::shared_ptr<Environment> build_real(const Spec<Environment>& spec, BuildCont
   return spec.build(c);
 }
 
+// How each finished episode ended, one reason a row, in one pass over the host flags (a handful of
+// tensor ops per imagined step otherwise): a divergence, a termination (the continue head or the
+// borrowed rule), a bounds exit, the members' disagreement, else the time limit.
+void count_ends(ImaginedEnds& ends, const at::Tensor& diverged, const at::Tensor& terminated, const at::Tensor& out_of_bounds,
+                const at::Tensor& uncertain, const at::Tensor& at_limit) {
+  const at::Tensor dv = diverged.contiguous(), te = terminated.contiguous(), ob = out_of_bounds.contiguous(),
+                   un = uncertain.contiguous(), tl = at_limit.contiguous();
+  const bool *d = dv.data_ptr<bool>(), *t = te.data_ptr<bool>(), *o = ob.data_ptr<bool>(), *u = un.data_ptr<bool>(),
+             *l = tl.data_ptr<bool>();
+  for (std::int64_t i = 0; i < dv.numel(); ++i) {
+    if (d[i]) ++ends.diverged;
+    else if (t[i]) ++ends.terminated;
+    else if (o[i]) ++ends.bounds;
+    else if (u[i]) ++ends.uncertain;
+    else if (l[i]) ++ends.time_limit;
+  }
+}
+
 }  // namespace
 
 SurrogateEnvironment::SurrogateEnvironment(const Config& config, BuildContext& ctx)
@@ -213,7 +231,6 @@ StepResult SurrogateEnvironment::step(const at::Tensor& action) {
   terminated = terminated.to(at::kCPU);
   if (guards.continue_needs_terminations && !options_.borrow.termination && !terminations_seen_)
     terminated = at::zeros_like(terminated);
-  const at::Tensor model_terminated = terminated.clone();
   at::Tensor outside = at::zeros({x_next.size(0)}, at::kBool);
   at::Tensor d = at::zeros({x_next.size(0)}, at::kBool);
   if (options_.end_outside_bounds) {
@@ -237,12 +254,7 @@ StepResult SurrogateEnvironment::step(const at::Tensor& action) {
   const at::Tensor unsure = uncertain.logical_and(terminated.logical_not()).logical_and(out_truncated.logical_not());
   at::Tensor truncated = at_limit.logical_or(out_truncated).logical_or(unsure);
   const at::Tensor done = terminated.logical_or(truncated);
-  ends_.diverged += d.logical_and(done).sum().item<std::int64_t>();
-  ends_.terminated += model_terminated.logical_and(d.logical_not()).logical_and(terminated).sum().item<std::int64_t>();
-  ends_.bounds += out_truncated.logical_and(d.logical_not()).sum().item<std::int64_t>();
-  ends_.uncertain += unsure.sum().item<std::int64_t>();
-  ends_.time_limit += at_limit.logical_and(terminated.logical_not()).logical_and(out_truncated.logical_not())
-                          .logical_and(unsure.logical_not()).sum().item<std::int64_t>();
+  count_ends(ends_, d, terminated, out_truncated, unsure, at_limit);
   at::Tensor final_state = x_next;
   if (guards.clip_bootstrap && low_.defined() && out_truncated.any().item<bool>()) {
     const at::Tensor clipped = at::maximum(at::minimum(x_next, high_), low_);
