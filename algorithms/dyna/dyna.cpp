@@ -55,6 +55,27 @@ struct BranchSchedule {
   }
 };
 
+// Full trust at or below `full`, none at or above `none`, linear between (and none for an error
+// that is not a number).
+struct TrustRamp {
+  config::Bounded<double, 0.0, 1e9> full = 0.0;
+  config::Bounded<double, 0.0, 1e9> none = 1.0;
+
+  double at(double error) const {
+    if (!std::isfinite(error) || error >= none) return 0.0;
+    if (error <= full) return 1.0;
+    return (none - error) / (none - full);
+  }
+};
+
+// Imagined data weighted by how far the model can be trusted now: the update on a planning
+// rollout takes its learning rates times w, the product of the ramps at the world model's errors
+// on the newest real transitions, measured before it is fitted to them; at w = 0 no planning.
+struct ImaginedDataTrust {
+  std::optional<TrustRamp> state_error;   // the one-step RMS error ÷ the constant-velocity predictor's
+  std::optional<TrustRamp> reward_error;  // the reward head's RMS error ÷ the real rewards' RMS
+};
+
 class Dyna final : public Agent {
  public:
   struct Config {
@@ -78,10 +99,17 @@ class Dyna final : public Agent {
     std::optional<BranchSchedule> branch_length;
     PlanningGate planning_gate = PlanningGate::always;
     ImaginedEpisodeGuards guards;
+    std::optional<ImaginedDataTrust> trust;  // unset: imagined data counts as real data does
 
     std::optional<config::Invalid> invalid() const {
       if (branch_length && borrow.time_limit)
         return config::Invalid{"branch_length", "branched rollouts need `borrow.time_limit: false` (their length is the time limit)"};
+      if (trust) {
+        if (trust->state_error && trust->state_error->none <= trust->state_error->full)
+          return config::Invalid{"trust.state_error.none", "a number above `full` (trust falls from full to none between them)"};
+        if (trust->reward_error && trust->reward_error->none <= trust->reward_error->full)
+          return config::Invalid{"trust.reward_error.none", "a number above `full` (trust falls from full to none between them)"};
+      }
       return std::nullopt;
     }
 
@@ -138,8 +166,10 @@ class Dyna final : public Agent {
     }
     m["time.real_update"] = seconds(start);
     if (planner_ && iterations_ >= config_.warmup_iterations && buffer_.size() > 0) {
-      if (model_trusted_) plan(m);
-      m["planning.skipped"] = model_trusted_ ? 0.0 : 1.0;
+      const bool planning = model_trusted_ && trust_ > 0.0;
+      if (planning) plan(m);
+      m["planning.skipped"] = planning ? 0.0 : 1.0;
+      if (config_.trust) m["planning.trust"] = trust_;
     }
     m["buffer_size"] = static_cast<double>(buffer_.size());
     ++iterations_;
@@ -153,6 +183,7 @@ class Dyna final : public Agent {
     surrogate_->save(out, prefix + "planning_env.");
     out[prefix + "iterations"] = at::scalar_tensor(iterations_, at::kLong);
     out[prefix + "model_trusted"] = at::scalar_tensor(static_cast<std::int64_t>(model_trusted_), at::kLong);
+    out[prefix + "trust"] = at::scalar_tensor(trust_, at::kDouble);
   }
 
   void load(const TensorMap& in, const std::string& prefix) override {
@@ -162,6 +193,8 @@ class Dyna final : public Agent {
     surrogate_->load(in, prefix + "planning_env.");
     iterations_ = require(in, prefix + "iterations").item<std::int64_t>();
     model_trusted_ = require(in, prefix + "model_trusted").item<std::int64_t>() != 0;
+    const auto trust = in.find(prefix + "trust");  // absent from checkpoints before `trust`
+    trust_ = trust == in.end() ? 1.0 : trust->second.item<double>();
   }
 
  private:
@@ -179,8 +212,8 @@ class Dyna final : public Agent {
 
   // The world model's one-step error on real data it has not been fitted to yet, beside the
   // constant-velocity predictor's (x' = (q + δt q̇, q̇)): RMS over the state, angles wrapped.
-  // True when the model's is the smaller.
-  bool measure_model(const Transitions& fresh, Metrics& m) const {
+  // True when the model's is the smaller. With `trust`, the trust in imagined data follows.
+  bool measure_model(const Transitions& fresh, Metrics& m) {
     torch::NoGradGuard no_grad;
     const std::int64_t N = static_cast<std::int64_t>(spec_.coordinates.size());
     const at::Tensor predicted = world_->dynamics(fresh.x, fresh.u, model_free_->actor()).to(at::kCPU, at::kDouble);
@@ -190,6 +223,18 @@ class Dyna final : public Agent {
     const double baseline = wrap_angles(constant_velocity - fresh.x_next, spec_.coordinates).pow(2).mean().sqrt().item<double>();
     m["world_model.fresh_rmse"] = model;
     m["world_model.fresh_rmse_constant_velocity"] = baseline;
+    if (config_.trust) {
+      double w = 1.0;
+      if (config_.trust->state_error) w *= config_.trust->state_error->at(model / baseline);
+      if (config_.trust->reward_error) {
+        const at::Tensor r = world_->reward(fresh.x, fresh.u, fresh.x_next).to(at::kCPU, at::kDouble).reshape({-1});
+        const double error = (r - fresh.reward).pow(2).mean().sqrt().item<double>();
+        const double scale = std::max(fresh.reward.pow(2).mean().sqrt().item<double>(), 1e-8);
+        m["world_model.fresh_reward_error"] = error / scale;
+        w *= config_.trust->reward_error->at(error / scale);
+      }
+      trust_ = w;
+    }
     return model < baseline;  // false for a non-finite error too
   }
 
@@ -250,6 +295,7 @@ class Dyna final : public Agent {
     }
     const auto update_start = clock::now();
     UpdateContext imagined = context;
+    imagined.trust = trust_;
     merge_metrics(m, model_free_->update(rollout, imagined), "model_free_agent.planning");
     m["time.planning_update"] = std::chrono::duration<double>(clock::now() - update_start).count();
     m["planning.episodes"] = static_cast<double>(imagined_episodes);
@@ -267,6 +313,7 @@ class Dyna final : public Agent {
   TransitionBuffer buffer_;
   std::int64_t iterations_ = 0;
   bool model_trusted_ = true;  // by the planning gate, after the last measurement
+  double trust_ = 1.0;         // in imagined data (`trust`), after the last measurement
 };
 
 ATHLETES_REGISTER(Agent, Dyna, "Dyna");

@@ -24,7 +24,10 @@
 // false` dreams from real rollouts only; `when_model_distrusted: false` skips dreaming while the
 // owner's gate distrusts the model; `clip_critic_action` gives the critic the action the
 // environment would apply; `kl_coef` adds KL(π_before ‖ π_θ) on the start states (a trust region
-// around the policy the update began with) and `lr` gives the actor its own learning rate here.
+// around the policy the update began with) and `lr` gives the actor its own learning rate here
+// (scaled, as the owner's learning rates are, by the update context's trust in the model);
+// `stop_actor_derivatives` holds the actor's derivatives inside a full-mode model's Lagrangian
+// constant, so the gradient reaches the actor through its actions only.
 #include <ATen/CPUGeneratorImpl.h>
 #include <torch/torch.h>
 
@@ -61,6 +64,10 @@ class Dreaming final : public ActorCriticUpdater {
     // With an ensemble world model: values count only while its members' disagreement on the
     // step stays within this (M2AC's mask); unset: wherever.
     std::optional<config::Bounded<double, 0.0, 1e6>> max_disagreement;
+    // The third path to the actor: through its derivatives inside a full-mode world model's
+    // Lagrangian (the model's effective mass depends on the policy). True: cut; the action's
+    // paths (into the model and into the critic) stay.
+    bool stop_actor_derivatives = false;
     Spec<WorldModel> world_model;    // used when the update context carries none
     std::string metrics_prefix = "Dreaming";  // its metrics as Dreaming.loss, ...
 
@@ -87,6 +94,9 @@ class Dreaming final : public ActorCriticUpdater {
     if (!b.states.defined()) throw std::invalid_argument("Dreaming needs the generalised states of a physical environment");
     if ((context.imagined && !config_.from_imagined) || (!context.model_trusted && !config_.when_model_distrusted))
       return {{"skipped_updates", 1.0}};
+    if (config_.stop_actor_derivatives && !world->takes_actor_jet())
+      throw std::invalid_argument("Dreaming's `stop_actor_derivatives` needs a world model that takes the actor's derivatives "
+                                  "(LNNc in full mode with closed-form derivatives); this one takes none, so it would change nothing");
     const std::int64_t N = b.states.size(0);
     const std::int64_t M = config_.batch_size.value == 0 ? N : std::min<std::int64_t>(config_.batch_size.value, N);
     const PolicyActor actor(n);
@@ -97,7 +107,8 @@ class Dreaming final : public ActorCriticUpdater {
       torch::NoGradGuard no_grad;
       before = n.policy(b.observations).detached_copy();
     }
-    const double lr = config_.lr ? config_.lr->value : n.actor_optimizer->lr();
+    // The owner scales the optimizer's rate by its trust in the model; an own rate scales alike.
+    const double lr = config_.lr ? config_.lr->value * context.trust : n.actor_optimizer->lr();
     if (config_.own_optimizer_state && !moments_.exp_avg.defined()) moments_ = n.actor_optimizer->fresh_moments();
     FlatAdamW::Moments* own = config_.own_optimizer_state ? &moments_ : nullptr;
     double first = NAN, last = NAN, loss_sum = 0, kl_sum = 0;
@@ -247,6 +258,8 @@ class Dreaming final : public ActorCriticUpdater {
         u = n.clip_to_box(action);
       }
       const Actor* inside = at_x ? static_cast<const Actor*>(&*at_x) : &actor;
+      std::optional<ActorWithConstantDerivatives> constant_derivatives;
+      if (config_.stop_actor_derivatives) inside = &constant_derivatives.emplace(*inside);
       const Prediction predicted = world.predict(x, u.to(x.scalar_type()), inside);
       const at::Tensor x_next = predicted.next.to(x.scalar_type());
       const at::Tensor critic_action = config_.clip_critic_action && !n.discrete ? u : action;

@@ -150,8 +150,32 @@ void PPO::apply_learning_rate_schedule() {
   nets_->critic_optimizer->set_lr(config_.lr_critic * factor);
 }
 
+namespace {
+// The optimizers' learning rates scaled by the update context's trust for one update, restored
+// however the update ends.
+class ScaledLearningRates {
+ public:
+  ScaledLearningRates(FlatAdamW& actor, FlatAdamW& critic, double factor)
+      : actor_(actor), critic_(critic), actor_lr_(actor.lr()), critic_lr_(critic.lr()) {
+    actor.set_lr(actor_lr_ * factor);
+    critic.set_lr(critic_lr_ * factor);
+  }
+  ~ScaledLearningRates() {
+    actor_.set_lr(actor_lr_);
+    critic_.set_lr(critic_lr_);
+  }
+  ScaledLearningRates(const ScaledLearningRates&) = delete;
+  ScaledLearningRates& operator=(const ScaledLearningRates&) = delete;
+
+ private:
+  FlatAdamW &actor_, &critic_;
+  double actor_lr_, critic_lr_;
+};
+}  // namespace
+
 Metrics PPO::update(const Rollout& rollout, UpdateContext& context) {
   if (rollout.size() == 0) return {};
+  if (context.trust <= 0.0) return {{"untrusted_skipped", 1.0}};  // data not trusted at all: no step
   auto& n = *nets_;
   const std::int64_t T = rollout.size(), B = rollout.envs();
   // Truncated episodes bootstrap from the last observation before the auto-reset, on the
@@ -183,6 +207,7 @@ Metrics PPO::update(const Rollout& rollout, UpdateContext& context) {
   return_mean_ = scale.mean;
   return_std_ = scale.std;
   apply_learning_rate_schedule();
+  const ScaledLearningRates trusted(*n.actor_optimizer, *n.critic_optimizer, context.trust);
   Metrics metrics;
   for (std::size_t i = 0; i < updaters_.size(); ++i) {
     const auto start = std::chrono::steady_clock::now();

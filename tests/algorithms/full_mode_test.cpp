@@ -343,3 +343,44 @@ TEST_CASE("imagined steps through the policy at each state give the gradient of 
   CHECK(relative(with, without) <= 1e-12);
   CHECK(without.abs().sum().item<double>() > 0);
 }
+
+TEST_CASE("with the actor's derivatives held constant the gradient reaches the actor through its action only",
+          "[lagrangian][full][dreaming][guards]") {
+  // One imagined step (Dreaming's computation, float64) with the actor inside the model wrapped in
+  // ActorWithConstantDerivatives: the actor's gradient equals the one where the model is handed a
+  // frozen copy of the actor (same numbers, no path to the parameters), and differs from the one
+  // through the actor itself.
+  at::manual_seed(8);
+  auto env = make_env("{type: Pendulum-v1, num_envs: 8}");
+  const auto owned = float64_nets(*env, Activation::tanh, 2.0), frozen_owned = float64_nets(*env, Activation::tanh, 2.0);
+  ActorCritic& nets = *owned;
+  {
+    torch::NoGradGuard no_grad;
+    const auto from = nets.actor->parameters(), to = frozen_owned->actor->parameters();
+    for (std::size_t i = 0; i < from.size(); ++i) to[i].copy_(from[i]);
+  }
+  nets.critic->to(at::kDouble);
+  const PolicyActor actor(nets), frozen(*frozen_owned);
+  const ActorWithConstantDerivatives constant(actor);
+  auto model = make_model("{type: LNNc, mode: full, architecture: mlp, hidden: [32, 32], training: {precision: float64}}", *env);
+  const at::Tensor x0 = random_transitions(*env, 4, 9).x, noise = at::randn({x0.size(0), 1}, at::kDouble);
+  auto gradient = [&](const Actor& inside) {
+    const ActionDistribution d = nets.host_policy(nets.observe_states(x0));
+    const at::Tensor action = d.mean + 0.1 * noise;
+    const at::Tensor x = model->dynamics(x0, nets.clip_to_box(action), &inside);
+    const at::Tensor total = nets.host_value(nets.observe_states(x), nets.encode_action(action));
+    std::vector<at::Tensor> flat;
+    for (auto& g : torch::autograd::grad({total.sum()}, nets.actor->net->parameters())) flat.push_back(g.reshape(-1));
+    return at::cat(flat);
+  };
+  const at::Tensor held = gradient(constant), through_action = gradient(frozen), full = gradient(actor);
+  INFO("held vs frozen " << relative(held, through_action) << ", held vs full " << relative(held, full));
+  CHECK(relative(held, through_action) <= 1e-12);
+  CHECK(relative(held, full) > 1e-4);
+  // The values are the actor's own.
+  const Jet a = actor.physical_input_jet(Jet::variable(x0)), c = constant.physical_input_jet(Jet::variable(x0));
+  CHECK(at::equal(a.value, c.value));
+  CHECK(at::equal(a.jacobian, c.jacobian));
+  CHECK(c.value.requires_grad());
+  CHECK_FALSE(c.jacobian.requires_grad());
+}

@@ -17,11 +17,10 @@ inline std::int64_t rollout_steps(const LoadedRun& run) {
 
 /// Steps the session's agent in its environment (reset with `seed`) until it has updated
 /// `updates` times; returns the metrics of every update. `actions`, if given, receives every
-/// action the environment was given.
+/// action the environment was given; `context` is what every update is told.
 inline std::vector<Metrics> train_updates(Session& s, const LoadedRun& run, int updates, std::uint64_t seed = 0,
-                                          std::vector<at::Tensor>* actions = nullptr) {
+                                          std::vector<at::Tensor>* actions = nullptr, UpdateContext context = {}) {
   std::vector<Metrics> all;
-  UpdateContext context;
   Collector collector(s.env(), rollout_steps(run), s.context().device);
   collector.start(s.env().reset(seed), s.agent());
   while (static_cast<int>(all.size()) < updates) {

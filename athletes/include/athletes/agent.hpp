@@ -30,6 +30,10 @@ struct UpdateContext {
   // The range of the states the world model was fitted on, per state entry ([2N]; undefined:
   // unknown): where a model's predictions and a critic's values are backed by data.
   at::Tensor support_low, support_high;
+  // How far the rollout's data can be trusted, in [0, 1] (Dyna's `trust` for imagined data): the
+  // update's learning rates scale by it, and at 0 it is skipped. A rate, not a loss weight: Adam's
+  // steps do not change when the loss is scaled.
+  double trust = 1.0;
 };
 
 /// What an agent sees when it acts for a batch of sub-environments.

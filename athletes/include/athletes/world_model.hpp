@@ -27,6 +27,20 @@ class Actor {
   virtual Jet physical_input_jet(const Jet& x) const;
 };
 
+/// An actor whose derivatives (∂u/∂x, ∂²u/∂x²) are constants of the backward pass: the gradient
+/// reaches the wrapped actor's parameters, and the state, through the value u(x) only. In a
+/// full-mode LNNc the actor's derivatives shape the model's effective mass; Dreaming's
+/// `stop_actor_derivatives` keeps the policy from improving its dreamed values by reshaping it.
+class ActorWithConstantDerivatives final : public Actor {
+ public:
+  explicit ActorWithConstantDerivatives(const Actor& actor) : actor_(actor) {}
+  at::Tensor physical_input(const at::Tensor& x) const override { return actor_.physical_input(x); }
+  Jet physical_input_jet(const Jet& x) const override;
+
+ private:
+  const Actor& actor_;
+};
+
 class TransitionBuffer;
 
 /// A prediction of the next state with how far its model is unsure of it.
