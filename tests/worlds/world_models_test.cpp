@@ -206,12 +206,17 @@ TEST_CASE("a long fit's resident size stays bounded (free pages are released wit
 TEST_CASE("the reward and continue heads train on the host kernels as through autograd", "[worlds][host]") {
   // The same batches (one seed), the heads' SGD steps on HostMlp or through autograd (float32):
   // after an update both predict the same rewards and continue probabilities.
-  for (const std::string id : {"Pendulum-v1", "CartPole-v1"}) {
-    INFO(id);
+  for (const std::string id : {"Pendulum-v1", "CartPole-v1"}) for (const std::string loss : {"", "continue_loss: cross_entropy, balance_continues: true, "}) {
+    INFO(id << " " << loss);
     auto env = make_env("{type: " + id + ", num_envs: 16}");
     TransitionBuffer data;
-    data.append(random_transitions(*env, 8, 21));
-    const std::string common = "{type: MLP, hidden: [32, 32], training: {num_sgd_iters: 25, batch_size: 64, lr_reward: 1.0e-2, host_kernels: ";
+    Transitions recorded = random_transitions(*env, 8, 21);
+    if (id == "CartPole-v1") {  // some terminations for the weights to act on: the pole beyond 0.1 rad
+      recorded.continues = (recorded.x_next.select(1, 1).abs() < 0.1).to(recorded.continues.scalar_type());
+      REQUIRE((recorded.continues < 0.5).any().item<bool>());
+    }
+    data.append(recorded);
+    const std::string common = "{type: MLP, hidden: [32, 32], training: {" + loss + "num_sgd_iters: 25, batch_size: 64, lr_reward: 1.0e-2, host_kernels: ";
     auto host = make_model(common + "true}}", *env, 4), reference = make_model(common + "false}}", *env, 4);
     const Metrics mh = host->update(data, nullptr), mr = reference->update(data, nullptr);
     const Transitions all = data.all();
@@ -229,6 +234,36 @@ TEST_CASE("the reward and continue heads train on the host kernels as through au
     auto fresh = make_model(common + "true}}", *env, 4);
     CHECK((fresh->reward(all.x, all.u, all.x_next) - r_host).abs().max().item<double>() > 1e-2);
   }
+}
+
+TEST_CASE("a continue head with the cross-entropy and balanced classes learns rare terminations", "[worlds][continue]") {
+  // CartPole transitions labelled as ending where the pole passes the 97th percentile of its
+  // angle: 3 % terminations. The balanced cross-entropy head finds most of them and still says
+  // "continue" on most of the rest; the thesis's unweighted squared error finds fewer.
+  auto env = make_env("{type: CartPole-v1, num_envs: 16}");
+  Transitions recorded = random_transitions(*env, 64, 5);
+  const at::Tensor angle = recorded.x_next.select(1, 1);
+  const double edge = angle.quantile(0.97).item<double>();
+  recorded.continues = (angle < edge).to(recorded.continues.scalar_type());
+  TransitionBuffer data;
+  data.append(recorded);
+  const at::Tensor ended = recorded.continues < 0.5;
+  auto recall = [&](const std::string& loss) {
+    auto model = make_model("{type: MLP, hidden: [32, 32], training: {" + loss + "num_sgd_iters: 400, batch_size: 128, lr_reward: 1.0e-3}}", *env, 2);
+    model->update(data, nullptr);
+    torch::NoGradGuard no_grad;
+    const at::Tensor says_ended = model->continues(recorded.x_next).to(at::kDouble) < 0.5;
+    const double found = says_ended.logical_and(ended).sum().item<double>() / ended.sum().item<double>();
+    const double kept = says_ended.logical_not().logical_and(ended.logical_not()).sum().item<double>() /
+                        ended.logical_not().sum().item<double>();
+    return std::make_pair(found, kept);
+  };
+  const auto plain = recall(""), balanced = recall("continue_loss: cross_entropy, balance_continues: true, ");
+  INFO("terminations found: squared error " << plain.first << ", balanced cross-entropy " << balanced.first
+                                            << "; continuations kept " << plain.second << ", " << balanced.second);
+  CHECK(balanced.first >= 0.8);
+  CHECK(balanced.second >= 0.8);
+  CHECK(balanced.first > plain.first + 0.2);
 }
 
 TEST_CASE("the heads' predictions without a graph run on HostMlp and equal the modules'", "[worlds][host]") {

@@ -208,6 +208,15 @@ Metrics LearnedWorld::update(const TransitionBuffer& data, const Actor* actor) {
   }
   // SINDy-like models fit their dynamics in closed form here; the loop then trains the heads only.
   const std::optional<Metrics> closed_form = fit_dynamics(data.all().to(options_));
+  termination_weight_ = continuation_weight_ = 1.0;
+  if (training_.balance_continues) {
+    const double n = static_cast<double>(data.size());
+    const double ended = (data.all().continues < 0.5).sum().item<double>();
+    if (ended > 0 && ended < n) {
+      termination_weight_ = 0.5 * n / ended;
+      continuation_weight_ = 0.5 * n / (n - ended);
+    }
+  }
   double dynamics_loss = 0, reward_loss = 0, continue_loss = 0, grad_norm = 0;
   std::int64_t non_finite_rows = 0, skipped = 0, steps = 0;
   Metrics extra_sum;
@@ -278,8 +287,11 @@ Metrics LearnedWorld::update(const TransitionBuffer& data, const Actor* actor) {
         head_loss = head_loss + l;
       }
       if (training_.learn_continue) {
-        auto c = at::sigmoid(continue_head_(features_(encoding_.features(batch.x_next)))).squeeze(1);
-        auto l = torch::mse_loss(c, batch.continues);
+        const at::Tensor o = continue_head_(features_(encoding_.features(batch.x_next))).squeeze(1), y = batch.continues;
+        const at::Tensor w = at::where(y < 0.5, at::full_like(y, termination_weight_), at::full_like(y, continuation_weight_));
+        const at::Tensor per_row = training_.continue_loss == ContinueLoss::cross_entropy ? at::softplus(o) - y * o
+                                                                                             : (at::sigmoid(o) - y).pow(2);
+        auto l = (w * per_row).mean();
         continue_loss += l.item<double>();
         head_loss = head_loss + l;
       }

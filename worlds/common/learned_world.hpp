@@ -27,6 +27,11 @@ namespace athletes {
 
 struct Transitions;
 
+// The continue head's loss: the squared error of its probability (the thesis's, Alg. 7), or the
+// Bernoulli cross-entropy of its logit (Dreamer's), whose gradient does not vanish where the
+// sigmoid saturates on the wrong side.
+ATHLETES_ENUM(ContinueLoss, squared_error, cross_entropy)
+
 /// How a learned world model is fitted (Table C.1's world-model rows).
 struct WorldTraining {
   config::Bounded<std::int64_t, 0, 100000000> num_sgd_iters = 2000;  // per update
@@ -37,6 +42,12 @@ struct WorldTraining {
   config::Bounded<double, 0.0, 1e6> max_grad_norm = 10.0;  // 0: no clipping
   bool learn_reward = true;    // false: the heads stay untrained (a surrogate borrows the real ones)
   bool learn_continue = true;
+  ContinueLoss continue_loss = ContinueLoss::squared_error;
+  // Terminations and continuations weighted by half their inverse frequency in the fitted data
+  // (scikit-learn's "balanced"): CartPole's data holds one termination in ~20-200 rows, and an
+  // unweighted head learns "continue" everywhere (measured: imagined episodes then ran past the
+  // pole's fall to the state bounds). No effect on data without terminations.
+  bool balance_continues = false;
   std::vector<std::int64_t> reward_hidden{64, 64};
   bool normalize = true;
   // CPU float32: fit the dynamics with the model's hand-written host kernels where it has them
@@ -155,6 +166,8 @@ class LearnedWorld : public WorldModel {
   at::Tensor u_scale_;         // [U]: inputs are divided by it
   at::Tensor delta_scale_;     // [2N]: std of the wrapped one-step change x' − x
   bool fitted_ = false;
+  // The continue head's weights for this update's rows that terminated and that continued.
+  double termination_weight_ = 1.0, continuation_weight_ = 1.0;
 
  private:
   at::Tensor head_input(const at::Tensor& x, const at::Tensor& u, const at::Tensor& x_next) const;

@@ -34,17 +34,27 @@ void LearnedWorld::host_heads_step(const Transitions& batch, double& reward_loss
     reward_loss += loss / static_cast<double>(B);
     reward_host_->backward(params, output_bar.data(), head_gradient_.data());
   }
-  // mean (σ(o) − y)² of the continue head's logit o
+  // mean w (σ(o) − y)², or mean w (softplus(o) − y o) (the cross-entropy), of the continue head's
+  // logit o, w the row's class weight
   if (training_.learn_continue) {
     const at::Tensor input = host_features(batch.x_next);
     const at::Tensor target = batch.continues.to(at::kFloat).contiguous();
     const float* o = continue_host_->forward(params + reward_size, input.data_ptr<float>(), B);
     const float* y = target.data_ptr<float>();
+    const bool cross_entropy = training_.continue_loss == ContinueLoss::cross_entropy;
+    const auto ended = static_cast<float>(termination_weight_), went_on = static_cast<float>(continuation_weight_);
     double loss = 0;
     for (std::int64_t b = 0; b < B; ++b) {
+      const float w = y[b] < 0.5f ? ended : went_on;
       const float c = 1.0f / (1.0f + std::exp(-o[b])), d = c - y[b];
-      loss += static_cast<double>(d) * d;
-      output_bar[b] = 2.0f * d / static_cast<float>(B) * c * (1.0f - c);
+      if (cross_entropy) {
+        const float softplus = o[b] > 0 ? o[b] + std::log1p(std::exp(-o[b])) : std::log1p(std::exp(o[b]));
+        loss += static_cast<double>(w) * (softplus - y[b] * o[b]);
+        output_bar[b] = w * d / static_cast<float>(B);
+      } else {
+        loss += static_cast<double>(w) * d * d;
+        output_bar[b] = 2.0f * w * d / static_cast<float>(B) * c * (1.0f - c);
+      }
     }
     continue_loss += loss / static_cast<double>(B);
     continue_host_->backward(params + reward_size, output_bar.data(), head_gradient_.data() + reward_size);
