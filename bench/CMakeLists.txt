@@ -5,7 +5,8 @@ foreach(src ${ATHLETES_BENCH_SOURCES})
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE athletes)
   athletes_share_pch(${name})
-  target_compile_definitions(${name} PRIVATE ATHLETES_BENCH_CONFIGS="${PROJECT_SOURCE_DIR}/configs")
+  target_compile_definitions(${name} PRIVATE ATHLETES_BENCH_CONFIGS="${PROJECT_SOURCE_DIR}/configs"
+                                               ATHLETES_BENCH_SOURCE="${PROJECT_SOURCE_DIR}")
   athletes_link_allocator(${name})
 endforeach()
 # env_steps runs a bare mj_step loop beside the MuJoCo environments (the limit of their design).

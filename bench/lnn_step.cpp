@@ -15,6 +15,7 @@
 #include <cstdio>
 
 #include "athletes/agent.hpp"
+#include "peer_figures.hpp"
 #include "athletes/build_context.hpp"
 #include "athletes/config/yaml.hpp"
 #include "athletes/derivatives.hpp"
@@ -78,23 +79,36 @@ double sgemm_gflops(std::int64_t rows, std::int64_t inner, std::int64_t cols) {
 
 }  // namespace
 
+namespace {
+std::string fmt_ms(double ms) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.2f ms", ms);
+  return b;
+}
+}  // namespace
+
 int main() {
   apply_thread_count(1);
   struct Size {
     const char* name;
     std::int64_t N, width, B;
-    const char* python;
+    double python_ms;  // recorded: see below
     const char* target;
   };
-  // "Python here": PyTorch 1.13 (Debian's python3-torch), the same step by batched double
-  // backward, measured back to back with this bench on this machine when issue #16 was filed.
+  // "PyTorch": PyTorch 1.13 (Debian's python3-torch), the same step by batched double backward
+  // (bench/python/lnn_step_torch.py), run now where python3-torch is installed; else the figures
+  // recorded on this machine on 2026-12-22 (issue #38), labelled so.
   // Targets (#16): ≤ 0.6 ms at Pendulum size, ≤ 1.5× the FLOP bound at CartPole and Hopper sizes.
-  const Size sizes[] = {{"Pendulum", 1, 64, 256, "2.39 ms", "0.6 ms"},
-                        {"CartPole", 2, 256, 4096, "304 ms", "1.5x bound"},
-                        {"Hopper", 6, 256, 4096, "674 ms", "1.5x bound"}};
+  const Size sizes[] = {{"Pendulum", 1, 64, 256, 1.58, "0.6 ms"},
+                        {"CartPole", 2, 256, 4096, 167, "1.5x bound"},
+                        {"Hopper", 6, 256, 4096, 434, "1.5x bound"}};
+  std::optional<std::string> torch_out;
+  if (bench::python_has("torch")) torch_out = bench::run_script("python3 " ATHLETES_BENCH_SOURCE "/bench/python/lnn_step_torch.py");
+  std::printf("PyTorch's step: %s\n", torch_out ? "measured now (bench/python/lnn_step_torch.py)"
+                                                : "not installed here: the figures recorded on 2026-12-22 (issue #38, this machine), marked 'rec'");
   std::printf("LNN training step (2-layer softplus Lagrangian, forward + q̈ + MSE + backward), float32, one thread\n");
   std::printf("%-9s %3s %6s %5s %14s %14s %14s %14s %14s %10s %8s %9s %9s %11s %8s %8s\n", "size", "N", "width", "B", "N+1 dirs",
-              "2N dirs", "autograd", "host", "Python here", "target", "GFLOP", "mm GF/s", "host GF/s", "FLOP bound", "x bound", "host x");
+              "2N dirs", "autograd", "host", "PyTorch", "target", "GFLOP", "mm GF/s", "host GF/s", "FLOP bound", "x bound", "host x");
   for (const auto& s : sizes) {
     ParameterTree owner("test");
     auto gen = at::make_generator<at::CPUGeneratorImpl>(0);
@@ -152,9 +166,11 @@ int main() {
     const double rate = bench::host_gemm_gflops(host_gemm_kernel(), s.B * (s.N + 2), s.width, s.width);
     const double mm_rate = sgemm_gflops(s.B * (s.N + 2), s.width, s.width);
     const double bound = gflop / rate * 1e3;
+    const std::optional<double> now = torch_out ? bench::number_after(*torch_out, s.name, ": ") : std::nullopt;
+    const std::string python = now ? fmt_ms(*now) : fmt_ms(s.python_ms) + " rec";
     std::printf("%-9s %3lld %6lld %5lld %11.3f ms %11.3f ms %11.3f ms %11.3f ms %14s %10s %8.3f %9.1f %9.1f %8.3f ms %7.2fx %7.2fx\n", s.name,
                 static_cast<long long>(s.N), static_cast<long long>(s.width), static_cast<long long>(s.B), directional, closed,
-                autograd, host, s.python, s.target, gflop, mm_rate, rate, bound, directional / bound, host / bound);
+                autograd, host, python.c_str(), s.target, gflop, mm_rate, rate, bound, directional / bound, host / bound);
   }
   // The registered LNNc's fitting step at Pendulum size (B = 256), reward and continue heads included.
   BuildContext ctx;

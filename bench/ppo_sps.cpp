@@ -1,10 +1,10 @@
 // PPO training speed: env steps per wall second and per CPU second for the three PPO configs,
 // with PPO's host kernels and through libtorch's autograd (agent.host_kernels=false), medians of
 // `runs` runs each, one thread, no evaluation. Usage: ppo_sps [total_steps=40960] [runs=5]
-// The "vs SB3" column divides by Stable-Baselines3 2.4.1 with rl-zoo's CartPole settings (8 envs,
-// n_steps 32, batch 256, 20 epochs, one BLAS thread), measured on this machine back to back with
-// this bench on a quiet machine when issue #16 was filed (2026-12): 4.1–4.7k env steps per CPU
-// second, median 4.4k. (The 1.7k of issue 4 was measured under heavy load; CleanRL then: 4.2k.)
+// The "vs SB3" column divides by Stable-Baselines3's PPO with rl-zoo's CartPole settings (8 envs,
+// n_steps 32, batch 256, 20 epochs, one thread): bench/python/sb3_ppo_cartpole.py, run now
+// where SB3 is installed; else the figure recorded on this machine on 2026-12-22 (issue #38:
+// 6.4–6.6k env steps per CPU second), labelled so.
 // Beside it, for CartPole: the matrix-product FLOPs per env step and the rate they would allow at
 // host_gemm's rate measured in this run on the networks' shape — the FLOP bound.
 #include <sys/resource.h>
@@ -21,10 +21,11 @@
 #include "athletes/run_config.hpp"
 #include "athletes/training.hpp"
 #include "gemm_rate.hpp"
+#include "peer_figures.hpp"
 
 using namespace athletes;
 
-constexpr double kStableBaselines3 = 4400;  // env steps per CPU second: see the header
+constexpr double kRecordedStableBaselines3 = 6500;  // env steps per CPU second: see the header
 
 namespace {
 double cpu_now() {
@@ -66,6 +67,15 @@ int main(int argc, char** argv) try {
   const std::string steps = argc > 1 ? argv[1] : "40960";
   const int runs = argc > 2 ? std::stoi(argv[2]) : 5;
   const std::string root = ATHLETES_BENCH_CONFIGS;
+  double sb3 = kRecordedStableBaselines3;
+  std::string sb3_label = "recorded 2026-12-22 (issue #38, this machine), not installed here";
+  if (bench::python_has("stable_baselines3"))
+    if (auto out = bench::run_script("python3 " ATHLETES_BENCH_SOURCE "/bench/python/sb3_ppo_cartpole.py " + steps + " 3"))
+      if (auto rate = bench::number_after(*out, "SB3", "steps/CPU-s ")) {
+        sb3 = *rate;
+        sb3_label = "measured now (bench/python/sb3_ppo_cartpole.py)";
+      }
+  std::printf("SB3's PPO on CartPole: %.0f env steps per CPU second, %s\n", sb3, sb3_label.c_str());
   std::printf("%-14s %-10s %10s %8s %13s %12s %12s %8s\n", "config", "kernels", "env steps", "CPU s", "steps/wall-s",
               "steps/CPU-s", "vs autograd", "vs SB3");
   for (const std::string name : {"ppo/cartpole", "ppo/pendulum", "ppo/acrobot"}) {
@@ -94,7 +104,7 @@ int main(int argc, char** argv) try {
       const double cpu = path == 0 ? host_cpu : autograd_cpu;
       // SB3's figure was measured with the CartPole (rl-zoo) settings only.
       char vs_sb3[32] = "-";
-      if (name == "ppo/cartpole") std::snprintf(vs_sb3, sizeof vs_sb3, "%.1fx", cpu / kStableBaselines3);
+      if (name == "ppo/cartpole") std::snprintf(vs_sb3, sizeof vs_sb3, "%.1fx", cpu / sb3);
       std::printf("%-14s %-10s %10s %8.2f %13.0f %12.0f %11.2fx %8s\n", name.c_str(), path == 0 ? "host" : "autograd",
                   steps.c_str(), std::stod(steps) / cpu, median(wall_rates[path]), cpu, cpu / autograd_cpu, vs_sb3);
     }
@@ -107,7 +117,7 @@ int main(int argc, char** argv) try {
                   "  [256,64]x[64,64] (%.1f GFLOP/s; at::mm/OpenBLAS %.1f) the FLOP bound is %.0f env steps per CPU second\n"
                   "  (host kernels reach %.0f%% of it; 20x SB3 = %.0f); at at::mm's rate on 1024^3 (%.1f GFLOP/s) it would be %.0f\n",
                   flop / 1e6, std::string(host_gemm_kernel_name(host_gemm_kernel())).c_str(), rate, mm, rate * 1e9 / flop,
-                  100 * host_cpu / (rate * 1e9 / flop), 20 * kStableBaselines3, large, large * 1e9 / flop);
+                  100 * host_cpu / (rate * 1e9 / flop), 20 * sb3, large, large * 1e9 / flop);
     }
   }
 } catch (const std::exception& e) {
