@@ -103,7 +103,7 @@ int main() {
                         {"CartPole", 2, 256, 4096, 167, "1.5x bound"},
                         {"Hopper", 6, 256, 4096, 434, "1.5x bound"}};
   std::optional<std::string> torch_out;
-  if (bench::python_has("torch")) torch_out = bench::run_script("python3 " ATHLETES_BENCH_SOURCE "/bench/python/lnn_step_torch.py");
+  if (bench::python_has("torch")) torch_out = bench::run_script(bench::python() + " " ATHLETES_BENCH_SOURCE "/bench/python/lnn_step_torch.py");
   std::printf("PyTorch's step: %s\n", torch_out ? "measured now (bench/python/lnn_step_torch.py)"
                                                 : "not installed here: the figures recorded on 2026-12-22 (issue #38, this machine), marked 'rec'");
   std::printf("LNN training step (2-layer softplus Lagrangian, forward + q̈ + MSE + backward), float32, one thread\n");

@@ -16,9 +16,16 @@ struct PeerFigure {
   std::string label;  // "measured now" or "recorded DATE, SOURCE"
 };
 
-/// Whether `python3 -c "import MODULE"` succeeds.
+/// The Python that has Debian's packages: $ATHLETES_PYTHON, else /usr/bin/python3 (a python3
+/// earlier on PATH, pyenv's say, does not see python3-torch), else python3.
+inline std::string python() {
+  if (const char* p = std::getenv("ATHLETES_PYTHON")) return p;
+  return std::system("test -x /usr/bin/python3") == 0 ? "/usr/bin/python3" : "python3";
+}
+
+/// Whether `python -c "import MODULE"` succeeds.
 inline bool python_has(const std::string& module) {
-  return std::system(("python3 -c 'import " + module + "' >/dev/null 2>&1").c_str()) == 0;
+  return std::system((python() + " -c 'import " + module + "' >/dev/null 2>&1").c_str()) == 0;
 }
 
 /// The script's standard output (standard error discarded), or nullopt if it failed.

@@ -70,7 +70,7 @@ int main(int argc, char** argv) try {
   double sb3 = kRecordedStableBaselines3;
   std::string sb3_label = "recorded 2026-12-22 (issue #38, this machine), not installed here";
   if (bench::python_has("stable_baselines3"))
-    if (auto out = bench::run_script("python3 " ATHLETES_BENCH_SOURCE "/bench/python/sb3_ppo_cartpole.py " + steps + " 3"))
+    if (auto out = bench::run_script(bench::python() + " " ATHLETES_BENCH_SOURCE "/bench/python/sb3_ppo_cartpole.py " + steps + " 3"))
       if (auto rate = bench::number_after(*out, "SB3", "steps/CPU-s ")) {
         sb3 = *rate;
         sb3_label = "measured now (bench/python/sb3_ppo_cartpole.py)";

@@ -1,6 +1,9 @@
-// The OnPolicy runner: collect a rollout, update, evaluate, report and checkpoint until
-// `total_steps`. The rollout is the runner's (its collector steps the environment); the loop's
-// other steps are small objects that keep their own schedules (loop_steps.hpp).
+// The OnPolicy and OffPolicy runners: collect a rollout, update, evaluate, report and checkpoint
+// until `total_steps`. The rollout is the runner's (its collector steps the environment); the
+// loop's other steps are small objects that keep their own schedules (loop_steps.hpp). The two
+// differ in what they ask of the agent: OnPolicy hands it rollouts of `rollout_steps` to learn
+// from and forget (PPO); OffPolicy hands it every `train_freq` steps to add to the replay data
+// the agent keeps (SAC: its `buffer_size`, `learning_starts` and `gradient_steps`, as in SB3).
 #include <ATen/ATen.h>
 #include <spdlog/spdlog.h>
 #include <sys/resource.h>
@@ -50,22 +53,37 @@ constexpr double kInterruptibleUpdateSeconds = 0.25;
 
 }  // namespace
 
-class OnPolicy final : public Runner {
- public:
-  struct Config {
-    config::Bounded<std::int64_t, 1, 1000000000000> total_steps = 50000;
-    config::Bounded<std::int64_t, 1, 1000000> rollout_steps = 50;  // T: steps per environment between updates
-    config::Bounded<std::int64_t, 1, 1000000000000> report_every = 1600;
-    std::optional<std::int64_t> eval_every;        // env steps between evaluations (default: every report)
-    config::Bounded<std::int64_t, 0, 100000> eval_episodes = 10;
-    std::optional<std::int64_t> checkpoint_every;  // env steps (default: every report)
-    config::Bounded<std::int64_t, 1, 1000> keep_checkpoints = 3;
-    std::optional<double> stop_at_eval_return;     // end early once evaluation reaches this mean
-    bool keep_best = true;                         // checkpoints/best.ckpt at the best evaluation
-    bool progress_bar = true;                      // on a terminal; plain lines otherwise
-  };
+// The schedules both runners share.
+#define ATHLETES_RUNNER_SCHEDULES                                                                          \
+  config::Bounded<std::int64_t, 1, 1000000000000> report_every = 1600;                                    \
+  std::optional<std::int64_t> eval_every;        /* env steps between evaluations (default: every report) */ \
+  config::Bounded<std::int64_t, 0, 100000> eval_episodes = 10;                                            \
+  std::optional<std::int64_t> checkpoint_every;  /* env steps (default: every report) */                  \
+  config::Bounded<std::int64_t, 1, 1000> keep_checkpoints = 3;                                            \
+  std::optional<double> stop_at_eval_return;     /* end early once evaluation reaches this mean */        \
+  bool keep_best = true;                         /* checkpoints/best.ckpt at the best evaluation */       \
+  bool progress_bar = true;                      /* on a terminal; plain lines otherwise */
 
-  OnPolicy(const Config& c, BuildContext&)
+struct OnPolicyConfig {
+  config::Bounded<std::int64_t, 1, 1000000000000> total_steps = 50000;
+  config::Bounded<std::int64_t, 1, 1000000> rollout_steps = 50;  // T: steps per environment between updates
+  ATHLETES_RUNNER_SCHEDULES
+  std::int64_t rollout_length() const { return rollout_steps; }
+};
+
+struct OffPolicyConfig {
+  config::Bounded<std::int64_t, 1, 1000000000000> total_steps = 50000;
+  config::Bounded<std::int64_t, 1, 1000000> train_freq = 1;  // steps per environment between updates
+  ATHLETES_RUNNER_SCHEDULES
+  std::int64_t rollout_length() const { return train_freq; }
+};
+
+template <class Options>
+class RolloutRunner final : public Runner {
+ public:
+  using Config = Options;
+
+  RolloutRunner(const Config& c, BuildContext&)
       : config_(c),
         evaluation_(c.eval_every.value_or(c.report_every), c.eval_episodes),
         reporting_(c.report_every),
@@ -76,7 +94,7 @@ class OnPolicy final : public Runner {
     const auto wall_start = std::chrono::steady_clock::now();
     const double cpu_start = cpu_seconds();
     const std::int64_t B = ctx.env.spec().num_envs;
-    Collector collector(ctx.env, config_.rollout_steps, ctx.build.device);
+    Collector collector(ctx.env, config_.rollout_length(), ctx.build.device);
     RunOutcome outcome;
     if (ctx.resume && ctx.dir) {
       resume(ctx, collector);
@@ -304,6 +322,9 @@ class OnPolicy final : public Runner {
   bool bar_drawn_ = false;
 };
 
+using OnPolicy = RolloutRunner<OnPolicyConfig>;
+using OffPolicy = RolloutRunner<OffPolicyConfig>;
 ATHLETES_REGISTER(Runner, OnPolicy, "OnPolicy");
+ATHLETES_REGISTER(Runner, OffPolicy, "OffPolicy");
 
 }  // namespace athletes

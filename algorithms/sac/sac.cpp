@@ -1,0 +1,248 @@
+// Soft Actor-Critic (Haarnoja et al. 2018, with the automatic temperature of "SAC: Algorithms and
+// Applications"), as Stable-Baselines3 runs it:
+//
+//   every update: store the rollout's transitions in the replay buffer D
+//   once |D| ≥ learning_starts, for each of gradient_steps:
+//     (o, a, r, o', d) ~ D
+//     ã, log π(ã|o) = squashed Gaussian (reparameterised);  α = exp(log α)
+//     L_α = −log α · (log π(ã|o) + H̄)                                  (H̄: target entropy, −|A|)
+//     y = r + γ (1 − d) (min_i Q̄_i(o', ã') − α log π(ã'|o')),  ã' ~ π(·|o')
+//     L_Q = ½ Σ_i (Q_i(o, a) − y)²;   L_π = α log π(ã|o) − min_i Q_i(o, ã)
+//     Q̄_i ← τ Q_i + (1 − τ) Q̄_i                                       (every target_update_interval)
+//
+// Until learning_starts real steps have been acted, actions are uniform in the action box (SB3's
+// warm-up). Actions are squashed by tanh into [−1, 1] (what D stores and the critics see) and
+// scaled to the environment's box. Truncations bootstrap (o' is the observation before the reset);
+// terminations do not. Discrete action spaces are refused (SAC-discrete is another algorithm).
+#include <ATen/CPUGeneratorImpl.h>
+#include <torch/torch.h>
+
+#include <cmath>
+
+#include "algorithms/ppo/actor_critic.hpp"
+#include "algorithms/sac/replay_buffer.hpp"
+#include "athletes/agent.hpp"
+#include "athletes/build_context.hpp"
+#include "athletes/environment.hpp"
+#include "athletes/interrupt.hpp"
+#include "athletes/nn/module_state.hpp"
+#include "athletes/optim/flat_adamw.hpp"
+#include "athletes/registry.hpp"
+#include "athletes/rollout.hpp"
+
+namespace athletes {
+
+class SAC final : public Agent {
+ public:
+  struct Config {
+    config::Bounded<double, 0.0, 1.0> gamma = 0.99;
+    config::Bounded<double, 0.0, 1.0> tau = 0.005;  // Polyak rate of the target critics
+    config::Bounded<double, 0.0, 1.0> lr = 3e-4;    // actor, critics and temperature (SB3's one rate)
+    config::Bounded<std::int64_t, 1, 100000000> buffer_size = 1000000;
+    config::Bounded<std::int64_t, 1, 1000000> batch_size = 256;
+    config::Bounded<std::int64_t, 0, 1000000000> learning_starts = 100;  // real steps of uniform actions first
+    // Per update (every train_freq steps of the runner): −1 one per real transition collected.
+    config::Bounded<std::int64_t, -1, 1000000> gradient_steps = -1;
+    config::Bounded<std::int64_t, 1, 1000000> target_update_interval = 1;
+    std::vector<std::int64_t> actor_hidden{256, 256};
+    std::vector<std::int64_t> critic_hidden{256, 256};
+    Activation activation = Activation::relu;
+    // The temperature α: learned from this start value towards the target entropy, or fixed.
+    config::Bounded<double, 0.0, 1e6> initial_alpha = 1.0;
+    bool learn_alpha = true;
+    std::optional<double> target_entropy;  // unset: −|A|
+  };
+
+  SAC(const Config& c, BuildContext& ctx) : config_(c), ctx_(ctx), generator_(at::make_generator<at::CPUGeneratorImpl>(ctx.seed)) {
+    if (!ctx.env) throw std::invalid_argument("SAC needs the environment's spaces (build it with an environment)");
+    const Space& actions = ctx.env->action_space;
+    if (actions.is_discrete())
+      throw std::invalid_argument("SAC needs a continuous (Box) action space; " + ctx.env->id +
+                                  " has a discrete one (SAC-discrete is another algorithm: use PPO there)");
+    obs_ = ctx.env->observation_space.flat_size();
+    act_ = actions.flat_size();
+    low_ = torch::tensor(actions.low, torch::TensorOptions().dtype(at::kFloat));
+    high_ = torch::tensor(actions.high, torch::TensorOptions().dtype(at::kFloat));
+    actor_ = make_mlp(obs_, c.actor_hidden, 2 * act_, c.activation);
+    for (auto* q : {&q1_, &q2_, &q1_target_, &q2_target_}) *q = make_mlp(obs_ + act_, c.critic_hidden, 1, c.activation);
+    copy_parameters(q1_, q1_target_);
+    copy_parameters(q2_, q2_target_);
+    for (auto& p : q1_target_->parameters()) p.set_requires_grad(false);
+    for (auto& p : q2_target_->parameters()) p.set_requires_grad(false);
+    log_alpha_ = torch::full({1}, std::log(std::max(c.initial_alpha.value, 1e-30)), torch::TensorOptions().dtype(at::kFloat)).set_requires_grad(true);
+    actor_optimizer_ = std::make_unique<FlatAdamW>(actor_->parameters(), c.lr, 0.0);
+    std::vector<at::Tensor> critics = q1_->parameters();
+    for (auto& p : q2_->parameters()) critics.push_back(p);
+    critic_optimizer_ = std::make_unique<FlatAdamW>(critics, c.lr, 0.0);
+    alpha_optimizer_ = std::make_unique<FlatAdamW>(std::vector<at::Tensor>{log_alpha_}, c.lr, 0.0);
+    target_entropy_ = c.target_entropy.value_or(-static_cast<double>(act_));
+    buffer_ = std::make_unique<ReplayBuffer>(c.buffer_size, obs_, act_);
+  }
+
+  Decision act(const ActInput& input) override {
+    torch::NoGradGuard no_grad;
+    const std::int64_t B = input.observation.size(0);
+    Decision d;
+    if (acted_ < config_.learning_starts) {  // warm-up: uniform in [−1, 1], as SB3 samples the box
+      d.sample = torch::rand({B, act_}, generator_, torch::TensorOptions().dtype(at::kFloat)) * 2 - 1;
+    } else {
+      d.sample = squashed(input.observation.to(at::kFloat), /*deterministic=*/false).first;
+    }
+    d.action = to_box(d.sample);
+    acted_ += B;
+    return d;
+  }
+
+  at::Tensor act_deterministic(const at::Tensor& observation) override {
+    torch::NoGradGuard no_grad;
+    return to_box(squashed(observation.to(at::kFloat), /*deterministic=*/true).first);
+  }
+
+  Metrics update(const Rollout& rollout, UpdateContext&) override {
+    buffer_->append(rollout);
+    if (acted_ < config_.learning_starts || buffer_->size() == 0) return {{"buffer_size", static_cast<double>(buffer_->size())}};
+    const std::int64_t steps = config_.gradient_steps < 0 ? rollout.size() * rollout.envs() : config_.gradient_steps.value;
+    double actor_loss = 0, critic_loss = 0, alpha_loss = 0, entropy = 0;
+    for (std::int64_t i = 0; i < steps; ++i) {
+      throw_if_interrupted();
+      const Losses l = gradient_step(buffer_->sample(config_.batch_size, generator_));
+      actor_loss += l.actor;
+      critic_loss += l.critic;
+      alpha_loss += l.alpha;
+      entropy += l.entropy;
+    }
+    const double n = std::max<double>(1.0, static_cast<double>(steps));
+    return {{"actor_loss", actor_loss / n},   {"critic_loss", critic_loss / n},
+            {"alpha_loss", alpha_loss / n},   {"entropy", entropy / n},
+            {"alpha", alpha()},               {"gradient_steps", static_cast<double>(steps)},
+            {"buffer_size", static_cast<double>(buffer_->size())}};
+  }
+
+  void save(TensorMap& out, const std::string& prefix) const override {
+    save_module(*actor_, out, prefix + "actor.");
+    save_module(*q1_, out, prefix + "q1.");
+    save_module(*q2_, out, prefix + "q2.");
+    save_module(*q1_target_, out, prefix + "q1_target.");
+    save_module(*q2_target_, out, prefix + "q2_target.");
+    out[prefix + "log_alpha"] = log_alpha_.detach().clone();
+    actor_optimizer_->save(out, prefix + "actor_optimizer.");
+    critic_optimizer_->save(out, prefix + "critic_optimizer.");
+    alpha_optimizer_->save(out, prefix + "alpha_optimizer.");
+    buffer_->save(out, prefix + "buffer.");
+    out[prefix + "generator"] = generator_.get_state();
+    out[prefix + "acted"] = at::scalar_tensor(acted_, at::kLong);
+    out[prefix + "gradient_steps"] = at::scalar_tensor(gradient_steps_, at::kLong);
+  }
+
+  void load(const TensorMap& in, const std::string& prefix) override {
+    load_module(*actor_, in, prefix + "actor.");
+    load_module(*q1_, in, prefix + "q1.");
+    load_module(*q2_, in, prefix + "q2.");
+    load_module(*q1_target_, in, prefix + "q1_target.");
+    load_module(*q2_target_, in, prefix + "q2_target.");
+    {
+      torch::NoGradGuard no_grad;
+      log_alpha_.copy_(require(in, prefix + "log_alpha"));
+    }
+    actor_optimizer_->load(in, prefix + "actor_optimizer.");
+    critic_optimizer_->load(in, prefix + "critic_optimizer.");
+    alpha_optimizer_->load(in, prefix + "alpha_optimizer.");
+    buffer_->load(in, prefix + "buffer.");
+    generator_.set_state(require(in, prefix + "generator"));
+    acted_ = require(in, prefix + "acted").item<std::int64_t>();
+    gradient_steps_ = require(in, prefix + "gradient_steps").item<std::int64_t>();
+  }
+
+ private:
+  struct Losses {
+    double actor, critic, alpha, entropy;
+  };
+
+  // tanh(u), u ~ N(μ(o), σ(o)) reparameterised (the mean for deterministic), with log π(a|o)
+  // corrected for the squashing: Σ log N(u) − Σ log(1 − tanh²u + 1e-6) (SB3's ε).
+  std::pair<at::Tensor, at::Tensor> squashed(const at::Tensor& observation, bool deterministic) {
+    const at::Tensor out = actor_->forward(observation);
+    const at::Tensor mean = out.narrow(1, 0, act_), log_std = out.narrow(1, act_, act_).clamp(-20.0, 2.0);
+    if (deterministic) return {mean.tanh(), at::Tensor()};
+    const at::Tensor noise = torch::randn(mean.sizes(), generator_, mean.options());
+    const at::Tensor u = mean + log_std.exp() * noise;
+    const at::Tensor a = u.tanh();
+    const at::Tensor gaussian = (-0.5 * noise.pow(2) - log_std - 0.5 * std::log(2 * M_PI)).sum(1);
+    return {a, gaussian - (1 - a.pow(2) + 1e-6).log().sum(1)};
+  }
+
+  at::Tensor q(torch::nn::Sequential& net, const at::Tensor& o, const at::Tensor& a) { return net->forward(at::cat({o, a}, 1)).squeeze(1); }
+
+  double alpha() const { return std::exp(log_alpha_.item<double>()); }
+
+  Losses gradient_step(const ReplayBatch& b) {
+    Losses l{};
+    // The temperature first, at the policy's current entropy (SB3's order).
+    auto [action, log_prob] = squashed(b.observations, false);
+    at::Tensor alpha_now = log_alpha_.detach().exp();
+    if (config_.learn_alpha) {
+      const at::Tensor alpha_loss = -(log_alpha_ * (log_prob.detach() + target_entropy_)).mean();
+      alpha_optimizer_->zero_grad();
+      alpha_loss.backward();
+      alpha_optimizer_->step();
+      l.alpha = alpha_loss.item<double>();
+    }
+    l.entropy = -log_prob.mean().item<double>();
+    // The critics' target from the target networks at o' and a fresh action there.
+    at::Tensor target;
+    {
+      torch::NoGradGuard no_grad;
+      auto [next_action, next_log_prob] = squashed(b.next_observations, false);
+      const at::Tensor next_q = at::minimum(q(q1_target_, b.next_observations, next_action), q(q2_target_, b.next_observations, next_action));
+      target = b.rewards + config_.gamma.value * (1 - b.terminated) * (next_q - alpha_now * next_log_prob);
+    }
+    const at::Tensor critic_loss = 0.5 * (torch::mse_loss(q(q1_, b.observations, b.actions), target) +
+                                          torch::mse_loss(q(q2_, b.observations, b.actions), target));
+    critic_optimizer_->zero_grad();
+    critic_loss.backward();
+    critic_optimizer_->step();
+    l.critic = critic_loss.item<double>();
+    // The actor against the updated critics (their gradients are cleared before their next step).
+    const at::Tensor q_pi = at::minimum(q(q1_, b.observations, action), q(q2_, b.observations, action));
+    const at::Tensor actor_loss = (alpha_now * log_prob - q_pi).mean();
+    actor_optimizer_->zero_grad();
+    actor_loss.backward();
+    actor_optimizer_->step();
+    l.actor = actor_loss.item<double>();
+    if (++gradient_steps_ % config_.target_update_interval == 0) {
+      polyak(q1_, q1_target_);
+      polyak(q2_, q2_target_);
+    }
+    return l;
+  }
+
+  void polyak(torch::nn::Sequential& from, torch::nn::Sequential& to) const {
+    torch::NoGradGuard no_grad;
+    const auto source = from->parameters(), target = to->parameters();
+    for (std::size_t i = 0; i < source.size(); ++i) target[i].mul_(1 - config_.tau.value).add_(source[i], config_.tau.value);
+  }
+
+  static void copy_parameters(torch::nn::Sequential& from, torch::nn::Sequential& to) {
+    torch::NoGradGuard no_grad;
+    const auto source = from->parameters(), target = to->parameters();
+    for (std::size_t i = 0; i < source.size(); ++i) target[i].copy_(source[i]);
+  }
+
+  at::Tensor to_box(const at::Tensor& squashed_action) const { return low_ + (squashed_action + 1) * 0.5 * (high_ - low_); }
+
+  Config config_;
+  BuildContext ctx_;
+  at::Generator generator_;
+  std::int64_t obs_ = 0, act_ = 0;
+  at::Tensor low_, high_, log_alpha_;
+  double target_entropy_ = 0;
+  torch::nn::Sequential actor_{nullptr}, q1_{nullptr}, q2_{nullptr}, q1_target_{nullptr}, q2_target_{nullptr};
+  std::unique_ptr<FlatAdamW> actor_optimizer_, critic_optimizer_, alpha_optimizer_;
+  std::unique_ptr<ReplayBuffer> buffer_;
+  std::int64_t acted_ = 0;           // real steps acted (all sub-environments): the warm-up's clock
+  std::int64_t gradient_steps_ = 0;  // for target_update_interval
+};
+
+ATHLETES_REGISTER(Agent, SAC, "SAC");
+
+}  // namespace athletes

@@ -1,0 +1,108 @@
+// SAC and the OffPolicy runner: the replay buffer's ring and checkpoint, the refusal of discrete
+// actions, learning Pendulum, and resuming exactly (replay data, optimizers, temperature, RNG).
+#include <catch2/catch.hpp>
+#include <torch/torch.h>
+
+#include "algorithms/sac/replay_buffer.hpp"
+#include "athletes/agent.hpp"
+#include "athletes/environment.hpp"
+#include "athletes/rollout.hpp"
+#include "athletes/run_config.hpp"
+#include "athletes/training.hpp"
+#include "support/environments.hpp"
+#include "support/helpers.hpp"
+#include "support/run_files.hpp"
+
+using namespace athletes;
+using namespace athletes::testing;
+
+namespace {
+std::string config_path(const std::string& name) { return std::string(ATHLETES_SOURCE_DIR) + "/configs/" + name; }
+
+// A rollout of `steps` rows of 2 sub-environments whose observation entry 0 is the row's number.
+Rollout numbered_rollout(const Environment& env, std::int64_t steps, std::int64_t first) {
+  Rollout r(env.spec(), steps, at::kCPU);
+  for (std::int64_t t = 0; t < steps; ++t) {
+    Decision d;
+    d.action = at::zeros({2, 1}, at::kFloat);
+    r.begin(at::full({2, 3}, static_cast<float>(first + t), at::kFloat), at::zeros({2, 2}, at::kDouble), d);
+    StepResult reply;
+    reply.observation = at::full({2, 3}, static_cast<float>(first + t + 1), at::kFloat);
+    reply.final_observation = reply.observation;
+    reply.state = at::zeros({2, 2}, at::kDouble);
+    reply.final_state = reply.state;
+    reply.reward = at::full({2}, static_cast<double>(first + t), at::kDouble);
+    reply.terminated = at::tensor({static_cast<int>(t % 2 == 1), 0}).to(at::kBool);
+    reply.truncated = at::zeros({2}, at::kBool);
+    reply.episode_return = at::zeros({2}, at::kDouble);
+    reply.episode_length = at::zeros({2}, at::kLong);
+    r.complete(reply);
+  }
+  return r;
+}
+}  // namespace
+
+TEST_CASE("the replay buffer keeps the newest rows in its ring and reads back from a checkpoint", "[sac][replay]") {
+  auto env = make_env("{type: Pendulum-v1, num_envs: 2}");
+  ReplayBuffer buffer(5, 3, 1);
+  buffer.append(numbered_rollout(*env, 2, 0));  // rows 0, 0, 1, 1
+  CHECK(buffer.size() == 4);
+  buffer.append(numbered_rollout(*env, 2, 10));  // rows 10, 10, 11, 11: two overwrite the oldest
+  CHECK(buffer.size() == 5);
+  auto generator = at::make_generator<at::CPUGeneratorImpl>(3);
+  const ReplayBatch b = buffer.sample(400, generator);
+  const at::Tensor seen = std::get<0>(at::_unique(b.observations.select(1, 0)));
+  // Of rows 0 0 1 1 10 10 11 11 in a ring of 5, the last five: 1 10 10 11 11.
+  CHECK(at::equal(seen, at::tensor({1.0f, 10.0f, 11.0f})));
+  CHECK(at::equal(b.next_observations.select(1, 0), b.observations.select(1, 0) + 1));
+  CHECK(at::equal(b.rewards, b.observations.select(1, 0)));
+  // Row t of env 0 terminated where t is odd; env 1 never.
+  CHECK(b.terminated.max().item<float>() == 1.0f);
+  TensorMap saved;
+  buffer.save(saved, "b.");
+  ReplayBuffer again(5, 3, 1);
+  again.load(saved, "b.");
+  auto g1 = at::make_generator<at::CPUGeneratorImpl>(9), g2 = at::make_generator<at::CPUGeneratorImpl>(9);
+  CHECK(at::equal(buffer.sample(50, g1).observations, again.sample(50, g2).observations));
+  // More rows than the ring holds: the newest.
+  ReplayBuffer small(3, 3, 1);
+  small.append(numbered_rollout(*env, 4, 0));  // 8 rows: 0 0 1 1 2 2 3 3
+  const ReplayBatch s = small.sample(200, generator);
+  CHECK(at::equal(std::get<0>(at::_unique(s.observations.select(1, 0))), at::tensor({2.0f, 3.0f})));
+  ReplayBuffer other(2, 3, 1);
+  CHECK_THROWS_WITH(other.load(saved, "b."), Catch::Contains("does not fit"));
+}
+
+TEST_CASE("SAC refuses a discrete action space with the reason", "[sac]") {
+  const LoadedRun run = load_run(config_path("sac/pendulum.yaml"), {"env=cartpole", "env.num_envs=1"});
+  CHECK_THROWS_WITH(Session(run), Catch::Contains("continuous (Box) action space") && Catch::Contains("CartPole-v1"));
+}
+
+TEST_CASE("SAC learns Pendulum within 5,000 real steps (CI-sized networks)", "[sac][learning]") {
+  // rl-zoo's Pendulum settings with 2 × 64 networks and batches of 64: −200 is reached around
+  // 4,000 steps on seed 0 (the 2 × 256 recipe: 5,000).
+  auto run = load_run(config_path("sac/pendulum.yaml"), {"runner.total_steps=5000", "agent.actor_hidden=[64,64]",
+                                                        "agent.critic_hidden=[64,64]", "agent.batch_size=64"});
+  Session session(run);
+  auto outcome = session.run(nullptr, nullptr, false);
+  INFO("final evaluation " << outcome.summary["eval_return_mean"]);
+  CHECK(outcome.summary["eval_return_mean"] >= -300);
+}
+
+TEST_CASE("an off-policy run resumed for longer continues exactly: replay data, optimizers, temperature, RNG", "[sac][runner][resume]") {
+  auto base = scratch_dir("sac-resume");
+  const std::string args = " agent.actor_hidden=[32,32] agent.critic_hidden=[32,32] agent.batch_size=32 agent.learning_starts=150"
+                           " runner.report_every=200 runner.eval_episodes=2 ";
+  auto whole = run_command(cli() + " train " + config_path("sac/pendulum.yaml") + args + " runner.total_steps=800 --run-dir " +
+                           (base / "whole").string());
+  REQUIRE(whole.exit_code == 0);
+  auto first = run_command(cli() + " train " + config_path("sac/pendulum.yaml") + args + " runner.total_steps=400 --run-dir " +
+                           (base / "cut").string());
+  REQUIRE(first.exit_code == 0);
+  auto resumed = run_command(cli() + " train --resume " + (base / "cut").string() + " runner.total_steps=800");
+  INFO(resumed.output);
+  REQUIRE(resumed.exit_code == 0);
+  const auto rows = metrics_without_timing(base / "whole");
+  CHECK(rows.size() == 4);  // four reports
+  CHECK(metrics_without_timing(base / "cut") == rows);
+}
