@@ -100,6 +100,10 @@ class Dyna final : public Agent {
     PlanningGate planning_gate = PlanningGate::always;
     ImaginedEpisodeGuards guards;
     std::optional<ImaginedDataTrust> trust;  // unset: imagined data counts as real data does
+    // Real steps between the world model's fits and the planning that follows them (MBPO's
+    // model_train_freq: an off-policy agent updates every step, the model every 250); unset:
+    // at every update. The agent's update on real data runs every time.
+    std::optional<config::Bounded<std::int64_t, 1, 1000000000>> world_update_every;
 
     std::optional<config::Invalid> invalid() const {
       if (branch_length && borrow.time_limit)
@@ -149,15 +153,20 @@ class Dyna final : public Agent {
     using clock = std::chrono::steady_clock;
     auto seconds = [](clock::time_point since) { return std::chrono::duration<double>(clock::now() - since).count(); };
     Metrics m;
+    steps_since_fit_ += real.size() * real.envs();
+    const bool fit = !config_.world_update_every || steps_since_fit_ >= config_.world_update_every->value;
     // D_off = trim(D_off ∪ D_on, capacity)
     if (real.size() > 0) {
       const Transitions fresh = transitions(real);
-      if (buffer_.size() > 0) model_trusted_ = measure_model(fresh, m) || config_.planning_gate == PlanningGate::always;
+      if (fit && buffer_.size() > 0) model_trusted_ = measure_model(fresh, m) || config_.planning_gate == PlanningGate::always;
       buffer_.append(fresh);
       m["real.reward_per_step"] = fresh.reward.mean().item<double>();
     }
     auto start = clock::now();
-    merge_metrics(m, world_->update(buffer_, model_free_->actor()), "world_model");
+    if (fit) {
+      merge_metrics(m, world_->update(buffer_, model_free_->actor()), "world_model");
+      steps_since_fit_ = 0;
+    }
     m["time.world_update"] = seconds(start);
     start = clock::now();
     if (config_.allow_update_from_real) {
@@ -165,7 +174,7 @@ class Dyna final : public Agent {
       merge_metrics(m, model_free_->update(real, context), "model_free_agent");
     }
     m["time.real_update"] = seconds(start);
-    if (planner_ && iterations_ >= config_.warmup_iterations && buffer_.size() > 0) {
+    if (fit && planner_ && iterations_ >= config_.warmup_iterations && buffer_.size() > 0) {
       const bool planning = model_trusted_ && trust_ > 0.0;
       if (planning) plan(m);
       m["planning.skipped"] = planning ? 0.0 : 1.0;
@@ -184,6 +193,7 @@ class Dyna final : public Agent {
     out[prefix + "iterations"] = at::scalar_tensor(iterations_, at::kLong);
     out[prefix + "model_trusted"] = at::scalar_tensor(static_cast<std::int64_t>(model_trusted_), at::kLong);
     out[prefix + "trust"] = at::scalar_tensor(trust_, at::kDouble);
+    out[prefix + "steps_since_fit"] = at::scalar_tensor(steps_since_fit_, at::kLong);
   }
 
   void load(const TensorMap& in, const std::string& prefix) override {
@@ -195,6 +205,8 @@ class Dyna final : public Agent {
     model_trusted_ = require(in, prefix + "model_trusted").item<std::int64_t>() != 0;
     const auto trust = in.find(prefix + "trust");  // absent from checkpoints before `trust`
     trust_ = trust == in.end() ? 1.0 : trust->second.item<double>();
+    const auto since = in.find(prefix + "steps_since_fit");  // absent before `world_update_every`
+    steps_since_fit_ = since == in.end() ? 0 : since->second.item<std::int64_t>();
   }
 
  private:
@@ -314,6 +326,7 @@ class Dyna final : public Agent {
   std::int64_t iterations_ = 0;
   bool model_trusted_ = true;  // by the planning gate, after the last measurement
   double trust_ = 1.0;         // in imagined data (`trust`), after the last measurement
+  std::int64_t steps_since_fit_ = 0;  // real steps since the world model's last fit
 };
 
 ATHLETES_REGISTER(Agent, Dyna, "Dyna");

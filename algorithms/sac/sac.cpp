@@ -10,8 +10,10 @@
 //     L_Q = ½ Σ_i (Q_i(o, a) − y)²;   L_π = α log π(ã|o) − min_i Q_i(o, ã)
 //     Q̄_i ← τ Q_i + (1 − τ) Q̄_i                                       (every target_update_interval)
 //
-// Until learning_starts real steps have been acted, actions are uniform in the action box (SB3's
-// warm-up). Actions are squashed by tanh into [−1, 1] (what D stores and the critics see) and
+// Until learning_starts real transitions are stored, actions are uniform in the action box (SB3's
+// warm-up). Inside Dyna (MBPO), imagined rollouts (UpdateContext::imagined) go to a model buffer of
+// their own and take no gradient steps; each batch then draws `real_ratio` of its rows from the
+// real buffer and the rest from the model buffer. Actions are squashed by tanh into [−1, 1] (what D stores and the critics see) and
 // scaled to the environment's box. Truncations bootstrap (o' is the observation before the reset);
 // terminations do not. Discrete action spaces are refused (SAC-discrete is another algorithm).
 #include <ATen/CPUGeneratorImpl.h>
@@ -51,6 +53,10 @@ class SAC final : public Agent {
     config::Bounded<double, 0.0, 1e6> initial_alpha = 1.0;
     bool learn_alpha = true;
     std::optional<double> target_entropy;  // unset: −|A|
+    // MBPO: imagined transitions are kept apart (the newest model_buffer_size), and this share of
+    // every batch comes from real data once there are imagined ones (MBPO's 0.05).
+    config::Bounded<std::int64_t, 1, 100000000> model_buffer_size = 400000;
+    config::Bounded<double, 0.0, 1.0> real_ratio = 1.0;
   };
 
   SAC(const Config& c, BuildContext& ctx) : config_(c), ctx_(ctx), generator_(at::make_generator<at::CPUGeneratorImpl>(ctx.seed)) {
@@ -77,19 +83,19 @@ class SAC final : public Agent {
     alpha_optimizer_ = std::make_unique<FlatAdamW>(std::vector<at::Tensor>{log_alpha_}, c.lr, 0.0);
     target_entropy_ = c.target_entropy.value_or(-static_cast<double>(act_));
     buffer_ = std::make_unique<ReplayBuffer>(c.buffer_size, obs_, act_);
+    if (c.real_ratio < 1.0) model_buffer_ = std::make_unique<ReplayBuffer>(c.model_buffer_size, obs_, act_);
   }
 
   Decision act(const ActInput& input) override {
     torch::NoGradGuard no_grad;
     const std::int64_t B = input.observation.size(0);
     Decision d;
-    if (acted_ < config_.learning_starts) {  // warm-up: uniform in [−1, 1], as SB3 samples the box
+    if (real_steps_ < config_.learning_starts) {  // warm-up: uniform in [−1, 1], as SB3 samples the box
       d.sample = torch::rand({B, act_}, generator_, torch::TensorOptions().dtype(at::kFloat)) * 2 - 1;
     } else {
       d.sample = squashed(input.observation.to(at::kFloat), /*deterministic=*/false).first;
     }
     d.action = to_box(d.sample);
-    acted_ += B;
     return d;
   }
 
@@ -98,14 +104,20 @@ class SAC final : public Agent {
     return to_box(squashed(observation.to(at::kFloat), /*deterministic=*/true).first);
   }
 
-  Metrics update(const Rollout& rollout, UpdateContext&) override {
+  Metrics update(const Rollout& rollout, UpdateContext& context) override {
+    if (context.imagined) {
+      if (!model_buffer_) throw std::invalid_argument("SAC was handed imagined transitions: give it `real_ratio` below 1 to learn from them (MBPO)");
+      model_buffer_->append(rollout);
+      return {{"model_buffer_size", static_cast<double>(model_buffer_->size())}};
+    }
     buffer_->append(rollout);
-    if (acted_ < config_.learning_starts || buffer_->size() == 0) return {{"buffer_size", static_cast<double>(buffer_->size())}};
+    real_steps_ += rollout.size() * rollout.envs();
+    if (real_steps_ < config_.learning_starts) return {{"buffer_size", static_cast<double>(buffer_->size())}};
     const std::int64_t steps = config_.gradient_steps < 0 ? rollout.size() * rollout.envs() : config_.gradient_steps.value;
     double actor_loss = 0, critic_loss = 0, alpha_loss = 0, entropy = 0;
     for (std::int64_t i = 0; i < steps; ++i) {
       throw_if_interrupted();
-      const Losses l = gradient_step(buffer_->sample(config_.batch_size, generator_));
+      const Losses l = gradient_step(batch());
       actor_loss += l.actor;
       critic_loss += l.critic;
       alpha_loss += l.alpha;
@@ -129,8 +141,9 @@ class SAC final : public Agent {
     critic_optimizer_->save(out, prefix + "critic_optimizer.");
     alpha_optimizer_->save(out, prefix + "alpha_optimizer.");
     buffer_->save(out, prefix + "buffer.");
+    if (model_buffer_) model_buffer_->save(out, prefix + "model_buffer.");
     out[prefix + "generator"] = generator_.get_state();
-    out[prefix + "acted"] = at::scalar_tensor(acted_, at::kLong);
+    out[prefix + "real_steps"] = at::scalar_tensor(real_steps_, at::kLong);
     out[prefix + "gradient_steps"] = at::scalar_tensor(gradient_steps_, at::kLong);
   }
 
@@ -148,8 +161,9 @@ class SAC final : public Agent {
     critic_optimizer_->load(in, prefix + "critic_optimizer.");
     alpha_optimizer_->load(in, prefix + "alpha_optimizer.");
     buffer_->load(in, prefix + "buffer.");
+    if (model_buffer_) model_buffer_->load(in, prefix + "model_buffer.");
     generator_.set_state(require(in, prefix + "generator"));
-    acted_ = require(in, prefix + "acted").item<std::int64_t>();
+    real_steps_ = require(in, prefix + "real_steps").item<std::int64_t>();
     gradient_steps_ = require(in, prefix + "gradient_steps").item<std::int64_t>();
   }
 
@@ -169,6 +183,18 @@ class SAC final : public Agent {
     const at::Tensor a = u.tanh();
     const at::Tensor gaussian = (-0.5 * noise.pow(2) - log_std - 0.5 * std::log(2 * M_PI)).sum(1);
     return {a, gaussian - (1 - a.pow(2) + 1e-6).log().sum(1)};
+  }
+
+  // A minibatch: all real, or real_ratio of it real and the rest imagined once there are imagined rows.
+  ReplayBatch batch() {
+    const std::int64_t n = config_.batch_size;
+    if (!model_buffer_ || model_buffer_->size() == 0) return buffer_->sample(n, generator_);
+    const auto real = static_cast<std::int64_t>(std::llround(config_.real_ratio.value * static_cast<double>(n)));
+    if (real == 0) return model_buffer_->sample(n, generator_);
+    if (real >= n) return buffer_->sample(n, generator_);
+    const ReplayBatch a = buffer_->sample(real, generator_), b = model_buffer_->sample(n - real, generator_);
+    return {at::cat({a.observations, b.observations}), at::cat({a.actions, b.actions}), at::cat({a.rewards, b.rewards}),
+            at::cat({a.next_observations, b.next_observations}), at::cat({a.terminated, b.terminated})};
   }
 
   at::Tensor q(torch::nn::Sequential& net, const at::Tensor& o, const at::Tensor& a) { return net->forward(at::cat({o, a}, 1)).squeeze(1); }
@@ -238,8 +264,8 @@ class SAC final : public Agent {
   double target_entropy_ = 0;
   torch::nn::Sequential actor_{nullptr}, q1_{nullptr}, q2_{nullptr}, q1_target_{nullptr}, q2_target_{nullptr};
   std::unique_ptr<FlatAdamW> actor_optimizer_, critic_optimizer_, alpha_optimizer_;
-  std::unique_ptr<ReplayBuffer> buffer_;
-  std::int64_t acted_ = 0;           // real steps acted (all sub-environments): the warm-up's clock
+  std::unique_ptr<ReplayBuffer> buffer_, model_buffer_;  // model_buffer_: with real_ratio < 1 only
+  std::int64_t real_steps_ = 0;      // real transitions stored (all sub-environments): the warm-up's clock
   std::int64_t gradient_steps_ = 0;  // for target_update_interval
 };
 

@@ -12,6 +12,7 @@
 #include "support/environments.hpp"
 #include "support/helpers.hpp"
 #include "support/run_files.hpp"
+#include "support/training.hpp"
 
 using namespace athletes;
 using namespace athletes::testing;
@@ -105,4 +106,36 @@ TEST_CASE("an off-policy run resumed for longer continues exactly: replay data, 
   const auto rows = metrics_without_timing(base / "whole");
   CHECK(rows.size() == 4);  // four reports
   CHECK(metrics_without_timing(base / "cut") == rows);
+}
+
+TEST_CASE("MBPO-style Dyna over SAC fits its model every k real steps and fills SAC's model buffer", "[sac][dyna][mbpo]") {
+  const std::vector<std::string> small = {
+      "agent.world_update_every=20", "agent.planning_batch_size=10", "agent.num_planning_steps=3", "agent.branch_length.from=3",
+      "agent.branch_length.to=3", "agent.world_model.members=2", "agent.world_model.member.hidden=[32,32]",
+      "agent.world_model.member.training.num_sgd_iters=5", "agent.model_free_agent.learning_starts=10",
+      "agent.model_free_agent.actor_hidden=[32,32]", "agent.model_free_agent.critic_hidden=[32,32]",
+      "agent.model_free_agent.batch_size=32"};
+  auto run = load_run(config_path("mbpo/pendulum.yaml"), small);
+  Session session(run);
+  const auto updates = train_updates(session, run, 45);
+  for (std::size_t i = 0; i < updates.size(); ++i) {
+    INFO("update " << i);
+    const bool fitted = (i + 1) % 20 == 0;  // every 20 real steps (one environment, train_freq 1)
+    CHECK(updates[i].count("world_model.dynamics_loss") == (fitted ? 1u : 0u));
+    CHECK(updates[i].count("model_free_agent.planning.model_buffer_size") == (fitted ? 1u : 0u));
+    if (i >= 10) CHECK(updates[i].at("model_free_agent.gradient_steps") == 1.0);  // after the warm-up, one per real step
+  }
+  CHECK(updates[19].at("model_free_agent.planning.model_buffer_size") == 30.0);  // 10 branches of 3 imagined steps
+  CHECK(updates[39].at("model_free_agent.planning.model_buffer_size") == 60.0);
+  // The model buffer is in the checkpoint: a session loaded from it continues alike.
+  TensorMap saved;
+  session.agent().save(saved, "agent.");
+  CHECK(saved.at("agent.model_free_agent.model_buffer.observations").size(0) == 60);
+  CHECK(saved.at("agent.steps_since_fit").item<std::int64_t>() == 5);
+  // Without a share of imagined data SAC refuses the planning rollouts rather than mixing them in.
+  auto plain = small;
+  plain.push_back("agent.model_free_agent.real_ratio=1.0");
+  auto refused = load_run(config_path("mbpo/pendulum.yaml"), plain);
+  Session s2(refused);
+  CHECK_THROWS_WITH(train_updates(s2, refused, 20), Catch::Contains("real_ratio"));
 }

@@ -10,9 +10,11 @@
 
 namespace athletes::testing {
 
-/// The runner's rollout length in the resolved config.
+/// The runner's rollout length in the resolved config (OffPolicy's train_freq).
 inline std::int64_t rollout_steps(const LoadedRun& run) {
-  return std::stoll(run.config.runner.to_node().find("rollout_steps")->text());
+  const config::Node node = run.config.runner.to_node();
+  const config::Node* steps = node.find("rollout_steps");
+  return std::stoll((steps ? steps : node.find("train_freq"))->text());  // OnPolicy's or OffPolicy's
 }
 
 /// Steps the session's agent in its environment (reset with `seed`) until it has updated
