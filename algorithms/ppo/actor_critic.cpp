@@ -192,13 +192,12 @@ Jet mlp_jet(const torch::nn::Sequential& net, Jet h, Activation activation, bool
   return h;
 }
 
-// The network at x on HostMlp where it serves (host_mlp_function.hpp), else the module's forward.
+}  // namespace
+
 at::Tensor host_or_module(torch::nn::Sequential net, const at::Tensor& x, Activation activation) {
   const MlpJetLayers layers = jet_layers(net, activation);
   return host_mlp_serves(x, layers) ? host_mlp(x, layers) : net->forward(x);
 }
-
-}  // namespace
 
 ActionDistribution ActorCritic::host_policy(const at::Tensor& observation) const {
   if (!host) return policy(observation);

@@ -18,6 +18,9 @@ namespace athletes {
 
 torch::nn::Sequential make_mlp(std::int64_t in, const std::vector<std::int64_t>& hidden, std::int64_t out,
                                Activation activation);
+/// A make_mlp network at x on HostMlp where it serves (CPU float32: host_mlp_function.hpp, an
+/// autograd function of x and the parameters), else the module's forward.
+at::Tensor host_or_module(torch::nn::Sequential net, const at::Tensor& x, Activation activation);
 
 /// π(a | o): an MLP giving logits (Categorical) or means (Gaussian, with a learned log σ per
 /// action dimension, independent of the observation).

@@ -57,6 +57,9 @@ class SAC final : public Agent {
     // every batch comes from real data once there are imagined ones (MBPO's 0.05).
     config::Bounded<std::int64_t, 1, 100000000> model_buffer_size = 400000;
     config::Bounded<double, 0.0, 1.0> real_ratio = 1.0;
+    // CPU float32: the networks' forward and backward passes on HostMlp (PPO's host kernels, as
+    // autograd functions; tested equal to the modules'); false: through libtorch's modules.
+    bool host_kernels = true;
   };
 
   SAC(const Config& c, BuildContext& ctx) : config_(c), ctx_(ctx), generator_(at::make_generator<at::CPUGeneratorImpl>(ctx.seed)) {
@@ -175,7 +178,7 @@ class SAC final : public Agent {
   // tanh(u), u ~ N(μ(o), σ(o)) reparameterised (the mean for deterministic), with log π(a|o)
   // corrected for the squashing: Σ log N(u) − Σ log(1 − tanh²u + 1e-6) (SB3's ε).
   std::pair<at::Tensor, at::Tensor> squashed(const at::Tensor& observation, bool deterministic) {
-    const at::Tensor out = actor_->forward(observation);
+    const at::Tensor out = forward(actor_, observation);
     const at::Tensor mean = out.narrow(1, 0, act_), log_std = out.narrow(1, act_, act_).clamp(-20.0, 2.0);
     if (deterministic) return {mean.tanh(), at::Tensor()};
     const at::Tensor noise = torch::randn(mean.sizes(), generator_, mean.options());
@@ -197,7 +200,12 @@ class SAC final : public Agent {
             at::cat({a.next_observations, b.next_observations}), at::cat({a.terminated, b.terminated})};
   }
 
-  at::Tensor q(torch::nn::Sequential& net, const at::Tensor& o, const at::Tensor& a) { return net->forward(at::cat({o, a}, 1)).squeeze(1); }
+  at::Tensor forward(torch::nn::Sequential net, const at::Tensor& x) const {  // a holder: shares the module
+    return config_.host_kernels ? host_or_module(net, x, config_.activation) : net->forward(x);
+  }
+  at::Tensor q(const torch::nn::Sequential& net, const at::Tensor& o, const at::Tensor& a) const {
+    return forward(net, at::cat({o, a}, 1)).squeeze(1);
+  }
 
   double alpha() const { return std::exp(log_alpha_.item<double>()); }
 

@@ -139,3 +139,31 @@ TEST_CASE("MBPO-style Dyna over SAC fits its model every k real steps and fills 
   Session s2(refused);
   CHECK_THROWS_WITH(train_updates(s2, refused, 20), Catch::Contains("real_ratio"));
 }
+
+TEST_CASE("SAC's gradient steps on the host kernels equal those through libtorch's modules", "[sac][host]") {
+  // The same seed, twenty real steps and ten gradient steps each way: the same parameters and
+  // losses to float32 rounding (the paths sum in different orders).
+  const std::vector<std::string> small = {"agent.actor_hidden=[64,64]", "agent.critic_hidden=[64,64]", "agent.batch_size=64",
+                                          "agent.learning_starts=10"};
+  std::vector<Metrics> m[2];
+  TensorMap saved[2];
+  for (int host = 0; host < 2; ++host) {
+    auto overrides = small;
+    overrides.push_back(std::string("agent.host_kernels=") + (host ? "true" : "false"));
+    auto run = load_run(config_path("sac/pendulum.yaml"), overrides);
+    Session session(run);
+    m[host] = train_updates(session, run, 20);
+    session.agent().save(saved[host], "agent.");
+  }
+  for (const char* k : {"critic_loss", "actor_loss", "alpha"}) {
+    INFO(k);
+    CHECK(m[1].back().at(k) == Approx(m[0].back().at(k)).epsilon(1e-3));
+  }
+  for (const auto& [key, t] : saved[0]) {
+    if (key.find("actor.") == std::string::npos && key.find("q1.") == std::string::npos) continue;
+    if (!t.is_floating_point()) continue;
+    INFO(key);
+    const double scale = std::max(t.abs().max().item<double>(), 1e-6);
+    CHECK((saved[1].at(key) - t).abs().max().item<double>() <= 1e-3 * scale);
+  }
+}
