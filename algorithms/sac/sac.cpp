@@ -20,6 +20,7 @@
 #include <torch/torch.h>
 
 #include <cmath>
+#include <functional>
 
 #include "algorithms/ppo/actor_critic.hpp"
 #include "algorithms/sac/replay_buffer.hpp"
@@ -29,10 +30,24 @@
 #include "athletes/interrupt.hpp"
 #include "athletes/nn/module_state.hpp"
 #include "athletes/optim/flat_adamw.hpp"
+#include "athletes/physics.hpp"
 #include "athletes/registry.hpp"
 #include "athletes/rollout.hpp"
 
 namespace athletes {
+
+// The policy as a world model sees it (a full-mode LNNc evaluates it inside its Lagrangian): the
+// squashed mean's action in the box at the generalised state x, differentiable in x and the
+// actor's parameters (through libtorch's modules: the model's jets differentiate it twice).
+class SquashedMeanActor final : public Actor {
+ public:
+  using Policy = std::function<at::Tensor(const at::Tensor&)>;
+  explicit SquashedMeanActor(Policy policy) : policy_(std::move(policy)) {}
+  at::Tensor physical_input(const at::Tensor& x) const override { return policy_(x).to(x.scalar_type()); }
+
+ private:
+  Policy policy_;
+};
 
 class SAC final : public Agent {
  public:
@@ -87,7 +102,10 @@ class SAC final : public Agent {
     target_entropy_ = c.target_entropy.value_or(-static_cast<double>(act_));
     buffer_ = std::make_unique<ReplayBuffer>(c.buffer_size, obs_, act_);
     if (c.real_ratio < 1.0) model_buffer_ = std::make_unique<ReplayBuffer>(c.model_buffer_size, obs_, act_);
+    actor_at_state_ = std::make_unique<SquashedMeanActor>([this](const at::Tensor& x) { return mean_action_at_state(x); });
   }
+
+  const Actor* actor() const override { return actor_at_state_.get(); }
 
   Decision act(const ActInput& input) override {
     torch::NoGradGuard no_grad;
@@ -262,6 +280,17 @@ class SAC final : public Agent {
     for (std::size_t i = 0; i < source.size(); ++i) target[i].copy_(source[i]);
   }
 
+  // tanh(μ(o(x))) in the box, o(x) the observation of the generalised state x.
+  at::Tensor mean_action_at_state(const at::Tensor& x) const {
+    at::Tensor o = x.to(at::kFloat);
+    if (ctx_.env->layout != ObservationLayout::generalized) {
+      if (!ctx_.physics) throw std::logic_error(ctx_.env->id + ": no physics to observe imagined states with");
+      o = ctx_.physics->observe(x).to(at::kFloat);
+    }
+    torch::nn::Sequential actor = actor_;  // a holder of the same module (forward is not const)
+    return to_box(actor->forward(o).narrow(1, 0, act_).tanh());
+  }
+
   at::Tensor to_box(const at::Tensor& squashed_action) const { return low_ + (squashed_action + 1) * 0.5 * (high_ - low_); }
 
   Config config_;
@@ -272,7 +301,8 @@ class SAC final : public Agent {
   double target_entropy_ = 0;
   torch::nn::Sequential actor_{nullptr}, q1_{nullptr}, q2_{nullptr}, q1_target_{nullptr}, q2_target_{nullptr};
   std::unique_ptr<FlatAdamW> actor_optimizer_, critic_optimizer_, alpha_optimizer_;
-  std::unique_ptr<ReplayBuffer> buffer_, model_buffer_;  // model_buffer_: with real_ratio < 1 only
+  std::unique_ptr<ReplayBuffer> buffer_, model_buffer_;
+  std::unique_ptr<SquashedMeanActor> actor_at_state_;  // model_buffer_: with real_ratio < 1 only
   std::int64_t real_steps_ = 0;      // real transitions stored (all sub-environments): the warm-up's clock
   std::int64_t gradient_steps_ = 0;  // for target_update_interval
 };

@@ -6,6 +6,8 @@
 #include "algorithms/sac/replay_buffer.hpp"
 #include "athletes/agent.hpp"
 #include "athletes/environment.hpp"
+#include "athletes/physics.hpp"
+#include "athletes/world_model.hpp"
 #include "athletes/rollout.hpp"
 #include "athletes/run_config.hpp"
 #include "athletes/training.hpp"
@@ -166,4 +168,30 @@ TEST_CASE("SAC's gradient steps on the host kernels equal those through libtorch
     const double scale = std::max(t.abs().max().item<double>(), 1e-6);
     CHECK((saved[1].at(key) - t).abs().max().item<double>() <= 1e-3 * scale);
   }
+}
+
+TEST_CASE("LBPO's full-mode LNNc plans under SAC: SAC hands the model its policy", "[sac][dyna][lagrangian]") {
+  // Dyna(LNNc full, SAC): the model is fitted with SAC's squashed mean inside its Lagrangian and
+  // plans with it; without an actor the full-mode model would refuse to predict.
+  auto run = load_run(config_path("dyna/lnnc_full_sac_pendulum.yaml"),
+                      {"agent.world_update_every=20", "agent.planning_batch_size=8", "agent.num_planning_steps=2",
+                       "agent.branch_length.from=2", "agent.branch_length.to=2", "agent.world_model.hidden=[16,16]",
+                       "agent.world_model.training.num_sgd_iters=3", "agent.model_free_agent.learning_starts=10",
+                       "agent.model_free_agent.actor_hidden=[32,32]", "agent.model_free_agent.critic_hidden=[32,32]",
+                       "agent.model_free_agent.batch_size=32"});
+  Session session(run);
+  REQUIRE(session.agent().actor() != nullptr);
+  const auto updates = train_updates(session, run, 40);
+  for (const std::size_t i : {19u, 39u}) {
+    INFO("update " << i);
+    CHECK(std::isfinite(updates[i].at("world_model.dynamics_loss")));
+    CHECK(updates[i].at("planning.ends.time_limit") == 8.0);  // 8 branches of 2 steps
+    CHECK(updates[i].at("model_free_agent.planning.model_buffer_size") == (i == 19 ? 16.0 : 32.0));
+  }
+  // The actor the model sees is SAC's deterministic policy: its input at a state is eval's action.
+  auto env = make_env("{type: Pendulum-v1, num_envs: 4}");
+  const at::Tensor x = at::rand({4, 2}, at::kDouble) * 2 - 1;
+  const at::Tensor observation = physics_of(*env)->observe(x).to(at::kFloat);
+  const at::Tensor via_actor = session.agent().actor()->physical_input(x).to(at::kFloat);
+  CHECK(at::allclose(via_actor, session.agent().act_deterministic(observation), 1e-5, 1e-6));
 }
