@@ -29,7 +29,7 @@ for arm in $(ls -d "$out"/*/ | xargs -n1 basename); do
       END { printf "%s %s\n", (first == "" ? "never" : first), last }' "$run/metrics.csv")
     steps+=("$first"); finals+=("$final")
     if [ "$episodes" -gt 0 ]; then
-      again+=("$("$athletes" eval "$run" --episodes "$episodes" --seed 12345 --checkpoint last 2>&1 | sed -n 's/.*return \([-0-9.e+]*\) ±.*/\1/p' | tail -n 1)")
+      again+=("$("$athletes" eval "$run" --episodes "$episodes" --seed 12345 --checkpoint last 2>&1 | sed -n 's/.*return \([-0-9.e+]*\) ±.*/\1/p' | tail -n 1 || true)")
     fi
     [ "$first" != never ] && reached=$((reached + 1))
   done
