@@ -14,6 +14,8 @@
 // model's (Alg. 6), only the time limit is the real environment's by default; imagined episodes
 // also end outside the state bounds. The planning collector hands the acting policy to the
 // surrogate, so a full-mode LNNc plans with the dynamics it was fitted with.
+// With `world_update_every: k` (MBPO, an off-policy agent updating every real step) the fit and
+// the planning after it run every k real steps; the agent's update on real data every time.
 #include <torch/torch.h>
 
 #include <chrono>
