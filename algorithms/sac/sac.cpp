@@ -95,9 +95,24 @@ class SAC final : public Agent {
     for (auto& p : q2_target_->parameters()) p.set_requires_grad(false);
     log_alpha_ = torch::full({1}, std::log(std::max(c.initial_alpha.value, 1e-30)), torch::TensorOptions().dtype(at::kFloat)).set_requires_grad(true);
     actor_optimizer_ = std::make_unique<FlatAdamW>(actor_->parameters(), c.lr, 0.0);
-    std::vector<at::Tensor> critics = q1_->parameters();
+    std::vector<at::Tensor> critics = q1_->parameters(), targets = q1_target_->parameters();
     for (auto& p : q2_->parameters()) critics.push_back(p);
+    for (auto& p : q2_target_->parameters()) targets.push_back(p);
     critic_optimizer_ = std::make_unique<FlatAdamW>(critics, c.lr, 0.0);
+    // The critics are views into the optimizer's flat buffer, in this order; the targets become
+    // views into one buffer of their own in the same order, so that the Polyak step is two
+    // tensor ops instead of two per parameter tensor (a third of a small network's step).
+    critics_flat_ = flat_span(critics);
+    targets_flat_ = torch::cat([&] {
+      std::vector<at::Tensor> flat;
+      for (auto& p : targets) flat.push_back(p.detach().reshape({-1}));
+      return flat;
+    }());
+    std::int64_t at = 0;
+    for (auto& p : targets) {
+      p.set_data(targets_flat_.narrow(0, at, p.numel()).view(p.sizes()));
+      at += p.numel();
+    }
     alpha_optimizer_ = std::make_unique<FlatAdamW>(std::vector<at::Tensor>{log_alpha_}, c.lr, 0.0);
     target_entropy_ = c.target_entropy.value_or(-static_cast<double>(act_));
     buffer_ = std::make_unique<ReplayBuffer>(c.buffer_size, obs_, act_);
@@ -262,16 +277,22 @@ class SAC final : public Agent {
     actor_optimizer_->step();
     l.actor = actor_loss.item<double>();
     if (++gradient_steps_ % config_.target_update_interval == 0) {
-      polyak(q1_, q1_target_);
-      polyak(q2_, q2_target_);
+      torch::NoGradGuard no_grad;
+      targets_flat_.mul_(1 - config_.tau.value).add_(critics_flat_, config_.tau.value);
     }
     return l;
   }
 
-  void polyak(torch::nn::Sequential& from, torch::nn::Sequential& to) const {
-    torch::NoGradGuard no_grad;
-    const auto source = from->parameters(), target = to->parameters();
-    for (std::size_t i = 0; i < source.size(); ++i) target[i].mul_(1 - config_.tau.value).add_(source[i], config_.tau.value);
+  // One tensor over parameters that lie back to back in one storage (FlatAdamW's views).
+  static at::Tensor flat_span(const std::vector<at::Tensor>& params) {
+    std::int64_t total = 0;
+    for (const auto& p : params) {
+      if (!p.is_contiguous() || p.storage_offset() != params.front().storage_offset() + total || !p.storage().is_alias_of(params.front().storage()))
+        throw std::logic_error("SAC: the critics' parameters are not one flat buffer");
+      total += p.numel();
+    }
+    const at::Tensor& first = params.front();
+    return at::empty({0}, first.options()).set_(first.storage(), first.storage_offset(), {total}, {1});
   }
 
   static void copy_parameters(torch::nn::Sequential& from, torch::nn::Sequential& to) {
@@ -298,6 +319,7 @@ class SAC final : public Agent {
   at::Generator generator_;
   std::int64_t obs_ = 0, act_ = 0;
   at::Tensor low_, high_, log_alpha_;
+  at::Tensor critics_flat_, targets_flat_;  // the critics' and the targets' parameters, flat, same order
   double target_entropy_ = 0;
   torch::nn::Sequential actor_{nullptr}, q1_{nullptr}, q2_{nullptr}, q1_target_{nullptr}, q2_target_{nullptr};
   std::unique_ptr<FlatAdamW> actor_optimizer_, critic_optimizer_, alpha_optimizer_;
