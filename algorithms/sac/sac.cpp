@@ -16,6 +16,7 @@
 // real buffer and the rest from the model buffer. Actions are squashed by tanh into [−1, 1] (what D stores and the critics see) and
 // scaled to the environment's box. Truncations bootstrap (o' is the observation before the reset);
 // terminations do not. Discrete action spaces are refused (SAC-discrete is another algorithm).
+// The networks live on the run's device; the replay data in host memory, each batch moved over.
 #include <ATen/CPUGeneratorImpl.h>
 #include <torch/torch.h>
 
@@ -85,15 +86,20 @@ class SAC final : public Agent {
                                   " has a discrete one (SAC-discrete is another algorithm: use PPO there)");
     obs_ = ctx.env->observation_space.flat_size();
     act_ = actions.flat_size();
-    low_ = torch::tensor(actions.low, torch::TensorOptions().dtype(at::kFloat));
-    high_ = torch::tensor(actions.high, torch::TensorOptions().dtype(at::kFloat));
+    const auto on_device = torch::TensorOptions().dtype(at::kFloat).device(ctx.device);
+    low_ = torch::tensor(actions.low, torch::TensorOptions().dtype(at::kFloat)).to(ctx.device);
+    high_ = torch::tensor(actions.high, torch::TensorOptions().dtype(at::kFloat)).to(ctx.device);
     actor_ = make_mlp(obs_, c.actor_hidden, 2 * act_, c.activation);
-    for (auto* q : {&q1_, &q2_, &q1_target_, &q2_target_}) *q = make_mlp(obs_ + act_, c.critic_hidden, 1, c.activation);
+    actor_->to(ctx.device);
+    for (auto* q : {&q1_, &q2_, &q1_target_, &q2_target_}) {
+      *q = make_mlp(obs_ + act_, c.critic_hidden, 1, c.activation);
+      (*q)->to(ctx.device);
+    }
     copy_parameters(q1_, q1_target_);
     copy_parameters(q2_, q2_target_);
     for (auto& p : q1_target_->parameters()) p.set_requires_grad(false);
     for (auto& p : q2_target_->parameters()) p.set_requires_grad(false);
-    log_alpha_ = torch::full({1}, std::log(std::max(c.initial_alpha.value, 1e-30)), torch::TensorOptions().dtype(at::kFloat)).set_requires_grad(true);
+    log_alpha_ = torch::full({1}, std::log(std::max(c.initial_alpha.value, 1e-30)), on_device).set_requires_grad(true);
     actor_optimizer_ = std::make_unique<FlatAdamW>(actor_->parameters(), c.lr, 0.0);
     std::vector<at::Tensor> critics = q1_->parameters(), targets = q1_target_->parameters();
     for (auto& p : q2_->parameters()) critics.push_back(p);
@@ -127,9 +133,9 @@ class SAC final : public Agent {
     const std::int64_t B = input.observation.size(0);
     Decision d;
     if (real_steps_ < config_.learning_starts) {  // warm-up: uniform in [−1, 1], as SB3 samples the box
-      d.sample = torch::rand({B, act_}, generator_, torch::TensorOptions().dtype(at::kFloat)) * 2 - 1;
+      d.sample = (torch::rand({B, act_}, generator_, torch::TensorOptions().dtype(at::kFloat)) * 2 - 1).to(ctx_.device);
     } else {
-      d.sample = squashed(input.observation.to(at::kFloat), /*deterministic=*/false).first;
+      d.sample = squashed(input.observation.to(ctx_.device, at::kFloat), /*deterministic=*/false).first;
     }
     d.action = to_box(d.sample);
     return d;
@@ -137,7 +143,7 @@ class SAC final : public Agent {
 
   at::Tensor act_deterministic(const at::Tensor& observation) override {
     torch::NoGradGuard no_grad;
-    return to_box(squashed(observation.to(at::kFloat), /*deterministic=*/true).first);
+    return to_box(squashed(observation.to(ctx_.device, at::kFloat), /*deterministic=*/true).first);
   }
 
   Metrics update(const Rollout& rollout, UpdateContext& context) override {
@@ -153,7 +159,7 @@ class SAC final : public Agent {
     double actor_loss = 0, critic_loss = 0, alpha_loss = 0, entropy = 0;
     for (std::int64_t i = 0; i < steps; ++i) {
       throw_if_interrupted();
-      const Losses l = gradient_step(batch());
+      const Losses l = gradient_step(on_device(batch()));
       actor_loss += l.actor;
       critic_loss += l.critic;
       alpha_loss += l.alpha;
@@ -214,7 +220,8 @@ class SAC final : public Agent {
     const at::Tensor out = forward(actor_, observation);
     const at::Tensor mean = out.narrow(1, 0, act_), log_std = out.narrow(1, act_, act_).clamp(-20.0, 2.0);
     if (deterministic) return {mean.tanh(), at::Tensor()};
-    const at::Tensor noise = torch::randn(mean.sizes(), generator_, mean.options());
+    // Drawn from the agent's own (host) stream, whatever the device: runs repeat on any device.
+    const at::Tensor noise = torch::randn(mean.sizes(), generator_, torch::TensorOptions().dtype(at::kFloat)).to(mean.device());
     const at::Tensor u = mean + log_std.exp() * noise;
     const at::Tensor a = u.tanh();
     const at::Tensor gaussian = (-0.5 * noise.pow(2) - log_std - 0.5 * std::log(2 * M_PI)).sum(1);
@@ -231,6 +238,11 @@ class SAC final : public Agent {
     const ReplayBatch a = buffer_->sample(real, generator_), b = model_buffer_->sample(n - real, generator_);
     return {at::cat({a.observations, b.observations}), at::cat({a.actions, b.actions}), at::cat({a.rewards, b.rewards}),
             at::cat({a.next_observations, b.next_observations}), at::cat({a.terminated, b.terminated})};
+  }
+
+  ReplayBatch on_device(const ReplayBatch& b) const {
+    const auto d = ctx_.device;
+    return {b.observations.to(d), b.actions.to(d), b.rewards.to(d), b.next_observations.to(d), b.terminated.to(d)};
   }
 
   at::Tensor forward(torch::nn::Sequential net, const at::Tensor& x) const {  // a holder: shares the module
@@ -303,10 +315,10 @@ class SAC final : public Agent {
 
   // tanh(μ(o(x))) in the box, o(x) the observation of the generalised state x.
   at::Tensor mean_action_at_state(const at::Tensor& x) const {
-    at::Tensor o = x.to(at::kFloat);
+    at::Tensor o = x.to(ctx_.device, at::kFloat);
     if (ctx_.env->layout != ObservationLayout::generalized) {
       if (!ctx_.physics) throw std::logic_error(ctx_.env->id + ": no physics to observe imagined states with");
-      o = ctx_.physics->observe(x).to(at::kFloat);
+      o = ctx_.physics->observe(x).to(ctx_.device, at::kFloat);
     }
     torch::nn::Sequential actor = actor_;  // a holder of the same module (forward is not const)
     return to_box(actor->forward(o).narrow(1, 0, act_).tanh());
