@@ -1,318 +1,93 @@
-// The dreaming update (thesis Alg. 4, §3): imagined rollouts of the current actor through a
-// differentiable world model, maximising the critic's values along them.
-//
-//   for N iterations:
-//     sample B states of the rollout batch; v_b = 0
-//     for h = 1..H:  a = π_θ(o) + ε (reparameterised; straight-through Gumbel-softmax for
-//                    discrete actions);  x = M.dynamics(x, a);  v_b += v_φ(o(x), a)
-//     loss = −mean_b(v_b / H);  step the actor's optimizer only
-//
-// The critic sees the action that led to each state (Eq. 3.3); values after an imagined
-// termination are masked, the termination being the world model's continue head (Alg. 6) unless
-// `borrow_termination` takes the real rule. A trajectory that leaves the numbers (a diverging
-// model) is dropped before its values enter the loss: its chunk is imagined again without it, so
-// no NaN reaches the actor's gradient, and a step whose gradient is still non-finite is skipped
-// and counted. The world model comes from the update context (Dyna passes its own) or from this
-// updater's `world_model` (e.g. GroundTruth, the thesis's Fig. 4.1). Batches are cut into chunks
-// whose gradients are accumulated, so the graph stays bounded. On the host kernels (PPO's
-// `host_kernels`, CPU) the actor and critic are HostMlp autograd functions (host_policy/host_value);
-// where the world model takes the actor's jet at x, the policy at x is that jet's (PolicyAtState).
-//
-// Guards against exploiting the model (each off by default, the thesis's Alg. 4 as printed):
-// `support_margin` counts values only while the imagined state stays inside the range of the data
-// the model was fitted on (the update context's support, widened by margin × extent); `from_imagined:
-// false` dreams from real rollouts only; `when_model_distrusted: false` skips dreaming while the
-// owner's gate distrusts the model; `clip_critic_action` gives the critic the action the
-// environment would apply; `kl_coef` adds KL(π_before ‖ π_θ) on the start states (a trust region
-// around the policy the update began with) and `lr` gives the actor its own learning rate here
-// (scaled, as the owner's learning rates are, by the update context's trust in the model);
-// `stop_actor_derivatives` holds the actor's derivatives inside a full-mode model's Lagrangian
-// constant, so the gradient reaches the actor through its actions only.
-#include <ATen/CPUGeneratorImpl.h>
+// PPO's dreaming updater (thesis Alg. 4): the shared dreaming loop (algorithms/dreaming/) over
+// PPO's actor-critic, from the rollout batch's states. The critic sees the action that led to
+// each state (Eq. 3.3). On the host kernels (PPO's `host_kernels`, CPU) the actor and critic are
+// HostMlp autograd functions (host_policy/host_value); where the world model takes the actor's
+// jet at x, the policy at x is that jet's (PolicyAtState), so the actor runs once for both.
 #include <torch/torch.h>
 
+#include "algorithms/dreaming/dreaming.hpp"
 #include "algorithms/ppo/actor_critic.hpp"
 #include "algorithms/ppo/actor_critic_updater.hpp"
-#include "athletes/build_context.hpp"
-#include "athletes/interrupt.hpp"
-#include "athletes/optim/flat_adamw.hpp"
 #include "athletes/physics.hpp"
 #include "athletes/registry.hpp"
-#include "athletes/world_model.hpp"
 
 namespace athletes {
+namespace {
 
-class Dreaming final : public ActorCriticUpdater {
+class ActorCriticDreamable final : public Dreamable {
  public:
-  struct Config {
-    config::Bounded<std::int64_t, 1, 1000> horizon = 5;
-    config::Bounded<std::int64_t, 0, 100000> num_sgd_iters = 30;
-    BatchSize batch_size;  // `all`: the whole rollout batch every iteration
-    config::Bounded<std::int64_t, 1, 10000000> chunk_size = 4096;  // samples per backward pass
-    config::Bounded<double, 0.0, 100.0> action_noise = 0.1;        // ε's standard deviation
-    config::Bounded<double, 0.0, 1000.0> max_grad_norm = 0.5;
-    bool borrow_termination = false;  // true: the real environment's rule instead of the continue head
-    std::optional<config::Bounded<double, 0.0, 1000.0>> support_margin;  // unset: values count anywhere
-    bool from_imagined = true;          // false: planning's rollouts get no dreaming step
-    bool when_model_distrusted = true;  // false: no dreaming while the context distrusts the model
-    bool clip_critic_action = false;    // the critic sees clip(a) instead of the unclipped a
-    config::Bounded<double, 0.0, 1000.0> kl_coef = 0.0;  // KL(π_before ‖ π_θ) at the start states
-    std::optional<config::Bounded<double, 0.0, 1.0>> lr;  // unset: the actor's learning rate
-    // Adam moments of its own for the actor's dreaming steps, instead of sharing Proximal's: the
-    // two objectives' gradients differ in scale, and each then sets the other's step sizes.
-    bool own_optimizer_state = false;
-    // With an ensemble world model: values count only while its members' disagreement on the
-    // step stays within this (M2AC's mask); unset: wherever.
-    std::optional<config::Bounded<double, 0.0, 1e6>> max_disagreement;
-    // The third path to the actor: through its derivatives inside a full-mode world model's
-    // Lagrangian (the model's effective mass depends on the policy). True: cut; the action's
-    // paths (into the model and into the critic) stay.
-    bool stop_actor_derivatives = false;
-    Spec<WorldModel> world_model;    // used when the update context carries none
-    std::string metrics_prefix = "Dreaming";  // its metrics as Dreaming.loss, ...
+  explicit ActorCriticDreamable(ActorCritic& n) : n_(n), actor_(n) {}
 
-    static std::optional<std::string> retired(std::string_view key) {
-      if (key == "model_termination")
-        return "the world model's continue head is the default now; `borrow_termination: true` takes the real rule";
-      return std::nullopt;
+  Choice choose(const at::Tensor& x, double noise, bool actor_jet_at_x, at::Generator& generator) const override {
+    // The policy at x, once for the action and, where the world model takes the actor's jet at
+    // x (full-mode LNNc), for that jet too: the mean is its value.
+    std::shared_ptr<const PolicyAtState> at_x = actor_jet_at_x ? std::make_shared<const PolicyAtState>(actor_, x) : nullptr;
+    const ActionDistribution dist = at_x ? at_x->distribution() : n_.host_policy(n_.observe_states(x));
+    Choice c;
+    if (n_.discrete) {
+      c.action = dist.rsample_straight_through(generator);  // one-hot forward, relaxed gradient
+      c.input = athletes::physical_input(n_.spec, c.action);
+    } else {
+      const at::Tensor eps = torch::randn(dist.mean.sizes(), generator, torch::TensorOptions().dtype(at::kFloat)).to(dist.mean.device());
+      c.action = dist.mean + noise * eps;
+      c.input = n_.clip_to_box(c.action);
+      c.applied = c.input;
     }
-  };
-
-  Dreaming(const Config& c, BuildContext& ctx)
-      : config_(c), physics_(ctx.physics), generator_(at::make_generator<at::CPUGeneratorImpl>(ctx.seed)) {
-    if (!c.world_model.empty()) {
-      BuildContext child = ctx.child("world_model");
-      own_world_ = c.world_model.build(child);
-    }
+    if (at_x) c.inside = at_x;
+    else c.inside = std::shared_ptr<const Actor>(std::shared_ptr<const Actor>(), &actor_);  // not owned
+    return c;
   }
 
-  const std::string& metrics_prefix() const override { return config_.metrics_prefix; }
-
-  Metrics update(ActorCritic& n, const RolloutBatch& b, UpdateContext& context) override {
-    WorldModel* world = context.world_model ? context.world_model : own_world_.get();
-    if (!world) throw std::invalid_argument("Dreaming needs a world model: run it inside Dyna or give it `world_model:`");
-    if (!b.states.defined()) throw std::invalid_argument("Dreaming needs the generalised states of a physical environment");
-    if ((context.imagined && !config_.from_imagined) || (!context.model_trusted && !config_.when_model_distrusted))
-      return {{"skipped_updates", 1.0}};
-    if (config_.stop_actor_derivatives && !world->takes_actor_jet())
-      throw std::invalid_argument("Dreaming's `stop_actor_derivatives` needs a world model that takes the actor's derivatives "
-                                  "(LNNc in full mode with closed-form derivatives); this one takes none, so it would change nothing");
-    const std::int64_t N = b.states.size(0);
-    const std::int64_t M = config_.batch_size.value == 0 ? N : std::min<std::int64_t>(config_.batch_size.value, N);
-    const PolicyActor actor(n);
-    Support support = support_of(context, b.states);
-    Diagnostics seen;
-    ActionDistribution before;  // π at the start states before this update (the trust region's centre)
-    if (config_.kl_coef > 0) {
-      torch::NoGradGuard no_grad;
-      before = n.policy(b.observations).detached_copy();
-    }
-    // The owner scales the optimizer's rate by its trust in the model; an own rate scales alike.
-    const double lr = config_.lr ? config_.lr->value * context.trust : n.actor_optimizer->lr();
-    if (config_.own_optimizer_state && !moments_.exp_avg.defined()) moments_ = n.actor_optimizer->fresh_moments();
-    FlatAdamW::Moments* own = config_.own_optimizer_state ? &moments_ : nullptr;
-    double first = NAN, last = NAN, loss_sum = 0, kl_sum = 0;
-    std::int64_t dropped = 0, skipped = 0;
-    for (std::int64_t it = 0; it < config_.num_sgd_iters; ++it) {
-      throw_if_interrupted();
-      const at::Tensor rows = M == N ? at::Tensor() : at::randperm(N, generator_, at::kLong).narrow(0, 0, M);
-      n.actor_optimizer->zero_grad();
-      double value_sum = 0;
-      for (std::int64_t start = 0; start < M; start += config_.chunk_size) {
-        const std::int64_t size = std::min<std::int64_t>(config_.chunk_size, M - start);
-        at::Tensor chunk = rows.defined() ? rows.narrow(0, start, size).to(b.states.device())
-                                          : at::arange(start, start + size, at::TensorOptions().dtype(at::kLong).device(b.states.device()));
-        at::Tensor x = b.states.index_select(0, chunk);
-        Imagined im = imagine(n, *world, actor, x, support, seen);
-        // A diverged trajectory's graph holds non-finite numbers that a zero mask does not keep
-        // out of the backward pass (0 · NaN), so the chunk is imagined again without it.
-        for (int attempt = 0; attempt < 2 && !im.finite.all().item<bool>(); ++attempt) {
-          const at::Tensor keep = im.finite.nonzero().squeeze(1);
-          dropped += x.size(0) - keep.size(0);
-          x = x.index_select(0, keep.to(x.device()));
-          chunk = chunk.index_select(0, keep.to(chunk.device()));
-          im = x.size(0) > 0 ? imagine(n, *world, actor, x, support, seen) : Imagined{};
-          if (x.size(0) == 0) break;
-        }
-        if (!im.value.defined()) continue;
-        const at::Tensor v = at::where(im.finite.to(im.value.device()), im.value, at::zeros_like(im.value));
-        at::Tensor loss = -v.sum() / static_cast<double>(M);
-        if (config_.kl_coef > 0) {
-          const at::Tensor kl = before.rows(chunk).kl(n.policy(b.observations.index_select(0, chunk))).sum() / static_cast<double>(M);
-          kl_sum += kl.item<double>();
-          loss = loss + config_.kl_coef.value * kl;
-        }
-        loss.backward();
-        value_sum += v.sum().item<double>();
-      }
-      const bool stepped = own ? n.actor_optimizer->step_if_finite(config_.max_grad_norm, *own, lr)
-                               : step_shared(*n.actor_optimizer, lr, config_.max_grad_norm);
-      if (!stepped) ++skipped;
-      const double mean_value = value_sum / static_cast<double>(M);
-      if (it == 0) first = mean_value;
-      last = mean_value;
-      loss_sum += -mean_value;
-    }
-    n.critic_optimizer->zero_grad();  // the critic was only a path for the gradient
-    const double iters = std::max<double>(1.0, static_cast<double>(config_.num_sgd_iters.value));
-    Metrics m{{"loss", loss_sum / iters}, {"value_first", first}, {"value_last", last}, {"kl", kl_sum / iters},
-              {"diverged_trajectories", static_cast<double>(dropped)}, {"skipped_steps", static_cast<double>(skipped)}};
-    seen.report(m, b.returns);
-    return m;
+  at::Tensor value(const at::Tensor& x_next, const at::Tensor& action) const override {
+    return n_.host_value(n_.observe_states(x_next), n_.encode_action(action));
   }
 
-  void save(TensorMap& out, const std::string& prefix) const override {
-    out[prefix + "generator"] = generator_.get_state();
-    if (moments_.exp_avg.defined()) {
-      out[prefix + "moments.exp_avg"] = moments_.exp_avg.cpu().clone();
-      out[prefix + "moments.exp_avg_sq"] = moments_.exp_avg_sq.cpu().clone();
-      out[prefix + "moments.steps"] = at::scalar_tensor(moments_.steps, at::kLong);
-    }
-    if (own_world_) own_world_->save(out, prefix + "world_model.");
-  }
-  void load(const TensorMap& in, const std::string& prefix) override {
-    generator_.set_state(require(in, prefix + "generator"));
-    if (auto it = in.find(prefix + "moments.exp_avg"); it != in.end()) {
-      moments_.exp_avg = it->second.clone();
-      moments_.exp_avg_sq = require(in, prefix + "moments.exp_avg_sq").clone();
-      moments_.steps = require(in, prefix + "moments.steps").item<std::int64_t>();
-    }
-    if (own_world_) own_world_->load(in, prefix + "world_model.");
+  FlatAdamW& actor_optimizer() const override { return *n_.actor_optimizer; }
+  void clear_critic_gradients() const override { n_.critic_optimizer->zero_grad(); }
+
+  std::unique_ptr<Snapshot> snapshot(const at::Tensor& observations) const override {
+    torch::NoGradGuard no_grad;
+    return std::make_unique<PolicySnapshot>(n_, n_.policy(observations).detached_copy());
   }
 
  private:
-  struct Imagined {
-    at::Tensor value;   // [B] Σ_h alive_h · v(o_h, a_h) / H
-    at::Tensor finite;  // [B] bool: every imagined state and value of the trajectory is a number
+  class PolicySnapshot final : public Snapshot {
+   public:
+    PolicySnapshot(const ActorCritic& n, ActionDistribution before) : n_(n), before_(std::move(before)) {}
+    at::Tensor kl(const at::Tensor& rows, const at::Tensor& observations) const override {
+      return before_.rows(rows).kl(n_.policy(observations));
+    }
+
+   private:
+    const ActorCritic& n_;
+    ActionDistribution before_;
   };
 
-  // The states whose values count: the data's range widened by margin × extent per entry (an
-  // extent of 0 still leaves margin × 1e-3); undefined bounds where no support applies.
-  struct Support {
-    at::Tensor low, high;    // where values count (support_margin), undefined: anywhere
-    at::Tensor data_low, data_high;  // the data's own range, for the diagnostics
-  };
-  Support support_of(const UpdateContext& context, const at::Tensor& states) const {
-    Support s;
-    s.data_low = context.support_low.defined() ? context.support_low : std::get<0>(states.min(0));
-    s.data_high = context.support_high.defined() ? context.support_high : std::get<0>(states.max(0));
-    s.data_low = s.data_low.to(states.options());
-    s.data_high = s.data_high.to(states.options());
-    if (config_.support_margin) {
-      const at::Tensor width = (s.data_high - s.data_low).clamp_min(1e-3) * config_.support_margin->value;
-      s.low = s.data_low - width;
-      s.high = s.data_high + width;
-    }
-    return s;
+  ActorCritic& n_;
+  const PolicyActor actor_;
+};
+
+class Dreaming final : public ActorCriticUpdater {
+ public:
+  using Config = DreamingConfig;
+
+  Dreaming(const Config& c, BuildContext& ctx) : dreamer_(c, ctx) {}
+
+  const std::string& metrics_prefix() const override { return dreamer_.config().metrics_prefix; }
+
+  Metrics update(ActorCritic& n, const RolloutBatch& b, UpdateContext& context) override {
+    const ActorCriticDreamable agent(n);
+    return dreamer_.update(agent, {b.states, b.observations, b.returns}, context);
   }
 
-  // What the dreamed states and the critic's values there looked like: the share of states
-  // outside the data's range and the values' range, beside the range of the returns the critic
-  // was fitted to (values far outside it are the critic's extrapolation, not its knowledge).
-  struct Diagnostics {
-    double states = 0, outside = 0, value_min = INFINITY, value_max = -INFINITY, disagreement = 0;
-    void see(const at::Tensor& x_next, const at::Tensor& v, const at::Tensor& alive, const Support& s) {
-      const at::Tensor counted = alive.to(at::kBool);
-      const std::int64_t c = counted.sum().item<std::int64_t>();
-      if (c == 0) return;
-      const at::Tensor out = (x_next < s.data_low).logical_or(x_next > s.data_high).any(1).logical_and(counted);
-      states += static_cast<double>(c);
-      outside += static_cast<double>(out.sum().item<std::int64_t>());
-      const at::Tensor vc = v.masked_select(counted);
-      value_min = std::min(value_min, vc.min().item<double>());
-      value_max = std::max(value_max, vc.max().item<double>());
-    }
-    void see_disagreement(const at::Tensor& d, const at::Tensor& live) {
-      disagreement += d.masked_select(live.to(d.device())).to(at::kDouble).nan_to_num(0.0, 1e30, 1e30).sum().item<double>();
-    }
-    void report(Metrics& m, const at::Tensor& returns) const {
-      if (states == 0) return;
-      if (disagreement > 0) m["disagreement"] = disagreement / states;
-      m["outside_support"] = outside / states;
-      m["value_min"] = value_min;
-      m["value_max"] = value_max;
-      m["fitted_return_min"] = returns.min().item<double>();
-      m["fitted_return_max"] = returns.max().item<double>();
-    }
-  };
+  void save(TensorMap& out, const std::string& prefix) const override { dreamer_.save(out, prefix); }
+  void load(const TensorMap& in, const std::string& prefix) override { dreamer_.load(in, prefix); }
 
-  Imagined imagine(const ActorCritic& n, WorldModel& world, const PolicyActor& actor, at::Tensor x, const Support& support,
-                   Diagnostics& seen) {
-    const std::int64_t H = config_.horizon;
-    at::Tensor total = torch::zeros({x.size(0)}, torch::TensorOptions().dtype(at::kFloat).device(x.device()));
-    at::Tensor alive = torch::ones_like(total);
-    at::Tensor finite = torch::ones({x.size(0)}, torch::TensorOptions().dtype(at::kBool).device(x.device()));
-    for (std::int64_t h = 0; h < H; ++h) {
-      // The policy at x, once for the action and, where the world model takes the actor's jet at
-      // x (full-mode LNNc), for that jet too: the mean is its value.
-      std::optional<PolicyAtState> at_x;
-      if (world.takes_actor_jet()) at_x.emplace(actor, x);
-      const ActionDistribution dist = at_x ? at_x->distribution() : n.host_policy(n.observe_states(x));
-      at::Tensor action, u;
-      if (n.discrete) {
-        action = dist.rsample_straight_through(generator_);  // one-hot forward, relaxed gradient
-        u = athletes::physical_input(n.spec, action);
-      } else {
-        auto noise = torch::randn(dist.mean.sizes(), generator_, torch::TensorOptions().dtype(at::kFloat)).to(dist.mean.device());
-        action = dist.mean + config_.action_noise.value * noise;
-        u = n.clip_to_box(action);
-      }
-      const Actor* inside = at_x ? static_cast<const Actor*>(&*at_x) : &actor;
-      std::optional<ActorWithConstantDerivatives> constant_derivatives;
-      if (config_.stop_actor_derivatives) inside = &constant_derivatives.emplace(*inside);
-      const Prediction predicted = world.predict(x, u.to(x.scalar_type()), inside);
-      const at::Tensor x_next = predicted.next.to(x.scalar_type());
-      const at::Tensor critic_action = config_.clip_critic_action && !n.discrete ? u : action;
-      const at::Tensor v = n.host_value(n.observe_states(x_next), n.encode_action(critic_action));
-      {
-        torch::NoGradGuard no_grad;
-        finite = finite.logical_and(x_next.isfinite().all(1).to(finite.device())).logical_and(v.isfinite().to(finite.device()));
-        const at::Tensor live = alive.to(at::kBool).logical_and(finite.to(alive.device()));
-        seen.see(x_next.detach(), v.detach(), live, support);
-        if (support.low.defined()) {  // a state outside the support ends what counts of the trajectory
-          const at::Tensor inside = (x_next >= support.low).logical_and(x_next <= support.high).all(1);
-          alive = alive * inside.to(alive.dtype());
-        }
-        if (predicted.disagreement.defined()) {
-          seen.see_disagreement(predicted.disagreement.detach(), live);
-          if (config_.max_disagreement) {  // so does a step the members disagree on
-            const at::Tensor agreed = predicted.disagreement.detach().le(config_.max_disagreement->value);
-            alive = alive * agreed.to(alive.device()).to(alive.dtype());
-          }
-        }
-      }
-      // Masked by selection, not by a product: alive · NaN would be NaN.
-      const at::Tensor counted = alive.to(at::kBool).logical_and(finite.to(alive.device()));
-      total = total + at::where(counted, v, at::zeros_like(v));
-      {
-        torch::NoGradGuard no_grad;
-        at::Tensor cont;
-        if (!config_.borrow_termination) cont = world.continues(x_next).to(at::kFloat) >= 0.5;
-        else if (physics_) cont = physics_->terminated(x_next).logical_not();
-        else throw std::invalid_argument("Dreaming: `borrow_termination` needs the real environment's physics");
-        alive = alive * cont.to(at::kFloat).to(alive.device()) * finite.to(alive.dtype());
-      }
-      x = at::where(alive.unsqueeze(1).to(at::kBool), x_next, x_next.detach().nan_to_num());
-    }
-    return {total / static_cast<double>(H), finite};
-  }
-
-  // A step with the optimizer's own moments at this updater's learning rate.
-  static bool step_shared(FlatAdamW& optimizer, double lr, double max_grad_norm) {
-    const double before = optimizer.lr();
-    optimizer.set_lr(lr);
-    const bool stepped = optimizer.step_if_finite(max_grad_norm);
-    optimizer.set_lr(before);
-    return stepped;
-  }
-
-  Config config_;
-  FlatAdamW::Moments moments_;  // own_optimizer_state's (undefined until the first update)
-  std::shared_ptr<const Physics> physics_;
-  std::shared_ptr<WorldModel> own_world_;
-  at::Generator generator_;
+ private:
+  Dreamer dreamer_;
 };
 
 ATHLETES_REGISTER(ActorCriticUpdater, Dreaming, "Dreaming");
 
+}  // namespace
 }  // namespace athletes

@@ -19,14 +19,6 @@ namespace athletes {
 
 ATHLETES_DEFINE_KIND(ActorCriticUpdater);
 
-BatchSize BatchSize::from_node(const config::Node& n, const std::string& path) {
-  if (n.is_scalar() && n.text() == "all") return {0};
-  std::int64_t v = config::decode_int(n, path, 1, std::numeric_limits<std::int64_t>::max(), "int64");
-  return {v};
-}
-
-config::Node BatchSize::to_node() const { return config::Node::scalar(value == 0 ? "all" : std::to_string(value)); }
-
 PPO::PPO(const Config& config, BuildContext& ctx)
     : config_(config), ctx_(ctx), generator_(at::make_generator<at::CPUGeneratorImpl>(ctx.seed)) {
   if (!ctx.env) throw std::invalid_argument("PPO needs the environment's spaces (build it with an environment)");

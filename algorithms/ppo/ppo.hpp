@@ -11,6 +11,7 @@
 #include <string_view>
 #include <vector>
 
+#include "algorithms/batch_size.hpp"
 #include "algorithms/ppo/actor_critic_updater.hpp"
 #include "athletes/agent.hpp"
 #include "athletes/build_context.hpp"
@@ -21,14 +22,6 @@
 namespace athletes {
 
 ATHLETES_ENUM(ReturnEstimator, monte_carlo, gae)
-
-/// `all` or a positive number of samples.
-struct BatchSize {
-  std::int64_t value = 0;  // 0: the whole batch
-  static BatchSize from_node(const config::Node& n, const std::string& path);
-  config::Node to_node() const;
-  static std::string type_description() { return "`all` or a positive integer"; }
-};
 
 struct ActorCritic;
 

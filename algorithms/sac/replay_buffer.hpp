@@ -1,7 +1,8 @@
 #pragma once
-// A ring buffer of real transitions (o, a, r, o', terminated) for off-policy learning: the oldest
-// rows are overwritten once `capacity` is reached; uniform minibatches. Its rows are saved with
-// the agent, so a resumed run samples from the same data.
+// A ring buffer of transitions (o, a, r, o', terminated) for off-policy learning, with the
+// generalised state x of o where asked (dreaming starts from it): the oldest rows are overwritten
+// once `capacity` is reached; uniform minibatches. Its rows are saved with the agent, so a resumed
+// run samples from the same data.
 #include <ATen/core/Generator.h>
 #include <ATen/core/Tensor.h>
 
@@ -16,11 +17,13 @@ class Rollout;
 
 struct ReplayBatch {
   at::Tensor observations, actions, rewards, next_observations, terminated;  // float32 [N, ...]
+  at::Tensor states;  // float64 [N, 2N'] where the buffer keeps them, else undefined
 };
 
 class ReplayBuffer {
  public:
-  ReplayBuffer(std::int64_t capacity, std::int64_t observation_width, std::int64_t action_width);
+  /// state_width 0: no states kept.
+  ReplayBuffer(std::int64_t capacity, std::int64_t observation_width, std::int64_t action_width, std::int64_t state_width = 0);
 
   /// The rollout's complete rows (all sub-environments): `actions` as the policy drew them. A
   /// truncated step is stored as a transition that continues (o' is the observation reached
@@ -37,6 +40,7 @@ class ReplayBuffer {
  private:
   std::int64_t capacity_, size_ = 0, next_ = 0;  // next_: the row written next
   at::Tensor observations_, actions_, rewards_, next_observations_, terminated_;
+  at::Tensor states_;  // undefined without state_width
 };
 
 }  // namespace athletes

@@ -1,5 +1,5 @@
 # The Lagrangian world model in full mode under SAC on Pendulum-v1 (LBPO's model with an off-policy
-# agent, without dreaming: SAC's actor update through the model is not built yet):
+# agent, without dreaming; with it: configs/lbpo_sac/pendulum.yaml):
 #   Dyna(world_model: LNNc full, model_free_agent: SAC(real_ratio 0.5)).
 # As configs/mbpo/pendulum.yaml but with LBPO's LNNc (agent/world_model/lnnc.yaml, the acting
 # policy inside L: SAC's squashed mean) instead of the MLP ensemble.

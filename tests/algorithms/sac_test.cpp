@@ -93,21 +93,12 @@ TEST_CASE("SAC learns Pendulum within 5,000 real steps (CI-sized networks)", "[s
 }
 
 TEST_CASE("an off-policy run resumed for longer continues exactly: replay data, optimizers, temperature, RNG", "[sac][runner][resume]") {
-  auto base = scratch_dir("sac-resume");
-  const std::string args = " agent.actor_hidden=[32,32] agent.critic_hidden=[32,32] agent.batch_size=32 agent.learning_starts=150"
-                           " runner.report_every=200 runner.eval_episodes=2 ";
-  auto whole = run_command(cli() + " train " + config_path("sac/pendulum.yaml") + args + " runner.total_steps=800 --run-dir " +
-                           (base / "whole").string());
-  REQUIRE(whole.exit_code == 0);
-  auto first = run_command(cli() + " train " + config_path("sac/pendulum.yaml") + args + " runner.total_steps=400 --run-dir " +
-                           (base / "cut").string());
-  REQUIRE(first.exit_code == 0);
-  auto resumed = run_command(cli() + " train --resume " + (base / "cut").string() + " runner.total_steps=800");
-  INFO(resumed.output);
-  REQUIRE(resumed.exit_code == 0);
-  const auto rows = metrics_without_timing(base / "whole");
-  CHECK(rows.size() == 4);  // four reports
-  CHECK(metrics_without_timing(base / "cut") == rows);
+  const std::string args = "agent.actor_hidden=[32,32] agent.critic_hidden=[32,32] agent.batch_size=32 agent.learning_starts=150"
+                           " runner.report_every=200 runner.eval_episodes=2";
+  const ResumeComparison c = compare_resumed(scratch_dir("sac-resume"), config_path("sac/pendulum.yaml"), args, 800, 400);
+  INFO(c.output);
+  CHECK(c.whole.size() == 4);  // four reports
+  CHECK(c.resumed == c.whole);
 }
 
 TEST_CASE("MBPO-style Dyna over SAC fits its model every k real steps and fills SAC's model buffer", "[sac][dyna][mbpo]") {
