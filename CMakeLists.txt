@@ -60,8 +60,13 @@ if(ATHLETES_SANITIZE)
 endif()
 
 # ---- the layers -------------------------------------------------------------------------------------
-#   config (no torch) → core (base: no torch headers beyond c10's small ones; core: torch)
-#                     → environments, worlds (siblings) → algorithms
+#   config (no torch) → numerics (host: no torch; the rest: torch) → core (base: no torch
+#   headers beyond c10's small ones; core: torch) → tools → environments, worlds (siblings)
+#   → algorithms
+# The core's headers are three rooms: athletes/numerics/ (products, vector kernels, host MLPs,
+# jets, BLAS and allocator set-up: nothing of the component core), athletes/ itself (the component
+# core: registry, plugins, spaces, agents, environments, rollouts, runners, run files) and
+# athletes/tools/ (experiments, plots, GIFs, policy export: used by the command, never by the core).
 # Each layer is an OBJECT library that sees only its own headers and those of the layers under it:
 # the build tree holds an include view per layer (links to the folders it may include), so an
 # upward include does not compile. The objects of every layer make the one shared library the
@@ -78,6 +83,11 @@ function(athletes_include_view name)  # folders of the source tree, seen at thei
   endforeach()
 endfunction()
 athletes_include_view(config athletes/include/athletes/config)  # as athletes/config/...
+athletes_include_view(numerics athletes/include/athletes/config athletes/include/athletes/numerics)
+# The component core sees config, numerics, nn, optim and its own headers, not tools/.
+file(GLOB ATHLETES_CORE_HEADERS CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR} athletes/include/athletes/*.hpp)
+athletes_include_view(core athletes/include/athletes/config athletes/include/athletes/numerics athletes/include/athletes/nn
+  athletes/include/athletes/optim ${ATHLETES_CORE_HEADERS})
 athletes_include_view(environments environments)
 athletes_include_view(worlds worlds)
 athletes_include_view(algorithms algorithms environments worlds)
@@ -98,8 +108,11 @@ endfunction()
 
 file(GLOB_RECURSE ATHLETES_CONFIG_SOURCES CONFIGURE_DEPENDS athletes/src/config/*.cpp)
 file(GLOB_RECURSE ATHLETES_BASE_SOURCES CONFIGURE_DEPENDS athletes/src/base/*.cpp)
+file(GLOB ATHLETES_NUMERICS_HOST_SOURCES CONFIGURE_DEPENDS athletes/src/numerics/host/*.cpp)
+file(GLOB ATHLETES_NUMERICS_SOURCES CONFIGURE_DEPENDS athletes/src/numerics/*.cpp)
+file(GLOB_RECURSE ATHLETES_TOOLS_SOURCES CONFIGURE_DEPENDS athletes/src/tools/*.cpp)
 file(GLOB_RECURSE ATHLETES_CORE_SOURCES CONFIGURE_DEPENDS athletes/src/*.cpp)
-list(FILTER ATHLETES_CORE_SOURCES EXCLUDE REGEX "athletes/src/(config|base|cli)/")
+list(FILTER ATHLETES_CORE_SOURCES EXCLUDE REGEX "athletes/src/(config|base|cli|numerics|tools)/")
 file(GLOB_RECURSE ATHLETES_ENVIRONMENT_SOURCES CONFIGURE_DEPENDS environments/*.cpp)
 file(GLOB_RECURSE ATHLETES_WORLD_SOURCES CONFIGURE_DEPENDS worlds/*.cpp)
 file(GLOB_RECURSE ATHLETES_ALGORITHM_SOURCES CONFIGURE_DEPENDS algorithms/*.cpp)
@@ -116,14 +129,21 @@ set_source_files_properties(athletes/src/config/compose.cpp PROPERTIES COMPILE_D
 # -D_GLIBCXX_USE_CXX11_ABI flag must reach every target.
 add_library(athletes_core_headers INTERFACE)
 target_link_libraries(athletes_core_headers INTERFACE athletes_config_headers torch spdlog::spdlog)
-athletes_layer(athletes_base SOURCES ${ATHLETES_BASE_SOURCES} DEPENDS athletes_core_headers PCH none)
-target_link_libraries(athletes_base PRIVATE PkgConfig::CAIRO GIF::GIF)
+# What the numerics and the component core build against, without the include path that would
+# show them every header of athletes/include: their views give them the rooms they may use.
+add_library(athletes_core_dependencies INTERFACE)
+target_link_libraries(athletes_core_dependencies INTERFACE torch spdlog::spdlog yaml-cpp Boost::headers)
+athletes_layer(athletes_numerics_host SOURCES ${ATHLETES_NUMERICS_HOST_SOURCES} DEPENDS athletes_core_dependencies VIEW numerics PCH none)
+athletes_layer(athletes_base SOURCES ${ATHLETES_BASE_SOURCES} DEPENDS athletes_core_dependencies VIEW core PCH none)
 # Layer-wide loops (vector_kernels.hpp): allowed to vectorise and contract; NaNs still propagate.
-set_source_files_properties(athletes/src/base/vector_kernels.cpp PROPERTIES COMPILE_OPTIONS
+set_source_files_properties(athletes/src/numerics/host/vector_kernels.cpp PROPERTIES COMPILE_OPTIONS
   "-O3;-fno-math-errno;-fno-trapping-math;-ffp-contract=fast")
 # The one precompiled header holds <torch/torch.h>: a TU that needs torch costs ~30 s without it
 # and ~10 s with it; targets without torch work have none (loading it costs ~8 s).
-athletes_layer(athletes_core SOURCES ${ATHLETES_CORE_SOURCES} DEPENDS athletes_core_headers PCH own)
+athletes_layer(athletes_core SOURCES ${ATHLETES_CORE_SOURCES} DEPENDS athletes_core_dependencies VIEW core PCH own)
+athletes_layer(athletes_numerics SOURCES ${ATHLETES_NUMERICS_SOURCES} DEPENDS athletes_core_dependencies VIEW numerics PCH shared)
+athletes_layer(athletes_tools SOURCES ${ATHLETES_TOOLS_SOURCES} DEPENDS athletes_core_headers PCH none)
+target_link_libraries(athletes_tools PRIVATE PkgConfig::CAIRO GIF::GIF)
 athletes_layer(athletes_environments SOURCES ${ATHLETES_ENVIRONMENT_SOURCES} DEPENDS athletes_core_headers VIEW environments PCH shared)
 # The MuJoCo models are compiled in (environments/mujoco/assets/*.xml as string constants), so a
 # run never depends on where the files were installed; they are installed as well, for viewers.
@@ -169,7 +189,8 @@ set_source_files_properties(${PROJECT_BINARY_DIR}/generated/mujoco_assets.cpp PR
 athletes_layer(athletes_worlds SOURCES ${ATHLETES_WORLD_SOURCES} DEPENDS athletes_core_headers VIEW worlds PCH shared)
 athletes_layer(athletes_algorithms SOURCES ${ATHLETES_ALGORITHM_SOURCES} DEPENDS athletes_core_headers VIEW algorithms PCH shared)
 
-add_library(athletes SHARED $<TARGET_OBJECTS:athletes_config> $<TARGET_OBJECTS:athletes_base> $<TARGET_OBJECTS:athletes_core>
+add_library(athletes SHARED $<TARGET_OBJECTS:athletes_config> $<TARGET_OBJECTS:athletes_numerics_host>
+  $<TARGET_OBJECTS:athletes_numerics> $<TARGET_OBJECTS:athletes_base> $<TARGET_OBJECTS:athletes_core> $<TARGET_OBJECTS:athletes_tools>
   $<TARGET_OBJECTS:athletes_environments> $<TARGET_OBJECTS:athletes_worlds> $<TARGET_OBJECTS:athletes_algorithms>)
 add_library(Athletes::athletes ALIAS athletes)
 target_include_directories(athletes PUBLIC

@@ -10,7 +10,7 @@
 #include <cstdio>
 #include <vector>
 
-#include "athletes/derivatives.hpp"
+#include "athletes/numerics/derivatives.hpp"
 #include "athletes/run_config.hpp"
 
 using namespace athletes;

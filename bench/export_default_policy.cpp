@@ -6,7 +6,7 @@
 #include <iostream>
 
 #include "athletes/agent.hpp"
-#include "athletes/policy_export.hpp"
+#include "athletes/tools/policy_export.hpp"
 #include "athletes/run_config.hpp"
 #include "athletes/training.hpp"
 

@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "athletes/nn/host_gemm.hpp"
+#include "athletes/numerics/host_gemm.hpp"
 
 namespace athletes::bench {
 

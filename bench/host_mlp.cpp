@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "athletes/nn/host_mlp_function.hpp"
+#include "athletes/numerics/host_mlp_function.hpp"
 #include "athletes/run_config.hpp"
 #include "gemm_rate.hpp"
 

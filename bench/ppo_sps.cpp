@@ -17,7 +17,7 @@
 
 #include <torch/torch.h>
 
-#include "athletes/nn/host_gemm.hpp"
+#include "athletes/numerics/host_gemm.hpp"
 #include "athletes/run_config.hpp"
 #include "athletes/training.hpp"
 #include "gemm_rate.hpp"

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "athletes/nn/host_gemm.hpp"
+#include "athletes/numerics/host_gemm.hpp"
 #include "athletes/run_config.hpp"
 #include "athletes/training.hpp"
 #include "gemm_rate.hpp"

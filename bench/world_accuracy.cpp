@@ -34,7 +34,7 @@
 #include "athletes/config/yaml.hpp"
 #include "athletes/environment.hpp"
 #include "athletes/physics.hpp"
-#include "athletes/plot.hpp"
+#include "athletes/tools/plot.hpp"
 #include "athletes/rollout.hpp"
 #include "athletes/run_config.hpp"
 #include "athletes/spec.hpp"

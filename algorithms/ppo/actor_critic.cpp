@@ -4,10 +4,10 @@
 
 #include <cmath>
 
-#include "athletes/host_jet.hpp"
-#include "athletes/nn/host_mlp_function.hpp"
-#include "athletes/nn/host_mlp_hessian.hpp"
-#include "athletes/nn/host_mlp_jet.hpp"
+#include "athletes/numerics/host_jet.hpp"
+#include "athletes/numerics/host_mlp_function.hpp"
+#include "athletes/numerics/host_mlp_hessian.hpp"
+#include "athletes/numerics/host_mlp_jet.hpp"
 #include "athletes/physics.hpp"
 #include "athletes/rollout.hpp"
 

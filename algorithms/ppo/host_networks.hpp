@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "athletes/nn/host_mlp.hpp"
+#include "athletes/numerics/host_mlp.hpp"
 
 namespace athletes {
 

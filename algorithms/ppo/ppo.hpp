@@ -16,7 +16,7 @@
 #include "athletes/agent.hpp"
 #include "athletes/build_context.hpp"
 #include "athletes/config/types.hpp"
-#include "athletes/nn/activation.hpp"
+#include "athletes/numerics/activation.hpp"
 #include "athletes/spec.hpp"
 
 namespace athletes {

@@ -15,7 +15,7 @@
 #include "athletes/agent.hpp"
 #include "athletes/build_context.hpp"
 #include "athletes/config/types.hpp"
-#include "athletes/nn/activation.hpp"
+#include "athletes/numerics/activation.hpp"
 #include "athletes/world_model.hpp"
 
 namespace athletes {

@@ -1,6 +1,6 @@
 #include <ATen/ATen.h>
 
-#include "athletes/derivatives.hpp"
+#include "athletes/numerics/derivatives.hpp"
 #include "athletes/world_model.hpp"
 
 namespace athletes {

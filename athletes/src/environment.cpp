@@ -1,4 +1,4 @@
-#include "athletes/jet.hpp"
+#include "athletes/numerics/jet.hpp"
 #include "athletes/environment.hpp"
 #include "athletes/render.hpp"
 

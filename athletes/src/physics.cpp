@@ -2,7 +2,7 @@
 
 #include <stdexcept>
 
-#include "athletes/derivatives.hpp"
+#include "athletes/numerics/derivatives.hpp"
 
 namespace athletes {
 

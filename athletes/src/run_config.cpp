@@ -1,6 +1,6 @@
 #include "athletes/run_config.hpp"
 
-#include "athletes/blas.hpp"
+#include "athletes/numerics/blas.hpp"
 
 #include <ATen/Context.h>
 #include <ATen/Parallel.h>

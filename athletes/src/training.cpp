@@ -6,7 +6,7 @@
 #include <sstream>
 
 #include "athletes/agent.hpp"
-#include "athletes/blas.hpp"
+#include "athletes/numerics/blas.hpp"
 #include "athletes/csv.hpp"
 #include "athletes/environment.hpp"
 #include "athletes/log.hpp"

@@ -8,7 +8,7 @@
 
 #include "algorithms/ppo/actor_critic.hpp"
 #include "algorithms/ppo/ppo.hpp"
-#include "athletes/host_jet.hpp"
+#include "athletes/numerics/host_jet.hpp"
 #include "athletes/physics.hpp"
 #include "support/environments.hpp"
 #include "support/jets.hpp"

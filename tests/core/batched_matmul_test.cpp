@@ -8,7 +8,7 @@
 
 #include <vector>
 
-#include "athletes/batched_matmul.hpp"
+#include "athletes/numerics/batched_matmul.hpp"
 
 TEST_CASE("batched_matmul equals matmul in value and gradient on every path", "[jet][batched_matmul]") {
   struct Shapes {

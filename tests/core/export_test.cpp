@@ -7,7 +7,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "athletes/policy_export.hpp"
+#include "athletes/tools/policy_export.hpp"
 #include "support/helpers.hpp"
 
 using namespace athletes;

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "athletes/nn/host_gemm.hpp"
+#include "athletes/numerics/host_gemm.hpp"
 
 namespace {
 

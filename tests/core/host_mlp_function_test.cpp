@@ -4,7 +4,7 @@
 #include <catch2/catch.hpp>
 #include <torch/torch.h>
 
-#include "athletes/nn/host_mlp_function.hpp"
+#include "athletes/numerics/host_mlp_function.hpp"
 
 using namespace athletes;
 

@@ -7,10 +7,10 @@
 #include <torch/torch.h>
 
 #include "athletes/config/types.hpp"
-#include "athletes/derivatives.hpp"
-#include "athletes/jet.hpp"
-#include "athletes/nn/host_mlp_hessian.hpp"
-#include "athletes/nn/host_mlp_jet.hpp"
+#include "athletes/numerics/derivatives.hpp"
+#include "athletes/numerics/jet.hpp"
+#include "athletes/numerics/host_mlp_hessian.hpp"
+#include "athletes/numerics/host_mlp_jet.hpp"
 
 using namespace athletes;
 

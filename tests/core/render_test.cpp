@@ -7,7 +7,7 @@
 #include <regex>
 #include <set>
 
-#include "athletes/gif_writer.hpp"
+#include "athletes/tools/gif_writer.hpp"
 #include "athletes/registry.hpp"
 #include "athletes/render.hpp"
 #include "support/environments.hpp"

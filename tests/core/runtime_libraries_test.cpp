@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "athletes/allocator.hpp"
-#include "athletes/blas.hpp"
+#include "athletes/numerics/allocator.hpp"
+#include "athletes/numerics/blas.hpp"
 #include "support/helpers.hpp"
 
 namespace {

@@ -1,7 +1,7 @@
 #pragma once
 #include <ATen/ATen.h>
 
-#include "athletes/jet.hpp"
+#include "athletes/numerics/jet.hpp"
 
 namespace athletes::testing {
 

@@ -4,8 +4,8 @@
 #include <catch2/catch.hpp>
 #include <torch/torch.h>
 
-#include "athletes/derivatives.hpp"
-#include "athletes/jet.hpp"
+#include "athletes/numerics/derivatives.hpp"
+#include "athletes/numerics/jet.hpp"
 #include "athletes/optim/flat_adamw.hpp"
 #include "worlds/common/networks.hpp"
 #include "worlds/lnn/euler_lagrange.hpp"

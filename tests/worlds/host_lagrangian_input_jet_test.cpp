@@ -9,7 +9,7 @@
 #include <random>
 #include <torch/torch.h>
 
-#include "athletes/batched_matmul.hpp"
+#include "athletes/numerics/batched_matmul.hpp"
 #include "worlds/lnn/euler_lagrange.hpp"
 #include "worlds/lnn/host_lagrangian_function.hpp"
 #include "worlds/lnn/host_lagrangian_inputs_backward.hpp"

@@ -5,7 +5,7 @@
 #include <catch2/catch.hpp>
 #include <torch/torch.h>
 
-#include "athletes/derivatives.hpp"
+#include "athletes/numerics/derivatives.hpp"
 #include "athletes/physics.hpp"
 #include "athletes/world_model.hpp"
 #include "support/environments.hpp"

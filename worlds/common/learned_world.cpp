@@ -6,7 +6,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "athletes/allocator.hpp"
+#include "athletes/numerics/allocator.hpp"
 #include "athletes/interrupt.hpp"
 #include "athletes/nn/module_state.hpp"
 #include "athletes/transition_buffer.hpp"
@@ -231,7 +231,7 @@ Metrics LearnedWorld::update(const TransitionBuffer& data, const Actor* actor) {
   }
   for (std::int64_t it = 0; it < training_.num_sgd_iters; ++it) {
     throw_if_interrupted();
-    // The freed pages jemalloc keeps (athletes/allocator.hpp) are reused only by what fits them:
+    // The freed pages jemalloc keeps (athletes/numerics/allocator.hpp) are reused only by what fits them:
     // a fit of thousands of steps (bench/world_accuracy's 3000) grew without bound — an RK4
     // LNNc by ~2.4 MB a step, Acrobot's full-mode fit to 23.8 GB. Runners bound them between
     // iterations; a long fit checks every so many steps too.

@@ -15,7 +15,7 @@
 #include "athletes/build_context.hpp"
 #include "athletes/config/types.hpp"
 #include "athletes/environment.hpp"
-#include "athletes/nn/host_mlp.hpp"
+#include "athletes/numerics/host_mlp.hpp"
 #include "athletes/optim/flat_adamw.hpp"
 #include "athletes/physics.hpp"
 #include "athletes/precision.hpp"

@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "athletes/nn/vector_kernels.hpp"
+#include "athletes/numerics/vector_kernels.hpp"
 #include "athletes/transition_buffer.hpp"
 #include "worlds/common/host_state_features.hpp"
 #include "worlds/common/learned_world.hpp"

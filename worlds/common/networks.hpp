@@ -1,6 +1,6 @@
 #pragma once
 // The layers world models are built from, with one forward definition for plain tensors and for
-// jets (athletes/jet.hpp), so the Lagrangian network's derivatives come from the same code that
+// jets (athletes/numerics/jet.hpp), so the Lagrangian network's derivatives come from the same code that
 // computes its value. Included only by .cpp files (they use the torch precompiled header).
 #include <ATen/ATen.h>
 #include <torch/nn/module.h>
@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "athletes/config/types.hpp"
-#include "athletes/jet.hpp"
-#include "athletes/nn/activation.hpp"
+#include "athletes/numerics/jet.hpp"
+#include "athletes/numerics/activation.hpp"
 
 namespace athletes {
 

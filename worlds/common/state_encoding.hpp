@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "athletes/environment.hpp"
-#include "athletes/jet.hpp"
+#include "athletes/numerics/jet.hpp"
 
 namespace athletes {
 

@@ -8,7 +8,7 @@
 #include <cstdint>
 
 #include "athletes/world_model.hpp"
-#include "athletes/jet.hpp"
+#include "athletes/numerics/jet.hpp"
 
 namespace athletes {
 

@@ -2,7 +2,7 @@
 
 #include <ATen/ATen.h>
 
-#include "athletes/batched_matmul.hpp"
+#include "athletes/numerics/batched_matmul.hpp"
 
 namespace athletes {
 

@@ -7,8 +7,8 @@
 // solved, never inverted; a regulariser εI keeps an untrained network's M away from singular.
 #include <ATen/core/Tensor.h>
 
-#include "athletes/derivatives.hpp"
-#include "athletes/jet.hpp"
+#include "athletes/numerics/derivatives.hpp"
+#include "athletes/numerics/jet.hpp"
 
 namespace athletes {
 

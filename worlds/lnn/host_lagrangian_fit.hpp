@@ -17,7 +17,7 @@
 #include <optional>
 #include <vector>
 
-#include "athletes/nn/activation.hpp"
+#include "athletes/numerics/activation.hpp"
 #include "athletes/physics.hpp"
 
 namespace athletes {

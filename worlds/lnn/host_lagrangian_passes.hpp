@@ -14,7 +14,7 @@
 
 #include <ATen/ATen.h>
 
-#include "athletes/nn/host_layer_kernels.hpp"
+#include "athletes/numerics/host_layer_kernels.hpp"
 #include "worlds/lnn/host_lagrangian_fit.hpp"
 #include "worlds/lnn/small_matrices.hpp"
 

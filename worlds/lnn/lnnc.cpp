@@ -8,7 +8,7 @@
 
 #include <optional>
 
-#include "athletes/derivatives.hpp"
+#include "athletes/numerics/derivatives.hpp"
 #include "athletes/registry.hpp"
 #include "athletes/transition_buffer.hpp"
 #include "worlds/common/integrate.hpp"

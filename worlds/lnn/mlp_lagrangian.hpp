@@ -6,8 +6,8 @@
 // (the DeLaN layer-by-layer propagation, contracted with the output first). A dense jet would
 // push a [B, H, D, D] Hessian through every weight matrix: O·H·D² per sample per layer instead of
 // H·D². All ops are ATen ops: autograd trains through the result.
-#include "athletes/derivatives.hpp"
-#include "athletes/jet.hpp"
+#include "athletes/numerics/derivatives.hpp"
+#include "athletes/numerics/jet.hpp"
 #include "worlds/common/networks.hpp"
 
 namespace athletes {

@@ -5,7 +5,7 @@
 #include <functional>
 #include <stdexcept>
 
-#include "athletes/jet.hpp"
+#include "athletes/numerics/jet.hpp"
 
 namespace athletes {
 

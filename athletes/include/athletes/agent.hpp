@@ -12,7 +12,7 @@
 #include <string>
 
 #include "athletes/metrics.hpp"
-#include "athletes/policy_export.hpp"
+#include "athletes/dense_policy.hpp"
 #include "athletes/tensor_map.hpp"
 
 namespace athletes {

@@ -6,8 +6,8 @@
 
 #include "athletes/config/types.hpp"
 #include "athletes/environment.hpp"
-#include "athletes/host_jet.hpp"
-#include "athletes/jet.hpp"
+#include "athletes/numerics/host_jet.hpp"
+#include "athletes/numerics/jet.hpp"
 
 namespace athletes {
 

@@ -6,7 +6,7 @@
 #include <memory>
 #include <string>
 
-#include "athletes/jet.hpp"
+#include "athletes/numerics/jet.hpp"
 #include "athletes/metrics.hpp"
 #include "athletes/tensor_map.hpp"
 

@@ -15,7 +15,7 @@
 #include "athletes/agent.hpp"
 #include "athletes/build_context.hpp"
 #include "athletes/environment.hpp"
-#include "athletes/plot.hpp"
+#include "athletes/tools/plot.hpp"
 #include "athletes/run_config.hpp"
 #include "athletes/run_directory.hpp"
 #include "athletes/tensor_map.hpp"

@@ -12,7 +12,7 @@
 #include <sstream>
 
 #include "athletes/config/error.hpp"
-#include "athletes/experiment.hpp"
+#include "athletes/tools/experiment.hpp"
 #include "athletes/registry.hpp"
 #include "athletes/run_config.hpp"
 #include "commands.hpp"

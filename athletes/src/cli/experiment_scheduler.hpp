@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "athletes/experiment.hpp"
+#include "athletes/tools/experiment.hpp"
 
 namespace athletes::cli {
 

@@ -12,7 +12,7 @@
 #include "athletes/agent.hpp"
 #include "athletes/build_context.hpp"
 #include "athletes/environment.hpp"
-#include "athletes/gif_writer.hpp"
+#include "athletes/tools/gif_writer.hpp"
 #include "athletes/render.hpp"
 #include "athletes/run_config.hpp"
 #include "athletes/training.hpp"

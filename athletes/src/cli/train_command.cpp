@@ -16,7 +16,7 @@
 #include "athletes/config/yaml.hpp"
 #include "athletes/environment.hpp"
 #include "athletes/log.hpp"
-#include "athletes/plot.hpp"
+#include "athletes/tools/plot.hpp"
 #include "athletes/run_config.hpp"
 #include "athletes/run_directory.hpp"
 #include "athletes/runner.hpp"
@@ -128,6 +128,13 @@ int train_one(const TrainOptions& o, const GlobalOptions& g) {
   RunOutcome outcome = session.run(&dir, &g_stop, resume);
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
+  try {
+    // Named after the run, not the file: what learned where, with which seed.
+    const std::string label = run.config.agent.type() + " on " + session.env().spec().id + ", seed " + std::to_string(run.config.seed);
+    plot_learning_curves({CurveGroup{label, {dir.path()}}}, dir.file("learning_curve.png"));
+  } catch (const std::exception& e) {
+    logger()->warn("no learning curve drawn: {}", e.what());
+  }
   if (outcome.non_finite) return kNonFinite;
   if (outcome.interrupted) return kInterrupted;
   return kOk;

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "athletes/nn/vector_kernels.hpp"
+#include "athletes/numerics/vector_kernels.hpp"
 
 namespace athletes {
 

@@ -16,12 +16,11 @@
 #include <optional>
 
 #include "athletes/agent.hpp"
-#include "athletes/allocator.hpp"
+#include "athletes/numerics/allocator.hpp"
 #include "athletes/build_context.hpp"
 #include "athletes/collector.hpp"
 #include "athletes/environment.hpp"
 #include "athletes/interrupt.hpp"
-#include "athletes/plot.hpp"
 #include "athletes/registry.hpp"
 #include "athletes/run_config.hpp"
 #include "athletes/run_directory.hpp"
@@ -180,14 +179,7 @@ class RolloutRunner final : public Runner {
                        {"non_finite", outcome.non_finite ? 1.0 : 0.0}};
     if (ctx.dir) {
       ctx.dir->write_summary(outcome.summary);
-      ctx.dir->event("end", outcome.summary);
-      try {
-        // Named after the run, not the file: what learned where, with which seed.
-        const std::string label = ctx.run.config.agent.type() + " on " + ctx.env.spec().id + ", seed " + std::to_string(ctx.run.config.seed);
-        plot_learning_curves({CurveGroup{label, {ctx.dir->path()}}}, ctx.dir->file("learning_curve.png"));
-      } catch (const std::exception& e) {
-        log->warn("no learning curve drawn: {}", e.what());
-      }
+      ctx.dir->event("end", outcome.summary);  // the learning curve is drawn by whoever asked for the run (train)
     }
     if (bar_drawn_) std::fputc('\n', stderr);
     log->info("finished: {} env steps, evaluation {:.2f} ± {:.2f}, {:.1f} s", env_steps_, outcome.summary["eval_return_mean"],

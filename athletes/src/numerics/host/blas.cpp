@@ -1,4 +1,4 @@
-#include "athletes/blas.hpp"
+#include "athletes/numerics/blas.hpp"
 
 #include <dlfcn.h>
 

@@ -1,12 +1,12 @@
-#include "athletes/nn/host_mlp.hpp"
+#include "athletes/numerics/host_mlp.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
 
-#include "athletes/nn/host_gemm.hpp"
-#include "athletes/nn/vector_kernels.hpp"
+#include "athletes/numerics/host_gemm.hpp"
+#include "athletes/numerics/vector_kernels.hpp"
 
 namespace athletes {
 

@@ -3,7 +3,7 @@
 // output map's third derivatives entering through its seeds, (3) the forward pass top-down.
 #include <ATen/ATen.h>
 
-#include "athletes/nn/host_layer_kernels.hpp"
+#include "athletes/numerics/host_layer_kernels.hpp"
 #include "host_mlp_hessian_tape.hpp"
 
 namespace athletes::host_mlp_hessian_detail {

@@ -1,4 +1,4 @@
-#include "athletes/plot.hpp"
+#include "athletes/tools/plot.hpp"
 
 #include "athletes/csv.hpp"
 

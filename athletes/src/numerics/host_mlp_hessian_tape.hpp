@@ -20,7 +20,7 @@
 #include <cmath>
 #include <vector>
 
-#include "athletes/nn/host_mlp_hessian.hpp"
+#include "athletes/numerics/host_mlp_hessian.hpp"
 
 namespace athletes::host_mlp_hessian_detail {
 

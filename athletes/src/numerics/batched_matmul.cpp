@@ -1,4 +1,4 @@
-#include "athletes/batched_matmul.hpp"
+#include "athletes/numerics/batched_matmul.hpp"
 
 #include <ATen/ATen.h>
 

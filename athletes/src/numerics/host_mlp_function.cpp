@@ -1,4 +1,4 @@
-#include "athletes/nn/host_mlp_function.hpp"
+#include "athletes/numerics/host_mlp_function.hpp"
 
 #include <torch/torch.h>
 
@@ -7,7 +7,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "athletes/nn/host_mlp.hpp"
+#include "athletes/numerics/host_mlp.hpp"
 
 namespace athletes {
 namespace {

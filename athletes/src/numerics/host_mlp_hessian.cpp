@@ -1,10 +1,10 @@
-#include "athletes/nn/host_mlp_hessian.hpp"
+#include "athletes/numerics/host_mlp_hessian.hpp"
 
 #include <torch/torch.h>
 
 #include <stdexcept>
 
-#include "athletes/nn/host_layer_kernels.hpp"
+#include "athletes/numerics/host_layer_kernels.hpp"
 #include "host_mlp_hessian_tape.hpp"
 
 namespace athletes {

@@ -1,4 +1,4 @@
-#include "athletes/nn/vector_kernels.hpp"
+#include "athletes/numerics/vector_kernels.hpp"
 
 #include <algorithm>
 #include <bit>

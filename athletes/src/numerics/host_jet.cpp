@@ -1,4 +1,4 @@
-#include "athletes/host_jet.hpp"
+#include "athletes/numerics/host_jet.hpp"
 
 #include <algorithm>
 #include <cmath>

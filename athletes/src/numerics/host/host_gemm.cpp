@@ -1,4 +1,4 @@
-#include "athletes/nn/host_gemm.hpp"
+#include "athletes/numerics/host_gemm.hpp"
 
 #include <algorithm>
 #include <cstdlib>

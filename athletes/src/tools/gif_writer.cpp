@@ -1,4 +1,4 @@
-#include "athletes/gif_writer.hpp"
+#include "athletes/tools/gif_writer.hpp"
 
 #include <fcntl.h>
 #include <gif_lib.h>

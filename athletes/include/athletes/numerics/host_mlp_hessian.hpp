@@ -11,8 +11,8 @@
 // the passes in reverse (host_mlp_hessian_backward.cpp).
 #include <vector>
 
-#include "athletes/jet.hpp"
-#include "athletes/nn/host_mlp_jet.hpp"
+#include "athletes/numerics/jet.hpp"
+#include "athletes/numerics/host_mlp_jet.hpp"
 
 namespace athletes {
 

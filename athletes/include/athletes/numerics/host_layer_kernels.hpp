@@ -9,9 +9,9 @@
 #include <cstdint>
 #include <type_traits>
 
-#include "athletes/nn/activation.hpp"
-#include "athletes/nn/host_gemm.hpp"
-#include "athletes/nn/vector_kernels.hpp"
+#include "athletes/numerics/activation.hpp"
+#include "athletes/numerics/host_gemm.hpp"
+#include "athletes/numerics/vector_kernels.hpp"
 
 // Float32 products through host_gemm (our AVX-512 kernel or BLAS); float64 through Fortran BLAS.
 extern "C" void dgemm_(const char* transa, const char* transb, const int* m, const int* n, const int* k,

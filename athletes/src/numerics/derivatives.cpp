@@ -1,9 +1,9 @@
-#include "athletes/derivatives.hpp"
+#include "athletes/numerics/derivatives.hpp"
 
 #include <torch/csrc/autograd/autograd.h>
 #include <ATen/ATen.h>
 
-#include "athletes/batched_matmul.hpp"
+#include "athletes/numerics/batched_matmul.hpp"
 
 #include <stdexcept>
 #include <string>

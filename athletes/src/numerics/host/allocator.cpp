@@ -1,4 +1,4 @@
-#include "athletes/allocator.hpp"
+#include "athletes/numerics/allocator.hpp"
 
 #include <dlfcn.h>
 

@@ -1,13 +1,12 @@
 #pragma once
-// A trained policy as plain data -- the layers of a feed-forward network, their activation and how
-// the output becomes the deterministic action -- and that data as a self-contained C++17 header
-// (`athletes export`): constexpr float weights, the forward pass, no dependency beyond the
-// standard library, no heap allocation, no exceptions.
+// A trained policy as plain data: the layers of a feed-forward network, their activation and how
+// the output becomes the deterministic action (what Agent::dense_policy() gives; `athletes
+// export` writes it out, athletes/tools/policy_export.hpp).
 #include <cstdint>
 #include <string>
 #include <vector>
 
-#include "athletes/nn/activation.hpp"
+#include "athletes/numerics/activation.hpp"
 
 namespace athletes {
 
@@ -34,10 +33,5 @@ struct DensePolicy {
 
 /// Checks shapes and finiteness; throws std::invalid_argument saying what is wrong.
 void validate(const DensePolicy& policy);
-/// The header: namespace `name` with kObservationSize, kActionSize, kDiscrete, kEnvironment and
-/// `act(const float* observation, float* action)` (Box) or `int act(const float* observation)`.
-std::string policy_header(const DensePolicy& policy, const std::string& name, const std::string& source);
-/// How to call it, for the README beside the header.
-std::string policy_readme(const DensePolicy& policy, const std::string& name, const std::string& source);
 
 }  // namespace athletes

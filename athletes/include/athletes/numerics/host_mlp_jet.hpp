@@ -9,8 +9,8 @@
 // LBPO run in its forward alone (perf, 3,072 steps).
 #include <vector>
 
-#include "athletes/jet.hpp"
-#include "athletes/nn/activation.hpp"
+#include "athletes/numerics/jet.hpp"
+#include "athletes/numerics/activation.hpp"
 
 namespace athletes {
 

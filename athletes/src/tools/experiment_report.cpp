@@ -9,11 +9,11 @@
 #include <sstream>
 
 #include "athletes/csv.hpp"
-#include "athletes/experiment.hpp"
+#include "athletes/tools/experiment.hpp"
 #include <spdlog/spdlog.h>
 
 #include "athletes/log.hpp"
-#include "athletes/plot.hpp"
+#include "athletes/tools/plot.hpp"
 
 namespace athletes {
 namespace {

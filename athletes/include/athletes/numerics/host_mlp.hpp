@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "athletes/nn/activation.hpp"
+#include "athletes/numerics/activation.hpp"
 
 namespace athletes {
 

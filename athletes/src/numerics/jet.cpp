@@ -1,4 +1,4 @@
-#include "athletes/jet.hpp"
+#include "athletes/numerics/jet.hpp"
 
 #include <ATen/ATen.h>
 
@@ -6,8 +6,8 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "athletes/batched_matmul.hpp"
-#include "athletes/host_jet.hpp"
+#include "athletes/numerics/batched_matmul.hpp"
+#include "athletes/numerics/host_jet.hpp"
 
 namespace athletes {
 namespace {

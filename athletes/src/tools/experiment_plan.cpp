@@ -8,7 +8,7 @@
 #include "athletes/config/codec.hpp"
 #include "athletes/config/error.hpp"
 #include "athletes/config/yaml.hpp"
-#include "athletes/experiment.hpp"
+#include "athletes/tools/experiment.hpp"
 
 namespace athletes {
 namespace {

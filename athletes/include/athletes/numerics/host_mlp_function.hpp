@@ -5,7 +5,7 @@
 // and backpropagates through both to the actor and to the state. Through torch::nn that is ~5 ATen
 // ops and as many backward nodes per layer: 0.92–0.95 CPU-ms per forward + backward of a 2 × 64
 // tanh network on 1,024 rows, against 0.40 here (bench/host_mlp).
-#include "athletes/nn/host_mlp_jet.hpp"  // MlpJetLayers
+#include "athletes/numerics/host_mlp_jet.hpp"  // MlpJetLayers
 
 namespace athletes {
 

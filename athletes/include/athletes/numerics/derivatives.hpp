@@ -5,14 +5,14 @@
 //   autograd    batched: one backward of Σ_b f for the gradient, then one backward per input
 //               dimension on the summed gradient for the Hessian rows (the thesis's method);
 //               `create_graph` keeps them differentiable (training needs it);
-//   closed form forward propagation of jets through the function's ops (athletes/jet.hpp):
+//   closed form forward propagation of jets through the function's ops (athletes/numerics/jet.hpp):
 //               no double backward at all.
 // All return the gradient [B, D] and the dense Hessian [B, D, D].
 #include <ATen/core/Tensor.h>
 
 #include <functional>
 
-#include "athletes/jet.hpp"
+#include "athletes/numerics/jet.hpp"
 
 namespace athletes {
 

@@ -1,11 +1,11 @@
-#include "athletes/nn/host_mlp_jet.hpp"
+#include "athletes/numerics/host_mlp_jet.hpp"
 
 #include <torch/torch.h>
 
 #include <algorithm>
 #include <stdexcept>
 
-#include "athletes/nn/host_layer_kernels.hpp"
+#include "athletes/numerics/host_layer_kernels.hpp"
 
 namespace athletes {
 namespace {
