@@ -4,7 +4,8 @@
 # As configs/dyna/lnnc_full_sac_pendulum.yaml (LBPO's full-mode LNNc, SAC's squashed mean inside
 # its Lagrangian, MBPO-style branches of 5 steps into SAC's model buffer) plus the dreaming
 # update: every `dreaming_every` gradient steps SAC's actor climbs the critics' values of the
-# states its actions reach through the model, 5 steps deep, from replayed real states. The
+# states its actions reach through the model, 5 steps deep, from replayed real states. Measured
+# on 5 seeds it is behind SAC alone and LNNc-SAC without dreaming (docs/results, "LBPO over SAC"). The
 # dreaming step is bounded by its own learning rate as in configs/lbpo/pendulum.yaml (with the
 # actor's rate the PPO recipe's policies collapsed, docs/lbpo-recipes.md).
 defaults:
@@ -33,7 +34,7 @@ agent:
     gradient_steps: -1
     real_ratio: 0.5
     model_buffer_size: 20000
-    dreaming_every: 250   # gradient steps: once per model fit
+    dreaming_every: 50   # gradient steps; measured (docs/results, "LBPO over SAC"): every 250 reached -200 on 4/5 (median 10,240), every 50 on 5/5 (8,192)
     dreaming:
       lr: 1.0e-4
       horizon: 5
