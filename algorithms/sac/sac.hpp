@@ -62,7 +62,8 @@ class SAC final : public Agent {
     // CPU float32: the networks' forward and backward passes on HostMlp (PPO's host kernels, as
     // autograd functions; tested equal to the modules'); false: through libtorch's modules.
     bool host_kernels = true;
-    // LBPO over SAC: the dreaming update's settings (unset: none), run every this many gradient steps.
+    // LBPO over SAC: the dreaming update's settings (unset: none), run every this many gradient
+    // steps (at most once an update).
     std::optional<DreamingConfig> dreaming;
     config::Bounded<std::int64_t, 1, 100000000> dreaming_every = 250;
   };

@@ -47,6 +47,11 @@ agent:
         horizon: 5
         num_sgd_iters: 10
         batch_size: 1024
+        # Measured 2026-12-22 (runner.total_steps=4096, the fit cut to 5 SGD steps): the graph of
+        # 1,024 rows' 5 imagined steps through the generalised-force LNNc (second-order jets in 12
+        # directions at every RK4 stage) passed 15 GB resident before the first backward; in
+        # chunks of 64 rows the run peaked at 2.5 GB.
+        chunk_size: 64
         action_noise: 0.1
 runner:
   rollout_steps: 256
