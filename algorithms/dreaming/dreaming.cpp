@@ -37,6 +37,7 @@
 #include "athletes/interrupt.hpp"
 #include "athletes/optim/flat_adamw.hpp"
 #include "athletes/physics.hpp"
+#include "athletes/progress.hpp"
 
 namespace athletes {
 namespace {
@@ -202,6 +203,7 @@ Metrics Dreamer::update(const Dreamable& agent, const DreamStarts& b, const Upda
   FlatAdamW::Moments* own = config.own_optimizer_state ? &s.moments : nullptr;
   double first = NAN, last = NAN, loss_sum = 0, kl_sum = 0;
   std::int64_t dropped = 0, skipped = 0;
+  Progress progress("dreaming", config.num_sgd_iters, "iterations");
   for (std::int64_t it = 0; it < config.num_sgd_iters; ++it) {
     throw_if_interrupted();
     const at::Tensor rows = M == N ? at::Tensor() : at::randperm(N, s.generator, at::kLong).narrow(0, 0, M);
@@ -240,6 +242,7 @@ Metrics Dreamer::update(const Dreamable& agent, const DreamStarts& b, const Upda
     if (it == 0) first = mean_value;
     last = mean_value;
     loss_sum += -mean_value;
+    progress.advance(it + 1);
   }
   agent.clear_critic_gradients();
   const double iters = std::max<double>(1.0, static_cast<double>(config.num_sgd_iters.value));

@@ -30,6 +30,7 @@
 #include "athletes/registry.hpp"
 #include "athletes/rollout.hpp"
 #include "athletes/transition_buffer.hpp"
+#include "athletes/progress.hpp"
 #include "athletes/world_model.hpp"
 #include "environments/surrogate/surrogate_environment.hpp"
 
@@ -284,8 +285,10 @@ class Dyna final : public Agent {
     surrogate_->take_end_counts();
     double imagined_return = 0;
     std::int64_t imagined_episodes = 0;
+    Progress progress("planning", planner_->rollout().steps(), "imagined steps");
     while (!planner_->rollout().full()) {
       throw_if_interrupted();
+      progress.advance(planner_->rollout().size());
       const StepResult& r = planner_->step(*model_free_);
       const auto done = r.terminated.logical_or(r.truncated);
       imagined_episodes += done.sum().item<std::int64_t>();

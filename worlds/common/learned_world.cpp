@@ -9,6 +9,7 @@
 #include "athletes/numerics/allocator.hpp"
 #include "athletes/interrupt.hpp"
 #include "athletes/nn/module_state.hpp"
+#include "athletes/progress.hpp"
 #include "athletes/transition_buffer.hpp"
 
 namespace athletes {
@@ -229,8 +230,10 @@ Metrics LearnedWorld::update(const TransitionBuffer& data, const Actor* actor) {
     host_gradient = at::zeros({optimizer_->size()}, at::kFloat);
     row_table = host_fit_rows(data.all().to(options_), actor);
   }
+  Progress progress("world-model fit", training_.num_sgd_iters, "SGD steps");
   for (std::int64_t it = 0; it < training_.num_sgd_iters; ++it) {
     throw_if_interrupted();
+    progress.advance(it);
     // The freed pages jemalloc keeps (athletes/numerics/allocator.hpp) are reused only by what fits them:
     // a fit of thousands of steps (bench/world_accuracy's 3000) grew without bound — an RK4
     // LNNc by ~2.4 MB a step, Acrobot's full-mode fit to 23.8 GB. Runners bound them between

@@ -63,7 +63,8 @@ std::vector<std::uint64_t> parse_seed_list(const std::string& s) {
 // not what it learns (SB3's learn(..., reset_num_timesteps=False) continues a run for longer).
 const std::vector<std::string> kResumableKeys = {"runner.total_steps",     "runner.report_every",  "runner.eval_every",
                                                  "runner.eval_episodes",   "runner.checkpoint_every", "runner.keep_checkpoints",
-                                                 "runner.keep_best",       "runner.stop_at_eval_return", "runner.progress_bar"};
+                                                 "runner.keep_best",       "runner.stop_at_eval_return", "runner.progress_bar",
+                                                 "runner.progress_interval"};
 
 void check_resumable(const std::vector<std::string>& overrides) {
   for (const auto& o : overrides) {

@@ -21,6 +21,7 @@
 #include "athletes/collector.hpp"
 #include "athletes/environment.hpp"
 #include "athletes/interrupt.hpp"
+#include "athletes/progress.hpp"
 #include "athletes/registry.hpp"
 #include "athletes/run_config.hpp"
 #include "athletes/run_directory.hpp"
@@ -61,7 +62,9 @@ constexpr double kInterruptibleUpdateSeconds = 0.25;
   config::Bounded<std::int64_t, 1, 1000> keep_checkpoints = 3;                                            \
   std::optional<double> stop_at_eval_return;     /* end early once evaluation reaches this mean */        \
   bool keep_best = true;                         /* checkpoints/best.ckpt at the best evaluation */       \
-  bool progress_bar = true;                      /* on a terminal; plain lines otherwise */
+  bool progress_bar = true;                      /* on a terminal; plain lines otherwise */             \
+  /* seconds between progress lines inside a long update (a fit, planning, dreaming); 0: every step */   \
+  config::Bounded<double, 0.0, 1e6> progress_interval = 10.0;
 
 struct OnPolicyConfig {
   config::Bounded<std::int64_t, 1, 1000000000000> total_steps = 50000;
@@ -88,6 +91,21 @@ class RolloutRunner final : public Runner {
         reporting_(c.report_every),
         checkpointing_(c.checkpoint_every.value_or(c.report_every), c.keep_checkpoints) {}
 
+  // Wall seconds of the runner's phases since the last report (the metrics' runner.time.*).
+  struct Phases {
+    double update = 0, collect = 0, evaluate = 0, checkpoint = 0;
+    void add_to(Metrics& row) {
+      row["runner.time.update"] = update;
+      row["runner.time.collect"] = collect;
+      row["runner.time.evaluate"] = evaluate;
+      row["runner.time.checkpoint"] = checkpoint;
+      *this = {};
+    }
+  };
+  static double seconds_since(std::chrono::steady_clock::time_point start) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+
   RunOutcome run(RunContext& ctx) override {
     auto log = ctx.build.logger;
     const auto wall_start = std::chrono::steady_clock::now();
@@ -100,6 +118,7 @@ class RolloutRunner final : public Runner {
     } else {
       collector.start(ctx.env.reset(ctx.run.config.seed), ctx.agent);
     }
+    set_progress_interval(config_.progress_interval);
     bool policy_evaluated = false;   // the latest evaluation saw the current policy
     bool reached_threshold = false;  // stopped by stop_at_eval_return
     auto report_start = std::chrono::steady_clock::now();
@@ -112,7 +131,9 @@ class RolloutRunner final : public Runner {
       }
       // Update on a full rollout.
       if (collector.rollout().full()) {
+        const auto update_start = std::chrono::steady_clock::now();
         std::optional<Metrics> update = interruptible_update(ctx, collector);
+        phases_.update += seconds_since(update_start);
         if (!update) {
           outcome.interrupted = true;
           break;  // the checkpoint holds the state before this update
@@ -130,19 +151,25 @@ class RolloutRunner final : public Runner {
         reporting_.add_update(*update);
       }
       // Collect: one step of every sub-environment.
+      const auto collect_start = std::chrono::steady_clock::now();
       const StepResult& result = collector.step(ctx.agent);
+      phases_.collect += seconds_since(collect_start);
       env_steps_ += B;
       report_steps += B;
       reporting_.add_episodes(result);
       // Evaluate, report, checkpoint on their schedules.
       if (evaluation_.due(env_steps_)) {
+        const auto evaluate_start = std::chrono::steady_clock::now();
         evaluation_.run(ctx, env_steps_);
+        phases_.evaluate += seconds_since(evaluate_start);
         policy_evaluated = true;
         keep_if_best(ctx, collector, evaluation_.mean());
       }
       if (reporting_.due(env_steps_)) {
         const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - report_start).count();
-        report(ctx, reporting_.row(env_steps_, secs, report_steps, evaluation_));
+        Metrics row = reporting_.row(env_steps_, secs, report_steps, evaluation_);
+        phases_.add_to(row);
+        report(ctx, row);
         report_start = std::chrono::steady_clock::now();
         report_steps = 0;
         const double eval = evaluation_.mean();
@@ -153,8 +180,10 @@ class RolloutRunner final : public Runner {
         }
       }
       if (ctx.dir && checkpointing_.due(env_steps_)) {
+        const auto checkpoint_start = std::chrono::steady_clock::now();
         checkpointing_.advance();
         checkpointing_.write(state(ctx, collector), *ctx.dir, env_steps_);
+        phases_.checkpoint += seconds_since(checkpoint_start);
       }
     }
     if (!outcome.non_finite) {
@@ -280,10 +309,22 @@ class RolloutRunner final : public Runner {
                    static_cast<long long>(config_.total_steps.value), get("return_mean"), get("eval_return_mean"), get("sps"));
       bar_drawn_ = true;
     } else {
-      ctx.build.logger->info("steps {} episodes {} return {:.2f} ± {:.2f} eval {:.2f}{} sps {:.0f}", env_steps_,
+      ctx.build.logger->info("steps {} episodes {} return {:.2f} ± {:.2f} eval {:.2f}{} sps {:.0f}{}", env_steps_,
                              reporting_.episodes(), get("return_mean"), get("return_std"), get("eval_return_mean"),
-                             loss_columns(row), get("sps"));
+                             loss_columns(row), get("sps"), time_columns(row));
     }
+  }
+
+  // Where the report's wall time went: the runner's phases, then the agent's own split of its
+  // updates (its top-level time.* metrics: Dyna's fit, real update, planning rollout and update).
+  static std::string time_columns(const Metrics& row) {
+    std::string out = " time";
+    for (const char* phase : {"update", "collect", "evaluate", "checkpoint"})
+      if (const auto it = row.find(std::string("runner.time.") + phase); it != row.end()) out += fmt::format(" {} {:.1f}", phase, it->second);
+    std::string agent;
+    for (const auto& [k, v] : row)
+      if (k.rfind("time.", 0) == 0) agent += fmt::format("{}{} {:.1f}", agent.empty() ? "" : " ", k.substr(5), v);
+    return out + " s" + (agent.empty() ? "" : " (update: " + agent + " s)");
   }
 
   // The losses the run has, by their names: `actor_loss 0.01` for PPO, `model_free_agent.actor_loss`
@@ -305,6 +346,7 @@ class RolloutRunner final : public Runner {
   Config config_;
   Evaluation evaluation_;
   Reporting reporting_;
+  Phases phases_;
   Checkpointing checkpointing_;
   BestKeeping best_;
   std::optional<std::pair<double, double>> final_;  // the final evaluation's {mean, std}
