@@ -12,11 +12,16 @@ agent:
   num_planning_steps: 256
   planning_batch_size: 32
   capacity: 100000
+  world_model:
+    training:
+      continue_loss: cross_entropy   # as configs/lbpo/cartpole.yaml (why: there)
+      balance_continues: true
   model_free_agent:
     gamma: 0.98
     returns: gae
     gae_lambda: 0.8
     normalize_advantages: true
+    standardize_returns: false   # as configs/lbpo/cartpole.yaml (why: there)
     lr_actor: 1.0e-3
     lr_critic: 1.0e-3
     weight_decay: 0.0
