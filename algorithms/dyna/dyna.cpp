@@ -151,11 +151,12 @@ class Dyna final : public Agent {
   DensePolicy dense_policy() const override { return model_free_->dense_policy(); }  // the agent that acts
   const WorldModel* world_model() const override { return world_.get(); }
 
-  Metrics update(const Rollout& real, UpdateContext&) override {
+  Metrics update(const Rollout& real, UpdateContext& outer) override {
     if (!real.states.defined()) throw std::invalid_argument("Dyna needs the generalised states of the environment it acts in");
     using clock = std::chrono::steady_clock;
     auto seconds = [](clock::time_point since) { return std::chrono::duration<double>(clock::now() - since).count(); };
     Metrics m;
+    progress_ = outer.progress;
     steps_since_fit_ += real.size() * real.envs();
     const bool fit = !config_.world_update_every || steps_since_fit_ >= config_.world_update_every->value;
     // D_off = trim(D_off ∪ D_on, capacity)
@@ -254,9 +255,10 @@ class Dyna final : public Agent {
   }
 
   // What the model-free agent's updates are told: the world model, whether the gate trusts it,
-  // and the range of the states in D_off (where the model was fitted).
+  // the range of the states in D_off (where the model was fitted) and the run's progress.
   UpdateContext update_context(bool imagined) const {
     UpdateContext c{world_.get(), imagined, model_trusted_};
+    c.progress = progress_;
     if (buffer_.size() > 0) {
       const Transitions& d = buffer_.all();
       c.support_low = at::minimum(std::get<0>(d.x.min(0)), std::get<0>(d.x_next.min(0)));
@@ -331,6 +333,7 @@ class Dyna final : public Agent {
   std::int64_t iterations_ = 0;
   bool model_trusted_ = true;  // by the planning gate, after the last measurement
   double trust_ = 1.0;         // in imagined data (`trust`), after the last measurement
+  double progress_ = 0.0;      // the run's, as the runner gave it to this update
   std::int64_t steps_since_fit_ = 0;  // real steps since the world model's last fit
 };
 

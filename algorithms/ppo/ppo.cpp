@@ -7,6 +7,7 @@
 #include <torch/torch.h>
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 
 #include "algorithms/ppo/actor_critic.hpp"
@@ -129,17 +130,27 @@ DensePolicy PPO::dense_policy() const {
   return p;
 }
 
-void PPO::apply_learning_rate_schedule() {
-  if (!config_.cosine_restart_period) return;
-  // Cosine annealing with warm restarts, per update.
-  double period = static_cast<double>(*config_.cosine_restart_period), t = static_cast<double>(updates_);
-  while (t >= period) {
-    t -= period;
-    period *= config_.cosine_period_mult;
+double PPO::apply_learning_rate_schedule(double progress) {
+  const double floor = config_.lr_min_fraction;
+  double factor = 1.0;
+  if (config_.cosine_restart_period) {
+    // Cosine annealing with warm restarts, per update.
+    double period = static_cast<double>(*config_.cosine_restart_period), t = static_cast<double>(updates_);
+    while (t >= period) {
+      t -= period;
+      period *= config_.cosine_period_mult;
+    }
+    factor = floor + (1 - floor) * 0.5 * (1 + std::cos(M_PI * t / period));
+  } else if (config_.lr_schedule == LearningRateSchedule::constant) {
+    return 1.0;
+  } else {
+    const double p = std::clamp(progress, 0.0, 1.0);
+    const double left = config_.lr_schedule == LearningRateSchedule::linear ? 1 - p : 0.5 * (1 + std::cos(M_PI * p));
+    factor = floor + (1 - floor) * left;
   }
-  const double factor = config_.lr_min_fraction + (1 - config_.lr_min_fraction) * 0.5 * (1 + std::cos(M_PI * t / period));
   nets_->actor_optimizer->set_lr(config_.lr_actor * factor);
   nets_->critic_optimizer->set_lr(config_.lr_critic * factor);
+  return factor;
 }
 
 namespace {
@@ -198,7 +209,7 @@ Metrics PPO::update(const Rollout& rollout, UpdateContext& context) {
   const RolloutBatch batch = prepare_batch(rollout, bootstrap, config_, scale, ctx_.device);
   return_mean_ = scale.mean;
   return_std_ = scale.std;
-  apply_learning_rate_schedule();
+  const double lr_factor = apply_learning_rate_schedule(context.progress);
   const ScaledLearningRates trusted(*n.actor_optimizer, *n.critic_optimizer, context.trust);
   Metrics metrics;
   for (std::size_t i = 0; i < updaters_.size(); ++i) {
@@ -208,6 +219,7 @@ Metrics PPO::update(const Rollout& rollout, UpdateContext& context) {
     metrics["time." + config_.updaters[i].type()] += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
   metrics["return_scale"] = return_std_;
+  if (config_.cosine_restart_period || config_.lr_schedule != LearningRateSchedule::constant) metrics["lr_factor"] = lr_factor;
   updates_ += 1;
   return metrics;
 }

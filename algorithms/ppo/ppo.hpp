@@ -22,6 +22,9 @@
 namespace athletes {
 
 ATHLETES_ENUM(ReturnEstimator, monte_carlo, gae)
+// The learning rates over the run (UpdateContext::progress: real steps ÷ the runner's budget),
+// falling from the configured rates to lr_min_fraction of them: CleanRL's `anneal_lr` is `linear`.
+ATHLETES_ENUM(LearningRateSchedule, constant, linear, cosine)
 
 struct ActorCritic;
 
@@ -48,15 +51,24 @@ class PPO final : public Agent {
     // value's) and zero biases, as Stable-Baselines3 and CleanRL start; false: torch.nn.Linear's
     // default (Kaiming-uniform).
     bool orthogonal_init = false;
+    LearningRateSchedule lr_schedule = LearningRateSchedule::constant;
     std::optional<std::int64_t> cosine_restart_period;  // updates per cosine cycle (warm restarts)
     config::Bounded<double, 1.0, 100.0> cosine_period_mult = 1.0;
-    config::Bounded<double, 0.0, 1.0> lr_min_fraction = 0.0;
+    config::Bounded<double, 0.0, 1.0> lr_min_fraction = 0.0;  // of either schedule
     // CPU: act and run the proximal update through hand-written kernels (host_networks.hpp), 4-5x
     // faster at these sizes; false: through libtorch's autograd, the reference (other devices always).
     bool host_kernels = true;
     // (Not a braced list: GCC 12 crashes counting the fields of an aggregate with one here.)
     std::vector<Spec<ActorCriticUpdater>> updaters =
         std::vector<Spec<ActorCriticUpdater>>(1, Spec<ActorCriticUpdater>("Proximal"));
+
+    std::optional<config::Invalid> invalid() const {
+      if (cosine_restart_period && lr_schedule != LearningRateSchedule::constant)
+        return config::Invalid{"lr_schedule", "constant when cosine_restart_period is set (one schedule: by updates or over the run)"};
+      if (cosine_restart_period && *cosine_restart_period < 1)
+        return config::Invalid{"cosine_restart_period", "a number of updates of at least 1"};
+      return std::nullopt;
+    }
 
     // The rollout length belongs to whoever collects (runner.rollout_steps; Dyna's planning:
     // num_planning_steps), so it cannot disagree with the agent's.
@@ -84,7 +96,8 @@ class PPO final : public Agent {
   bool on_host(const at::Tensor& observation) const;
   Decision act_on_host(const ActInput& input);
   at::Tensor act_deterministic_on_host(const at::Tensor& observation);
-  void apply_learning_rate_schedule();
+  // The rates' factor for this update (1 without a schedule), set on the optimizers.
+  double apply_learning_rate_schedule(double progress);
 
   Config config_;
   BuildContext ctx_;

@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <csignal>
 #include <fstream>
 #include <thread>
@@ -334,4 +335,83 @@ TEST_CASE("Proximal with update_actor false fits the critic and leaves the actor
                              (scratch_dir("neither") / "run").string());
   CHECK(neither.exit_code == 2);
   CHECK_THAT(neither.output, Contains("updates neither"));
+}
+
+TEST_CASE("lr_schedule scales PPO's rates by the run's progress; at its end the networks stop moving", "[ppo][schedule]") {
+  auto factor_at = [](const std::vector<std::string>& overrides, double progress) {
+    std::vector<std::string> all{"runner.total_steps=512", "runner.eval_episodes=0", "runner.progress_bar=false"};
+    all.insert(all.end(), overrides.begin(), overrides.end());
+    auto run = load_run(config_path("ppo/cartpole.yaml"), all);
+    Session session(run);
+    UpdateContext context;
+    context.progress = progress;
+    const Metrics m = train_updates(session, run, 1, 0, nullptr, context).front();
+    return m.count("lr_factor") ? m.at("lr_factor") : -1.0;
+  };
+  CHECK(factor_at({"agent.lr_schedule=linear"}, 0.25) == Approx(0.75));
+  CHECK(factor_at({"agent.lr_schedule=cosine"}, 0.25) == Approx(0.5 * (1 + std::cos(M_PI / 4))));
+  CHECK(factor_at({"agent.lr_schedule=linear", "agent.lr_min_fraction=0.2"}, 0.5) == Approx(0.6));
+  CHECK(factor_at({}, 0.5) == -1.0);  // constant: the rates as configured, nothing to report
+
+  // At the run's end (progress 1, no floor) an update moves neither network.
+  auto run = load_run(config_path("ppo/cartpole.yaml"), {"runner.total_steps=512", "runner.eval_episodes=0", "runner.progress_bar=false",
+                                                          "agent.lr_schedule=linear"});
+  Session session(run);
+  TensorMap before, after;
+  session.agent().save(before, "");
+  UpdateContext done;
+  done.progress = 1.0;
+  train_updates(session, run, 2, 0, nullptr, done);
+  session.agent().save(after, "");
+  int compared = 0;
+  for (const auto& [key, value] : before) {
+    if (!value.is_floating_point() || !after.count(key) || key.find("optimizer") != std::string::npos) continue;
+    if (key.find("actor") == std::string::npos && key.find("critic") == std::string::npos) continue;
+    INFO(key);
+    CHECK(after.at(key).equal(value));
+    ++compared;
+  }
+  CHECK(compared > 0);
+
+  // One schedule at a time, refused before anything runs.
+  const auto dir = scratch_dir("lr-schedule") / "bad";
+  auto bad = run_command(cli() + " train " + config_path("ppo/cartpole.yaml") +
+                         " agent.lr_schedule=linear agent.cosine_restart_period=10 --run-dir " + dir.string());
+  CHECK(bad.exit_code == 2);
+  CHECK_THAT(bad.output, Contains("agent.lr_schedule") && Contains("cosine_restart_period"));
+  CHECK_FALSE(std::filesystem::exists(dir / "metrics.csv"));
+}
+
+TEST_CASE("the runner tells every update how far the run has come, through Dyna to its agent", "[ppo][schedule][runner]") {
+  // Dyna-MLP on CartPole: 8 × 32 = 256 real steps an update, at 256, 512 and 768 of 1,024; each
+  // report row (every 256 steps) holds the update made 256 steps before it, real and planned.
+  auto run = load_run(config_path("dyna/mlp_cartpole.yaml"),
+                      {"runner.total_steps=1024", "runner.report_every=256", "runner.eval_episodes=0", "runner.progress_bar=false",
+                       "agent.num_planning_steps=16", "agent.world_model.training.num_sgd_iters=5",
+                       "agent.model_free_agent.lr_schedule=linear"});
+  Session session(run);
+  const auto dir = scratch_dir("progress-dyna");
+  RunDirectory rd(dir / "run", false);
+  session.run(&rd, nullptr, false);
+  const CsvTable t = read_csv((dir / "run" / "metrics.csv").string());
+  auto cell_of = [&](std::size_t r, const std::string& name) {  // a trailing empty cell is not in the row
+    const std::size_t c = t.col(name);
+    return c < t.rows[r].size() ? t.rows[r][c] : std::string();
+  };
+  int checked = 0, planned_rows = 0;
+  for (std::size_t r = 0; r < t.rows.size(); ++r) {
+    const std::string cell = cell_of(r, "model_free_agent.lr_factor");
+    if (cell.empty()) continue;
+    const double steps = t.num(r, "env_steps");
+    INFO("row at " << steps << " env steps");
+    CHECK(std::stod(cell) == Approx(1.0 - (steps - 256) / 1024));
+    const std::string planned = cell_of(r, "model_free_agent.planning.lr_factor");
+    if (!planned.empty()) {  // (the planning gate may skip an iteration)
+      CHECK(std::stod(planned) == Approx(1.0 - (steps - 256) / 1024));
+      ++planned_rows;
+    }
+    ++checked;
+  }
+  CHECK(checked == 3);
+  CHECK(planned_rows >= 1);
 }

@@ -34,6 +34,9 @@ struct UpdateContext {
   // update's learning rates scale by it, and at 0 it is skipped. A rate, not a loss weight: Adam's
   // steps do not change when the loss is scaled.
   double trust = 1.0;
+  // How far the run has come: its real steps ÷ the runner's budget (total_steps), in [0, 1]. For
+  // schedules over the run (PPO's `lr_schedule`), resumable because it is derived from the steps.
+  double progress = 0.0;
 };
 
 /// What an agent sees when it acts for a batch of sub-environments.

@@ -222,6 +222,7 @@ class RolloutRunner final : public Runner {
   // checkpoint and nullopt returned.
   std::optional<Metrics> interruptible_update(RunContext& ctx, Collector& collector) {
     UpdateContext context;
+    context.progress = std::min(1.0, static_cast<double>(env_steps_) / static_cast<double>(config_.total_steps));
     const bool watch = ctx.dir && ctx.stop_requested && (last_update_seconds_ < 0 || last_update_seconds_ > kInterruptibleUpdateSeconds);
     TensorMap before;
     if (watch) before = state(ctx, collector);
