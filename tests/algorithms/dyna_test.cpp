@@ -47,8 +47,20 @@ TEST_CASE("LBPO on Pendulum: a short run completes with finite metrics and no no
   for (const auto& m : metrics) {
     check_finite(m);
     CHECK(m.at("world_model.non_finite_rows") == 0);
-    CHECK(m.count("model_free_agent.actor_loss"));               // the real update
-    CHECK(m.count("model_free_agent.planning.Dreaming.loss"));  // the planning update's dreaming
+    CHECK(m.count("model_free_agent.actor_loss"));     // the real update
+    CHECK(m.count("model_free_agent.Dreaming.loss"));  // its dreaming, from real states
+    CHECK(m.count("model_free_agent.planning.actor_loss"));          // the planning update
+    CHECK_FALSE(m.count("model_free_agent.planning.Dreaming.loss"));  // the recipe dreams from real states only
+  }
+  // Dreaming from imagined states as well, when asked.
+  auto imagined = load_run(config_path("lbpo/pendulum.yaml"),
+                           {"seed=3", "agent.num_planning_steps=64", "agent.world_model.training.num_sgd_iters=50",
+                            "runner.total_steps=4096", "runner.report_every=2048", "runner.eval_episodes=2",
+                            "agent.model_free_agent.updaters.1.from_imagined=true"});
+  Session both(imagined);
+  for (const auto& m : train_updates(both, imagined, 2)) {
+    check_finite(m);
+    CHECK(m.count("model_free_agent.planning.Dreaming.loss"));
   }
 }
 
