@@ -14,22 +14,14 @@ agent:
   capacity: 100000
   world_model:
     training:
-      # The pole's falls are 1 row in ~20-200: the squared error's head said "continue" everywhere
-      # and imagined poles never fell. Measured (docs/results/README.md, CartPole): 64-106 head
-      # terminations a report against 6-28, imagined rewards back at the real 1 a step.
-      continue_loss: cross_entropy
+      continue_loss: cross_entropy   # as configs/lbpo/cartpole.yaml (why: there)
       balance_continues: true
   model_free_agent:
     gamma: 0.98
     returns: gae
     gae_lambda: 0.8
     normalize_advantages: true
-    # The critic regresses raw returns, as configs/ppo/cartpole.yaml's: once a policy balances,
-    # every return is ~1/(1-γ) and Alg. 9's per-batch standardisation turns their spread into
-    # noise, on a scale that switches between the real and the imagined batch each iteration.
-    # Measured with the environment's own equations as the model (cartpole_oracle arms): policies
-    # held 475 on 5/5 seeds with raw returns, on 1/5 standardised.
-    standardize_returns: false
+    standardize_returns: false   # as configs/lbpo/cartpole.yaml (why: there)
     lr_actor: 1.0e-3
     lr_critic: 1.0e-3
     weight_decay: 0.0
