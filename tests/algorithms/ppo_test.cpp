@@ -380,6 +380,11 @@ TEST_CASE("lr_schedule scales PPO's rates by the run's progress; at its end the 
   CHECK(bad.exit_code == 2);
   CHECK_THAT(bad.output, Contains("agent.lr_schedule") && Contains("cosine_restart_period"));
   CHECK_FALSE(std::filesystem::exists(dir / "metrics.csv"));
+  // A cycle of no updates (it would never end) is refused too.
+  auto empty = run_command(cli() + " train " + config_path("ppo/cartpole.yaml") + " agent.cosine_restart_period=0 --run-dir " +
+                           (dir.parent_path() / "empty").string());
+  CHECK(empty.exit_code == 2);
+  CHECK_THAT(empty.output, Contains("agent.cosine_restart_period") && Contains("at least 1"));
 }
 
 TEST_CASE("the runner tells every update how far the run has come, through Dyna to its agent", "[ppo][schedule][runner]") {
