@@ -21,10 +21,10 @@ agent:
   lr_critic: 3.0e-4
   weight_decay: 0.0
   initial_log_std: 0.0
-  # CleanRL anneals the learning rate linearly to 0 over the run; one cosine cycle over the
-  # 489 updates of 1M steps does the same here. Measured without it (seed 0): deterministic
+  # CleanRL anneals the learning rate linearly to 0 over the run (keyed on the real steps, so any
+  # runner.total_steps anneals to its end). Measured without annealing (seed 0): deterministic
   # evaluations reached 3,500 at 500k steps and fell back to 1,650 by 1M.
-  cosine_restart_period: 489
+  lr_schedule: linear
   lr_min_fraction: 0.0
   updaters:
     - type: Proximal
