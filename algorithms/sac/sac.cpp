@@ -31,6 +31,7 @@
 #include <cmath>
 
 #include "algorithms/ppo/actor_critic.hpp"
+#include "algorithms/sac/host_sac_step.hpp"
 #include "athletes/environment.hpp"
 #include "athletes/interrupt.hpp"
 #include "athletes/nn/module_state.hpp"
@@ -115,6 +116,9 @@ SAC::SAC(const Config& c, BuildContext& ctx) : config_(c), ctx_(ctx), generator_
     dreamer_ = std::make_unique<Dreamer>(*c.dreaming, child);
   }
   actor_at_state_ = std::make_unique<SquashedMeanActor>([this](const at::Tensor& x) { return mean_action_at_state(x); });
+  if (c.host_kernels && ctx.device.is_cpu() && HostSacStep::supported(*actor_optimizer_, *critic_optimizer_, *alpha_optimizer_))
+    host_step_ = std::make_unique<HostSacStep>(HostSacStep::Shape{obs_, act_, c.actor_hidden, c.critic_hidden, c.activation},
+                                               *actor_optimizer_, *critic_optimizer_, *alpha_optimizer_, targets_flat_.data_ptr<float>());
 }
 
 
@@ -256,6 +260,29 @@ ActionDistribution SAC::gaussian(const at::Tensor& observation) const {
 }
 
 SAC::Losses SAC::gradient_step(const ReplayBatch& b) {
+  const Losses l = host_step_ ? host_step(b) : autograd_step(b);
+  if (++gradient_steps_ % config_.target_update_interval == 0) {
+    torch::NoGradGuard no_grad;
+    targets_flat_.mul_(1 - config_.tau.value).add_(critics_flat_, config_.tau.value);
+  }
+  return l;
+}
+
+// The same step on host memory: the reparameterisation's draws from the agent's stream in
+// autograd_step's order (at o, then at o').
+SAC::Losses SAC::host_step(const ReplayBatch& b) {
+  const std::int64_t rows = b.observations.size(0);
+  const auto f32 = torch::TensorOptions().dtype(at::kFloat);
+  const at::Tensor noise = torch::randn({rows, act_}, generator_, f32), next_noise = torch::randn({rows, act_}, generator_, f32);
+  const at::Tensor o = b.observations.contiguous(), a = b.actions.contiguous(), r = b.rewards.contiguous(),
+                   o2 = b.next_observations.contiguous(), d = b.terminated.contiguous();
+  const HostSacStep::Batch batch{rows, o.data_ptr<float>(), a.data_ptr<float>(), r.data_ptr<float>(), o2.data_ptr<float>(),
+                                 d.data_ptr<float>(), noise.data_ptr<float>(), next_noise.data_ptr<float>()};
+  const HostSacStep::Losses h = host_step_->step(batch, {config_.gamma.value, target_entropy_, config_.learn_alpha});
+  return {h.actor, h.critic, h.alpha, h.entropy};
+}
+
+SAC::Losses SAC::autograd_step(const ReplayBatch& b) {
   Losses l{};
   // The temperature first, at the policy's current entropy (SB3's order).
   auto [action, log_prob] = squashed(b.observations, false);
@@ -289,10 +316,6 @@ SAC::Losses SAC::gradient_step(const ReplayBatch& b) {
   actor_loss.backward();
   actor_optimizer_->step();
   l.actor = actor_loss.item<double>();
-  if (++gradient_steps_ % config_.target_update_interval == 0) {
-    torch::NoGradGuard no_grad;
-    targets_flat_.mul_(1 - config_.tau.value).add_(critics_flat_, config_.tau.value);
-  }
   return l;
 }
 

@@ -21,6 +21,7 @@
 namespace athletes {
 
 class FlatAdamW;
+class HostSacStep;
 struct ActionDistribution;
 
 // The policy as a world model sees it (a full-mode LNNc evaluates it inside its Lagrangian): the
@@ -59,8 +60,9 @@ class SAC final : public Agent {
     // every batch comes from real data once there are imagined ones (MBPO's 0.05).
     config::Bounded<std::int64_t, 1, 100000000> model_buffer_size = 400000;
     config::Bounded<double, 0.0, 1.0> real_ratio = 1.0;
-    // CPU float32: the networks' forward and backward passes on HostMlp (PPO's host kernels, as
-    // autograd functions; tested equal to the modules'); false: through libtorch's modules.
+    // CPU float32: each gradient step on host memory with its gradients written out by hand over
+    // HostMlp's passes (host_sac_step.hpp; tested equal to the modules'), and the policy's
+    // actions through HostMlp; false: through libtorch's modules and autograd.
     bool host_kernels = true;
     // LBPO over SAC: the dreaming update's settings (unset: none), run every this many gradient
     // steps (at most once an update).
@@ -93,6 +95,8 @@ class SAC final : public Agent {
   at::Tensor q(const torch::nn::Sequential& net, const at::Tensor& o, const at::Tensor& a) const;
   double alpha() const;
   Losses gradient_step(const ReplayBatch& b);
+  Losses autograd_step(const ReplayBatch& b);
+  Losses host_step(const ReplayBatch& b);
   at::Tensor observe(const at::Tensor& x) const;
   at::Tensor mean_action_at_state(const at::Tensor& x) const;
   at::Tensor to_box(const at::Tensor& squashed_action) const { return low_ + (squashed_action + 1) * 0.5 * (high_ - low_); }
@@ -110,6 +114,7 @@ class SAC final : public Agent {
   std::unique_ptr<ReplayBuffer> buffer_, model_buffer_;  // model_buffer_: with real_ratio < 1 only
   std::unique_ptr<SquashedMeanActor> actor_at_state_;
   std::unique_ptr<Dreamer> dreamer_;  // with `dreaming` only
+  std::unique_ptr<HostSacStep> host_step_;  // with host_kernels on CPU float32 parameters
   std::int64_t real_steps_ = 0;       // real transitions stored (all sub-environments): the warm-up's clock
   std::int64_t gradient_steps_ = 0;   // for target_update_interval and dreaming_every
 };

@@ -134,8 +134,9 @@ TEST_CASE("MBPO-style Dyna over SAC fits its model every k real steps and fills 
 }
 
 TEST_CASE("SAC's gradient steps on the host kernels equal those through libtorch's modules", "[sac][host]") {
-  // The same seed, twenty real steps and ten gradient steps each way: the same parameters and
-  // losses to float32 rounding (the paths sum in different orders).
+  // The same seed, twenty real steps and ten gradient steps each way: the same parameters (the
+  // actor, both critics, their targets, log α and the optimizers' moments) and losses to float32
+  // rounding (the paths sum in different orders).
   const std::vector<std::string> small = {"agent.actor_hidden=[64,64]", "agent.critic_hidden=[64,64]", "agent.batch_size=64",
                                           "agent.learning_starts=10"};
   std::vector<Metrics> m[2];
@@ -153,7 +154,9 @@ TEST_CASE("SAC's gradient steps on the host kernels equal those through libtorch
     CHECK(m[1].back().at(k) == Approx(m[0].back().at(k)).epsilon(1e-3));
   }
   for (const auto& [key, t] : saved[0]) {
-    if (key.find("actor.") == std::string::npos && key.find("q1.") == std::string::npos) continue;
+    if (key.find("actor.") == std::string::npos && key.find("q1") == std::string::npos && key.find("q2") == std::string::npos &&
+        key.find("log_alpha") == std::string::npos)
+      continue;
     if (!t.is_floating_point()) continue;
     INFO(key);
     const double scale = std::max(t.abs().max().item<double>(), 1e-6);
