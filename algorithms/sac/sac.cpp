@@ -239,7 +239,8 @@ ReplayBatch SAC::batch(std::int64_t n, bool imagined_too) {
 
 ReplayBatch SAC::on_device(const ReplayBatch& b) const {
   const auto d = ctx_.device;
-  return {b.observations.to(d), b.actions.to(d), b.rewards.to(d), b.next_observations.to(d), b.terminated.to(d)};
+  return {b.observations.to(d), b.actions.to(d), b.rewards.to(d), b.next_observations.to(d), b.terminated.to(d),
+          /*states: the gradient step does not read them*/ at::Tensor()};
 }
 
 at::Tensor SAC::forward(torch::nn::Sequential net, const at::Tensor& x) const {  // a holder: shares the module
