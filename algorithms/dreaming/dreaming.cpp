@@ -185,7 +185,9 @@ Metrics Dreamer::update(const Dreamable& agent, const DreamStarts& b, const Upda
   WorldModel* world = context.world_model ? context.world_model : s.own_world.get();
   if (!world) throw std::invalid_argument("Dreaming needs a world model: run it inside Dyna or give it `world_model:`");
   if (!b.states.defined()) throw std::invalid_argument("Dreaming needs the generalised states of a physical environment");
-  if ((context.imagined && !config.from_imagined) || (!context.model_trusted && !config.when_model_distrusted))
+  // Nothing to dream (no iterations asked, another batch's turn, a distrusted model): no values
+  // to report either (a mean over no iterations would be NaN, which the runner stops on).
+  if (config.num_sgd_iters == 0 || (context.imagined && !config.from_imagined) || (!context.model_trusted && !config.when_model_distrusted))
     return {{"skipped_updates", 1.0}};
   if (config.stop_actor_derivatives && !world->takes_actor_jet())
     throw std::invalid_argument("Dreaming's `stop_actor_derivatives` needs a world model that takes the actor's derivatives "

@@ -64,6 +64,20 @@ TEST_CASE("LBPO on Pendulum: a short run completes with finite metrics and no no
   }
 }
 
+TEST_CASE("a Dreaming updater of 0 iterations dreams nothing and reports nothing non-finite", "[dyna][dreaming]") {
+  // LBPO without dreaming by one number (the recipe kept otherwise): before, its metrics' means
+  // over no iterations were NaN and the runner stopped the run at its first update.
+  auto run = load_run(config_path("lbpo/pendulum.yaml"),
+                      {"seed=2", "agent.num_planning_steps=64", "agent.world_model.training.num_sgd_iters=20", "runner.total_steps=2048",
+                       "runner.report_every=1024", "runner.eval_episodes=1", "agent.model_free_agent.updaters.1.num_sgd_iters=0"});
+  Session session(run);
+  for (const auto& m : train_updates(session, run, 2)) {
+    check_finite(m);
+    CHECK(m.at("model_free_agent.Dreaming.skipped_updates") == 1.0);
+    CHECK(m.count("model_free_agent.Dreaming.value_first") == 0);
+  }
+}
+
 TEST_CASE("a Dyna run's world model beats constant velocity on fresh real transitions", "[dyna]") {
   auto run = load_run(config_path("lbpo/pendulum.yaml"),
                       {"seed=1", "agent.num_planning_steps=0", "agent.world_model.training.num_sgd_iters=400",
