@@ -25,12 +25,12 @@ agent:
     updaters:
       - type: Proximal
         num_sgd_iters: 10
-        num_minibatches: 3    # minibatches of 266 of the 800 real rows; an imagined batch gets as many SGD steps
+        num_minibatches: 3    # minibatches of 341 of the 1,024 real rows; an imagined batch gets as many SGD steps
         clip_eps: 0.2
         entropy_coef: 0.0   # thesis §4.1.2: the entropy bonus for exploration (off here: not measured to help)
         kl_coef: 0.0        # thesis §4.1.2: the KL(π_old‖π_θ) penalty that stabilises the update (off here)
 runner:
-  rollout_steps: 50
+  rollout_steps: 64
   total_steps: 200000
-  report_every: 8000
+  report_every: 8192
   eval_episodes: 10
