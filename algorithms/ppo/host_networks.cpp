@@ -12,13 +12,6 @@
 namespace athletes {
 namespace {
 
-std::vector<std::int64_t> widths(std::int64_t in, const std::vector<std::int64_t>& hidden, std::int64_t out) {
-  std::vector<std::int64_t> w{in};
-  w.insert(w.end(), hidden.begin(), hidden.end());
-  w.push_back(out);
-  return w;
-}
-
 const float kHalfLog2Pi = static_cast<float>(0.5 * std::log(2 * M_PI));
 
 // log Σ_j e^{x_j}, shifted by the maximum as torch's log_softmax is.
@@ -79,8 +72,8 @@ bool HostNetworks::supported(const ActorCritic& n) {
 
 HostNetworks::HostNetworks(ActorCritic& n)
     : n_(n),
-      actor_(widths(n.spec.observation_space.flat_size(), n.config.actor_hidden, n.action_dim), n.config.actor_activation),
-      critic_(widths(n.spec.observation_space.flat_size() + (n.config.critic_uses_previous_action ? n.action_dim : 0),
+      actor_(HostMlp::layer_widths(n.spec.observation_space.flat_size(), n.config.actor_hidden, n.action_dim), n.config.actor_activation),
+      critic_(HostMlp::layer_widths(n.spec.observation_space.flat_size() + (n.config.critic_uses_previous_action ? n.action_dim : 0),
                      n.config.critic_hidden, 1),
               n.config.critic_activation),
       observation_width_(n.spec.observation_space.flat_size()), action_width_(n.action_dim) {

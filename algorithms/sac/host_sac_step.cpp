@@ -10,13 +10,6 @@
 namespace athletes {
 namespace {
 
-std::vector<std::int64_t> widths(std::int64_t in, const std::vector<std::int64_t>& hidden, std::int64_t out) {
-  std::vector<std::int64_t> w{in};
-  w.insert(w.end(), hidden.begin(), hidden.end());
-  w.push_back(out);
-  return w;
-}
-
 const float kHalfLog2Pi = static_cast<float>(0.5 * std::log(2 * M_PI));
 constexpr float kSquashEpsilon = 1e-6f;  // SB3's ε in log(1 − tanh²u + ε)
 constexpr float kLogStdMin = -20.0f, kLogStdMax = 2.0f;
@@ -29,10 +22,10 @@ bool HostSacStep::supported(const FlatAdamW& actor, const FlatAdamW& critics, co
 
 HostSacStep::HostSacStep(const Shape& s, FlatAdamW& actor, FlatAdamW& critics, FlatAdamW& log_alpha, const float* targets)
     : actor_optimizer_(actor), critic_optimizer_(critics), alpha_optimizer_(log_alpha), targets_(targets), O_(s.observation),
-      A_(s.action), actor_(widths(s.observation, s.actor_hidden, 2 * s.action), s.activation),
-      actor_next_(widths(s.observation, s.actor_hidden, 2 * s.action), s.activation),
-      critic1_(widths(s.observation + s.action, s.critic_hidden, 1), s.activation),
-      critic2_(widths(s.observation + s.action, s.critic_hidden, 1), s.activation) {
+      A_(s.action), actor_(HostMlp::layer_widths(s.observation, s.actor_hidden, 2 * s.action), s.activation),
+      actor_next_(HostMlp::layer_widths(s.observation, s.actor_hidden, 2 * s.action), s.activation),
+      critic1_(HostMlp::layer_widths(s.observation + s.action, s.critic_hidden, 1), s.activation),
+      critic2_(HostMlp::layer_widths(s.observation + s.action, s.critic_hidden, 1), s.activation) {
   if (actor.size() != actor_.parameter_count() || critics.size() != 2 * critic1_.parameter_count() || log_alpha.size() != 1)
     throw std::logic_error("HostSacStep: the networks' parameters are not the layout HostMlp computes");
   actor_grad_.resize(static_cast<std::size_t>(actor.size()));

@@ -18,6 +18,13 @@ class HostMlp {
  public:
   /// widths: input, hidden..., output. The activation follows every layer but the last.
   HostMlp(std::vector<std::int64_t> widths, Activation activation);
+  /// The widths of a network from `in` through `hidden` to `out` (the layers make_mlp builds).
+  static std::vector<std::int64_t> layer_widths(std::int64_t in, const std::vector<std::int64_t>& hidden, std::int64_t out) {
+    std::vector<std::int64_t> w{in};
+    w.insert(w.end(), hidden.begin(), hidden.end());
+    w.push_back(out);
+    return w;
+  }
 
   std::int64_t parameter_count() const { return parameter_count_; }
   std::int64_t input_width() const { return widths_.front(); }
