@@ -21,6 +21,10 @@ agent:
   capacity: 100000
   world_model:
     hidden: [256, 256]       # §4.3.3
+    training:
+      # 100 SGD steps a fit (the LNNc default 300), as the Acrobot recipe: the fit was 40 % of an
+      # update's cost (11 of 28 s per 1,024 real steps, seed 0, 2026-12-22).
+      num_sgd_iters: 100
   model_free_agent:
     gamma: 0.99
     returns: gae
@@ -44,6 +48,8 @@ agent:
         entropy_coef: 0.0   # thesis §4.1.2: the entropy bonus for exploration (off here, as in configs/ppo/inverted_pendulum.yaml)
         kl_coef: 0.0        # thesis §4.1.2: the KL(π_old‖π_θ) penalty that stabilises the update (off here)
       - type: Dreaming
+        lr: 1.0e-4        # the dreaming step bounded by its own learning rate, as the Pendulum and Acrobot recipes (docs/lbpo-recipes.md)
+        from_imagined: false  # from real states only, as the Pendulum and Acrobot recipes: dreaming on the imagined batch was a quarter of an update's cost
         horizon: 5
         num_sgd_iters: 10
         batch_size: 1024
