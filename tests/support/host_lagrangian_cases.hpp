@@ -2,9 +2,11 @@
 // What the tests of LNNc's host kernels against its reference path share: the comparison, a
 // steep policy whose derivatives matter inside a full-mode Lagrangian, and the configurations.
 #include <catch2/catch.hpp>
+#include <torch/csrc/autograd/function.h>
 #include <torch/utils.h>
 
 #include <memory>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -26,6 +28,20 @@ inline double gradient_tolerance(const std::string& integrator) { return integra
 
 inline double relative(const at::Tensor& a, const at::Tensor& b) { return ((a - b).norm() / b.norm()).item<double>(); }
 
+// Whether y's autograd graph has a node whose name contains `name` (which path computed y).
+inline bool graph_has_node(const at::Tensor& y, const std::string& name) {
+  std::vector<torch::autograd::Node*> open{y.grad_fn().get()};
+  std::set<torch::autograd::Node*> seen;
+  while (!open.empty()) {
+    torch::autograd::Node* node = open.back();
+    open.pop_back();
+    if (!node || !seen.insert(node).second) continue;
+    if (node->name().find(name) != std::string::npos) return true;
+    for (const auto& edge : node->next_edges()) open.push_back(edge.function.get());
+  }
+  return false;
+}
+
 // PPO's networks drawn from `seed`, the actor in `dtype` with its weights ×3, so that its
 // derivatives matter inside a full-mode Lagrangian.
 inline std::unique_ptr<ActorCritic> steep_policy(const Environment& env, std::uint64_t seed, at::ScalarType dtype) {
@@ -37,13 +53,19 @@ inline std::unique_ptr<ActorCritic> steep_policy(const Environment& env, std::ui
   return nets;
 }
 
+// The generalised forces the host stages add (LNNc's `action_input: both`, `generalized`): none,
+// each, both.
+inline const std::vector<std::string> force_variants{"", ", action_input: both", ", generalized: true", ", action_input: both, generalized: true"};
+
 // Every configuration the host kernels serve (partial and full mode, softplus and tanh) with
-// each of `integrators` on N = 1 and N = 2, float64: `check` gets the integrator, a 64-row batch,
-// the actor and two models fitted to the batch's normalisation that differ only in the
-// `training` switches (all true: host, all false: the reference path).
+// each of `integrators` and of `variants` (extra keys of the model) on N = 1 and N = 2, float64:
+// `check` gets the integrator, a 64-row batch, the actor and two models fitted to the batch's
+// normalisation that differ only in the `training` switches (all true: host, all false: the
+// reference path).
 template <class Check>
 void for_each_host_configuration(const std::vector<std::string>& integrators, const std::vector<std::string>& switches,
-                                 std::uint64_t data_seed, std::uint64_t policy_seed, Check check) {
+                                 std::uint64_t data_seed, std::uint64_t policy_seed, Check check,
+                                 const std::vector<std::string>& variants = {""}) {
   for (const std::string id : {"Pendulum-v1", "CartPole-v1", "Acrobot-v1"}) {
     auto env = make_env("{type: " + id + ", num_envs: 16}");
     const Transitions batch = random_transitions(*env, 4, data_seed);  // 64 rows
@@ -51,9 +73,10 @@ void for_each_host_configuration(const std::vector<std::string>& integrators, co
     const PolicyActor actor(*nets);
     for (const std::string mode : {"partial", "full"})
       for (const std::string activation : {"softplus", "tanh"})
-        for (const std::string& integrator : integrators) {
+        for (const std::string& integrator : integrators)
+          for (const std::string& variant : variants) {
           const std::string common = "{type: LNNc, mode: " + mode + ", architecture: mlp, hidden: [32, 24], activation: " + activation +
-                                     ", integrator: " + integrator + ", velocity_regularizer: 0.05, training: {precision: float64";
+                                     ", integrator: " + integrator + variant + ", velocity_regularizer: 0.05, training: {precision: float64";
           INFO(id << ": " << common);
           auto with = [&](const std::string& value) {
             std::string yaml = common;
@@ -63,7 +86,7 @@ void for_each_host_configuration(const std::vector<std::string>& integrators, co
           auto host = with("true"), reference = with("false");
           for (auto* m : {&host, &reference}) REQUIRE(dynamic_cast<LearnedWorld&>(**m).dynamics_gradient(batch, &actor, false));
           check(integrator, batch, actor, *nets, *host, *reference);
-        }
+          }
   }
 }
 

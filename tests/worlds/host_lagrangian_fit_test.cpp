@@ -138,7 +138,8 @@ TEST_CASE("the host fit step covers what it can and leaves the rest to autograd"
 TEST_CASE("LNNc's host step gives the autograd step's prediction and its gradients in x, u and the actor", "[worlds][lnnc][host][dreaming]") {
   // What dreaming backpropagates through (and planning steps with): x' = f(x, u, π) on the host
   // kernels against the same model's autograd path, float64, every mode, activation and
-  // integrator (the one-stage ones fused, RK4 in host stages), on N = 1 and N = 2.
+  // integrator (the one-stage ones fused, RK4 in host stages), on N = 1 and N = 2; with
+  // generalised forces (any integrator in host stages, the forces in ATen) too.
   for_each_host_configuration({"semi_implicit_euler", "euler", "rk4"}, {"host_predictions"}, 12, 6,
                               [](const std::string& integrator, const Transitions& batch, const PolicyActor& actor,
                                  const ActorCritic& nets, const WorldModel& host, const WorldModel& reference) {
@@ -156,12 +157,20 @@ TEST_CASE("LNNc's host step gives the autograd step's prediction and its gradien
           };
           const auto [y_host, g_host] = evaluate(host);
           const auto [y_ref, g_ref] = evaluate(reference);
+          // The host model's step went through a host kernel's autograd function (the fused step
+          // or the stages), the reference's through none.
+          auto graph_of = [&](const WorldModel& m) {
+            const at::Tensor x = batch.x.clone().requires_grad_(true);
+            return m.dynamics(x, batch.u, &actor);
+          };
+          CHECK(graph_has_node(graph_of(host), "HostLagrangianSt"));
+          CHECK_FALSE(graph_has_node(graph_of(reference), "HostLagrangianSt"));
           const double value_error = relative(y_host, y_ref), gradient_error = relative(g_host, g_ref);
           INFO("x' " << value_error << ", gradient " << gradient_error << " of " << g_ref.norm().item<double>());
           CHECK(value_error <= value_tolerance(integrator));
           CHECK(gradient_error <= gradient_tolerance(integrator));
           CHECK(g_ref.norm().item<double>() > 0);
-  });
+  }, force_variants);
 }
 
 TEST_CASE("LNNc's predictions without a graph run on the host kernels and equal the reference path", "[worlds][lnnc][host]") {
@@ -176,5 +185,5 @@ TEST_CASE("LNNc's predictions without a graph run on the host kernels and equal 
           INFO("x' " << relative(y_host, y_ref));
           CHECK(relative(y_host, y_ref) <= value_tolerance(integrator));
           CHECK(relative(y_host, batch.x) > 1e-6);  // it moved
-  });
+  }, force_variants);
 }

@@ -1,8 +1,9 @@
-// LNNc's fit with an integrator the fused host kernels do not serve (RK4) on the host stages
-// (host_lagrangian_stage: q̈ as an autograd function, also of the parameters; the actor's and the
-// input's jets differentiable in the stage state) against the ATen reference: the same loss,
-// gradient and mass diagnostics for every mode, activation and loss on N = 1 and N = 2, with the
-// mass penalty active on some rows; rows whose prediction is not finite are left out alike.
+// LNNc's fit where the fused host kernels do not serve it — RK4, or generalised forces (B·u, the
+// force network) with any integrator — on the host stages (host_lagrangian_stage: q̈ as an
+// autograd function, also of the parameters and the force; the actor's and the input's jets
+// differentiable in the stage state) against the ATen reference: the same loss, gradient and
+// mass diagnostics for every mode, activation and loss on N = 1 and N = 2, with the mass penalty
+// active on some rows; rows whose prediction is not finite are left out alike.
 #include <catch2/catch.hpp>
 #include <torch/torch.h>
 
@@ -16,38 +17,51 @@ using namespace athletes::testing;
 
 namespace {
 
-std::string rk4_model(const std::string& mode, const std::string& activation, const std::string& precision, const std::string& loss,
-                      bool host) {
-  return "{type: LNNc, mode: " + mode + ", architecture: mlp, hidden: [32, 24], activation: " + activation +
-         ", integrator: rk4, mass_penalty: 10.0, velocity_regularizer: 0.05, training: {precision: " + precision + ", " + loss +
+std::string staged_model(const std::string& mode, const std::string& activation, const std::string& precision, const std::string& loss,
+                         bool host, const std::string& integrator = "rk4", const std::string& forces = "") {
+  return "{type: LNNc, mode: " + mode + ", architecture: mlp, hidden: [32, 24], activation: " + activation + ", integrator: " + integrator +
+         forces + ", mass_penalty: 10.0, velocity_regularizer: 0.05, training: {precision: " + precision + ", " + loss +
          ", host_kernels: " + (host ? "true" : "false") + "}}";
 }
 
+// The integrators and generalised forces the stages serve: RK4 plain and forced, a one-stage
+// integrator forced (plain, it is the fused kernels').
+const std::vector<std::pair<std::string, std::string>> staged_cases{
+    {"rk4", ""}, {"rk4", ", action_input: both, generalized: true"}, {"semi_implicit_euler", ", action_input: both, generalized: true"},
+    {"euler", ", generalized: true"}, {"semi_implicit_euler", ", action_input: both"}};
+
 }  // namespace
 
-TEST_CASE("LNNc's RK4 fit on the host stages gives the reference's loss and gradient", "[worlds][lnnc][host]") {
+TEST_CASE("LNNc's fit on the host stages (RK4, generalised forces) gives the reference's loss and gradient", "[worlds][lnnc][host]") {
   for (const std::string id : {"Pendulum-v1", "CartPole-v1", "Acrobot-v1"}) {
     auto env = make_env("{type: " + id + ", num_envs: 16}");
     const Transitions batch = random_transitions(*env, 4, 21);  // 64 rows
     const auto nets32 = steep_policy(*env, 8, at::kFloat), nets64 = steep_policy(*env, 8, at::kDouble);
     const PolicyActor actor32(*nets32), actor64(*nets64);
+    for (const auto& [integrator, forces] : staged_cases) {
+    // Pendulum's random partial models under RK4 with a force blow up on this batch (losses of
+    // 1e6 and 1e15; float64 paths then agree to 2e-10 and 4e-10, float32 ones not at all):
+    // measured, too ill-conditioned for any float32 comparison. RK4 with forces on CartPole and
+    // Acrobot (whose simulator integrates with RK4), the one-stage ones on all three.
+    if (id == "Pendulum-v1" && integrator == "rk4" && !forces.empty()) continue;
     for (const std::string mode : {"partial", "full"})
       for (const std::string activation : {"softplus", "tanh"})
         for (const std::string loss : {"huber_delta: 0.5", "normalize: true"}) {
-          INFO(id << ": " << rk4_model(mode, activation, "float64", loss, true));
+          INFO(id << ": " << staged_model(mode, activation, "float64", loss, true, integrator, forces));
           auto gradient = [&](const std::string& precision, bool host) {
-            auto model = make_model(rk4_model(mode, activation, precision, loss, host), *env, 3);
+            auto model = make_model(staged_model(mode, activation, precision, loss, host, integrator, forces), *env, 3);
             const auto g = dynamic_cast<LearnedWorld&>(*model).dynamics_gradient(batch, precision == "float64" ? &actor64 : &actor32, false);
             REQUIRE(g);
             return std::make_pair(g->first, g->second.to(at::kDouble));
           };
           const auto [host_loss, host] = gradient("float64", true);
           const auto [reference_loss, reference] = gradient("float64", false);
-          INFO("loss " << host_loss << " / " << reference_loss << ", gradient " << relative(host, reference) << " of "
+          INFO("loss " << host_loss << " / " << reference_loss << " (relative " << std::abs(host_loss - reference_loss) / std::abs(reference_loss) << ")" << ", gradient " << relative(host, reference) << " of "
                        << reference.norm().item<double>());
           CHECK(reference.norm().item<double>() > 0);
           CHECK(std::abs(host_loss - reference_loss) <= 1e-10 * std::abs(reference_loss));
           CHECK(relative(host, reference) <= 1e-8);
+          CHECK(relative(host, reference) > 0);  // another path's rounding: the host stages did compute it
           // float32 against the float64 truth, for gross errors only (see host_lagrangian_fit_test:
           // third derivatives in float32 on these steep cases, which RK4's stages amplify), beside
           // the float32 reference's own distance. Measured: the host path's gradient within
@@ -66,6 +80,7 @@ TEST_CASE("LNNc's RK4 fit on the host stages gives the reference's loss and grad
           CHECK(host_loss_error <= 10 * reference_loss_error + 1e-3);
           CHECK(host_error <= 10 * reference_error + 1e-3);
         }
+    }
   }
 }
 
@@ -76,8 +91,8 @@ TEST_CASE("LNNc's RK4 host stages leave out the rows the reference leaves out an
   const PolicyActor actor(*nets);
   // A row whose state is not finite gives a NaN prediction on both paths: it is counted and left out.
   batch.x[5][1] = std::numeric_limits<double>::quiet_NaN();
-  auto host = make_model(rk4_model("full", "softplus", "float64", "huber_delta: 0.5", true), *env, 3);
-  auto reference = make_model(rk4_model("full", "softplus", "float64", "huber_delta: 0.5", false), *env, 3);
+  auto host = make_model(staged_model("full", "softplus", "float64", "huber_delta: 0.5", true), *env, 3);
+  auto reference = make_model(staged_model("full", "softplus", "float64", "huber_delta: 0.5", false), *env, 3);
   TransitionBuffer data;
   data.append(batch);
   // update()'s first step: the normalisation, one SGD step on the whole batch, its metrics.
@@ -96,8 +111,8 @@ TEST_CASE("LNNc's RK4 host stages leave out the rows the reference leaves out an
   // The fit's metrics: the loss, the mass matrix's indefinite fraction and the penalty.
   TransitionBuffer finite_data;
   finite_data.append(batch.rows(at::arange(6, 64)));
-  const Metrics mh = make_model(rk4_model("full", "tanh", "float64", "num_sgd_iters: 3, batch_size: 32", true), *env, 3)->update(finite_data, &actor);
-  const Metrics mr = make_model(rk4_model("full", "tanh", "float64", "num_sgd_iters: 3, batch_size: 32", false), *env, 3)->update(finite_data, &actor);
+  const Metrics mh = make_model(staged_model("full", "tanh", "float64", "num_sgd_iters: 3, batch_size: 32", true), *env, 3)->update(finite_data, &actor);
+  const Metrics mr = make_model(staged_model("full", "tanh", "float64", "num_sgd_iters: 3, batch_size: 32", false), *env, 3)->update(finite_data, &actor);
   for (const std::string key : {"dynamics_loss", "mass_not_pd_fraction", "mass_penalty"}) {
     INFO(key);
     REQUIRE(mh.count(key));

@@ -111,6 +111,7 @@ ATHLETES_LNN_TARGET HostLagrangianInputs<T> rows_from(const HostLagrangianProble
   rows.z += b0 * F, rows.tangents += b0 * K * F, rows.jacobian_q += b0 * F * N, rows.x += b0 * D;
   if (rows.curvatures) rows.curvatures += b0 * F * K * K;
   if (rows.x_next) rows.x_next += b0 * D;
+  if (rows.force) rows.force += b0 * N;
   return rows;
 }
 
@@ -121,7 +122,7 @@ ATHLETES_LNN_TARGET HostLagrangianInputAdjoints<T> adjoints_from(const HostLagra
   const std::int64_t F = p.features, N = p.coordinates, K = N + 1, D = 2 * N;
   auto offset = [](T* q, std::int64_t by) { return q ? q + by : q; };
   return {offset(out.z_bar, b0 * F), offset(out.tangents_bar, b0 * K * F), offset(out.curvatures_bar, b0 * F * K * K),
-          offset(out.jacobian_q_bar, b0 * F * N), offset(out.x_bar, b0 * D)};
+          offset(out.jacobian_q_bar, b0 * F * N), offset(out.x_bar, b0 * D), offset(out.force_bar, b0 * N)};
 }
 
 // `block(part, rows, b0)` over the batch's blocks of rows in order (part: the problem of rows
@@ -142,6 +143,7 @@ template <class T>
 ATHLETES_LNN_TARGET HostLagrangianResult fit(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
                                              const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, T* grad_head) {
   check_problem(p, hidden);
+  check_fused(in);
   const std::int64_t B = p.rows, D = 2 * p.coordinates;
   FitSums sums;
   if (B <= block_rows_of(p, hidden)) {
@@ -232,6 +234,7 @@ template <class T>
 ATHLETES_LNN_TARGET bool step(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in,
                               const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, T* x_next) {
   check_problem(p, hidden);
+  check_fused(in);
   return for_each_block(p, in, hidden, [&](const HostLagrangianProblem& part, const HostLagrangianInputs<T>& rows, std::int64_t b0) {
     return step_block(part, rows, hidden, head, x_next + b0 * 2 * p.coordinates);
   });
@@ -242,6 +245,7 @@ ATHLETES_LNN_TARGET bool step_backward(const HostLagrangianProblem& p, const Hos
                                        const std::vector<HostLagrangianLayer<T>>& hidden, const T* head, const T* x_next_bar,
                                        const HostLagrangianInputAdjoints<T>& out) {
   check_problem(p, hidden);
+  check_fused(in);
   return for_each_block(p, in, hidden, [&](const HostLagrangianProblem& part, const HostLagrangianInputs<T>& rows, std::int64_t b0) {
     return step_backward_block(part, rows, hidden, head, x_next_bar + b0 * 2 * p.coordinates, adjoints_from(p, out, b0));
   });
@@ -315,7 +319,7 @@ ATHLETES_LNN_TARGET void accelerations_backward_block(const HostLagrangianProble
       penalised = mass_penalty_row(tape.M.data() + b * N * N, N, weight, eig, G.data()) < 0;
     }
     row_backward<T>(p, in, hidden, tape, b, row_qdd_bar.data(), penalised ? G.data() : nullptr, dz_bar, t_bar, c_bar,
-                    out.curvatures_bar, out.jacobian_q_bar);
+                    out.curvatures_bar, out.jacobian_q_bar, out.force_bar);
   }
   reverse_layers<T>(p, in, hidden, tape, std::move(dz_bar), t_bar, c_bar, /*parameters=*/grad_head != nullptr, grad_head, out.z_bar,
                     out.tangents_bar);

@@ -70,6 +70,11 @@ struct HostLagrangianInputs {
   const T* x_next;       // [B, 2N] the targets
   const T* delta_scale;  // [2N] the error's normalisation
   const bool* is_angle;  // [2N] wrapped differences
+  // [B, N] a generalised force added to the equation's right side, M q̈ = ∇_q L − C q̇ + Q (the
+  // input force B·u and the non-conservative force network of LNNc's generalised mode), or
+  // nullptr. Integrator stages only (host_lagrangian_accelerations): the fused fit and step
+  // refuse it.
+  const T* force = nullptr;
 };
 
 struct HostLagrangianResult {
@@ -105,6 +110,7 @@ struct HostLagrangianInputAdjoints {
   T* curvatures_bar;
   T* jacobian_q_bar;
   T* x_bar;
+  T* force_bar = nullptr;  // [B, N] the force's adjoint (stages whose inputs have a force), or nullptr
 };
 
 template <class T>

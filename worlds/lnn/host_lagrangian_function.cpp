@@ -176,8 +176,8 @@ struct HostLagrangianInputFunction : torch::autograd::Function<HostLagrangianInp
 struct HostLagrangianStageFunction : torch::autograd::Function<HostLagrangianStageFunction> {
   // TensorLists: autograd counts each parameter as an input (the fit's gradient goes to them).
   static variable_list forward(AutogradContext* ctx, const HostLagrangianProblem& problem, at::Tensor z, at::Tensor tangents,
-                               at::Tensor curvatures, at::Tensor jacobian_q, at::TensorList weight_list, at::TensorList bias_list,
-                               at::Tensor head, bool penalty) {
+                               at::Tensor curvatures, at::Tensor jacobian_q, at::Tensor force, at::TensorList weight_list,
+                               at::TensorList bias_list, at::Tensor head, bool penalty) {
     const variable_list weights = weight_list.vec(), biases = bias_list.vec();
     bool parameters = head.requires_grad();
     for (const auto* list : {&weights, &biases})
@@ -185,7 +185,7 @@ struct HostLagrangianStageFunction : torch::autograd::Function<HostLagrangianSta
     save_problem(ctx, problem);
     ctx->saved_data["layers"] = static_cast<std::int64_t>(weights.size());
     ctx->saved_data["parameters"] = parameters;
-    variable_list saved{z, tangents, curvatures, jacobian_q, head};
+    variable_list saved{z, tangents, curvatures, jacobian_q, head, force};
     saved.insert(saved.end(), weights.begin(), weights.end());
     saved.insert(saved.end(), biases.begin(), biases.end());
     ctx->save_for_backward(saved);
@@ -197,8 +197,9 @@ struct HostLagrangianStageFunction : torch::autograd::Function<HostLagrangianSta
     HostLagrangianStage stage;
     auto run = [&](auto zero) {
       using T = decltype(zero);
-      stage = host_lagrangian_accelerations<T>(p, inputs_of<T>(z, tangents, or_undefined(curvatures), jacobian_q, /*x, unused=*/z),
-                                               layers_of<T>(weights, biases), head.data_ptr<T>(), qdd.data_ptr<T>(), penalty,
+      HostLagrangianInputs<T> in = inputs_of<T>(z, tangents, or_undefined(curvatures), jacobian_q, /*x, unused=*/z);
+      in.force = data_or_null<T>(or_undefined(force));
+      stage = host_lagrangian_accelerations<T>(p, in, layers_of<T>(weights, biases), head.data_ptr<T>(), qdd.data_ptr<T>(), penalty,
                                                parameters ? &kept->record : nullptr);
     };
     z.scalar_type() == at::kDouble ? run(0.0) : run(0.0f);
@@ -213,14 +214,15 @@ struct HostLagrangianStageFunction : torch::autograd::Function<HostLagrangianSta
     const auto layers = static_cast<std::ptrdiff_t>(ctx->saved_data["layers"].toInt());
     const bool parameters = ctx->saved_data["parameters"].toBool();
     const at::Tensor &z = saved[0], &tangents = saved[1], &jacobian_q = saved[3], &head = saved[4];
-    const at::Tensor curvatures = or_undefined(saved[2]);
-    const variable_list weights(saved.begin() + 5, saved.begin() + 5 + layers), biases(saved.begin() + 5 + layers, saved.end());
+    const at::Tensor curvatures = or_undefined(saved[2]), force = or_undefined(saved[5]);
+    const variable_list weights(saved.begin() + 6, saved.begin() + 6 + layers), biases(saved.begin() + 6 + layers, saved.end());
     const auto kept = c10::static_intrusive_pointer_cast<KeptRecord>(ctx->saved_data["record"].toCapsule());
     const HostLagrangianProblem p = problem_of(ctx, z.size(0), z.size(1));
     const at::Tensor qdd_bar = grad_outputs[0].defined() ? grad_outputs[0].contiguous() : at::zeros({z.size(0), p.coordinates}, z.options());
     const double penalty_bar = grad_outputs[1].defined() ? grad_outputs[1].item<double>() : 0.0;
     at::Tensor z_bar = at::empty_like(z), tangents_bar = at::empty_like(tangents), jacobian_q_bar = at::empty_like(jacobian_q);
     at::Tensor curvatures_bar = curvatures.defined() ? at::empty_like(curvatures) : at::Tensor();
+    at::Tensor force_bar = force.defined() ? at::empty_like(force) : at::Tensor();
     variable_list grad_W, grad_b;
     at::Tensor grad_head;
     if (parameters) {
@@ -236,14 +238,15 @@ struct HostLagrangianStageFunction : torch::autograd::Function<HostLagrangianSta
         hidden[l].grad_b = grad_b[l].data_ptr<T>();
       }
       const HostLagrangianInputAdjoints<T> out{z_bar.data_ptr<T>(), tangents_bar.data_ptr<T>(), data_or_null<T>(curvatures_bar),
-                                               jacobian_q_bar.data_ptr<T>(), nullptr};
-      host_lagrangian_accelerations_backward<T>(p, inputs_of<T>(z, tangents, curvatures, jacobian_q, /*x, unused=*/z), hidden, head.data_ptr<T>(),
-                                                qdd_bar.data_ptr<T>(), penalty_bar, out, parameters ? grad_head.data_ptr<T>() : nullptr,
-                                                kept->record.get());
+                                               jacobian_q_bar.data_ptr<T>(), nullptr, data_or_null<T>(force_bar)};
+      HostLagrangianInputs<T> in = inputs_of<T>(z, tangents, curvatures, jacobian_q, /*x, unused=*/z);
+      in.force = data_or_null<T>(force);
+      host_lagrangian_accelerations_backward<T>(p, in, hidden, head.data_ptr<T>(), qdd_bar.data_ptr<T>(), penalty_bar, out,
+                                                parameters ? grad_head.data_ptr<T>() : nullptr, kept->record.get());
     };
     z.scalar_type() == at::kDouble ? run(0.0) : run(0.0f);
     // One per forward argument: none for the problem and the penalty flag.
-    variable_list grads{at::Tensor(), z_bar, tangents_bar, curvatures_bar, jacobian_q_bar};
+    variable_list grads{at::Tensor(), z_bar, tangents_bar, curvatures_bar, jacobian_q_bar, force_bar};
     grads.insert(grads.end(), grad_W.begin(), grad_W.end());
     if (!parameters) grads.resize(grads.size() + weights.size());
     grads.insert(grads.end(), grad_b.begin(), grad_b.end());
@@ -279,10 +282,13 @@ HostLagrangianInputJet host_lagrangian_input_jet(const StateEncoding& encoding, 
 HostLagrangianStageResult host_lagrangian_stage(const HostLagrangianProblem& problem, const at::Tensor& z, const at::Tensor& tangents,
                                                 const at::Tensor& curvatures, const at::Tensor& jacobian_q,
                                                 const std::vector<at::Tensor>& weights, const std::vector<at::Tensor>& biases,
-                                                const at::Tensor& head, bool penalty) {
-  const variable_list out = HostLagrangianStageFunction::apply(
-      problem, z.contiguous(), tangents.contiguous(), curvatures.defined() ? curvatures.contiguous() : at::empty({0}, z.options()),
-      jacobian_q.contiguous(), at::TensorList(weights), at::TensorList(biases), head.contiguous(), penalty);
+                                                const at::Tensor& head, bool penalty, const at::Tensor& force) {
+  const auto optional = [&](const at::Tensor& t) { return t.defined() ? t.contiguous() : at::empty({0}, z.options()); };
+  if (force.defined() && (force.dim() != 2 || force.size(0) != z.size(0) || force.size(1) != problem.coordinates))
+    throw std::invalid_argument("host_lagrangian_stage: the force must be [rows, coordinates]");
+  const variable_list out = HostLagrangianStageFunction::apply(problem, z.contiguous(), tangents.contiguous(), optional(curvatures),
+                                                               jacobian_q.contiguous(), optional(force).to(z.scalar_type()),
+                                                               at::TensorList(weights), at::TensorList(biases), head.contiguous(), penalty);
   const at::Tensor counts = out[2];
   return {out[0], penalty ? out[1] : at::Tensor(), counts[0].item<std::int64_t>(), counts[1].item<std::int64_t>()};
 }

@@ -42,7 +42,9 @@ HostLagrangianInputJet host_lagrangian_input_jet(const StateEncoding& encoding, 
 /// One integrator stage (RK4's, or any integrator's the fused step does not serve) on the host
 /// kernels: q̈ [B, N] from the network input's jet, as an autograd function of that jet and —
 /// where they require a gradient (the fit) — of the hidden layers' parameters and the head, whose
-/// gradients it then forms too (keeping the forward's tape for that one backward). `penalty`:
+/// gradients it then forms too (keeping the forward's tape for that one backward). `force`
+/// [B, N] (undefined: none): a generalised force on the equation's right side, M q̈ = ∇_q L −
+/// C q̇ + Q, differentiable too (LNNc's input force B·u and force network stay in ATen). `penalty`:
 /// also the mass penalty's mean relu(−λ_min(sym M))² (a number; undefined otherwise). Rows whose
 /// q̈ is not finite come out NaN. Same dtypes and devices as host_lagrangian_step.
 struct HostLagrangianStageResult {
@@ -52,6 +54,6 @@ struct HostLagrangianStageResult {
 HostLagrangianStageResult host_lagrangian_stage(const HostLagrangianProblem& problem, const at::Tensor& z, const at::Tensor& tangents,
                                                 const at::Tensor& curvatures, const at::Tensor& jacobian_q,
                                                 const std::vector<at::Tensor>& weights, const std::vector<at::Tensor>& biases,
-                                                const at::Tensor& head, bool penalty);
+                                                const at::Tensor& head, bool penalty, const at::Tensor& force = {});
 
 }  // namespace athletes

@@ -47,6 +47,12 @@ ATHLETES_LNN_TARGET void check_problem(const HostLagrangianProblem& p, const std
   if (!supported || hidden.empty()) throw std::invalid_argument("host_lagrangian: unsupported activation, integrator or depth");
 }
 
+// The fused fit and step integrate q̈ themselves and have no force's adjoint to give back.
+template <class T>
+ATHLETES_LNN_TARGET void check_fused(const HostLagrangianInputs<T>& in) {
+  if (in.force) throw std::invalid_argument("host_lagrangian: the fused fit and step take no generalised force (the stages do)");
+}
+
 // Values, σ's derivatives and the tangents in the K directions bottom-up, then the adjoint chain
 // δ top-down: all but the per-row algebra (row_terms), over the whole batch.
 template <class T>
@@ -148,6 +154,7 @@ ATHLETES_LNN_TARGET bool row_terms(const HostLagrangianProblem& p, const HostLag
     R gq = 0;
     for (std::int64_t f = 0; f < F; ++f) gq += static_cast<R>(in.jacobian_q[(b * F + f) * N + i]) * dz[b * F + f];
     rhs[i] = gq - hess[i * K + N];  // ∇_q L − C q̇
+    if (in.force) rhs[i] += static_cast<R>(in.force[b * N + i]);  // + Q
     for (std::int64_t j = 0; j < N; ++j) {
       M[i * N + j] = hess[i * K + j] + (i == j ? 2 * p.velocity_regularizer : 0.0);
       A[i * N + j] = M[i * N + j] + (i == j ? p.mass_regularizer : 0.0);
@@ -254,7 +261,8 @@ ATHLETES_LNN_TARGET void unit_adjoints(std::int64_t K, std::int64_t H, const dou
 template <class T>
 ATHLETES_LNN_TARGET void row_backward(const HostLagrangianProblem& p, const HostLagrangianInputs<T>& in, const std::vector<HostLagrangianLayer<T>>& hidden,
                   const Tape<T>& tape, std::int64_t b, const double* qdd_bar, const double* extra_G, Buffer<T>& dz_bar,
-                  std::vector<Buffer<T>>& t_bar, std::vector<Buffer<T>>& c_bar, T* curvatures_bar, T* jacobian_q_bar) {
+                  std::vector<Buffer<T>>& t_bar, std::vector<Buffer<T>>& c_bar, T* curvatures_bar, T* jacobian_q_bar,
+                  T* force_bar = nullptr) {
   using R = double;
   const std::int64_t F = p.features, N = p.coordinates, K = N + 1;
   const R* A = tape.A.data() + b * N * N;
@@ -263,6 +271,8 @@ ATHLETES_LNN_TARGET void row_backward(const HostLagrangianProblem& p, const Host
   // Through the solve: q̈ = A⁻¹ r ⇒ r̄ = A⁻ᵀ q̈̄, Ā = −r̄ q̈ᵀ (Ā = M̄).
   if (N == 1) r_bar[0] = qdd_bar[0] / A[0];
   else small::solve(A, qdd_bar, N, true, r_bar.data());
+  if (force_bar)  // Q enters r as it is: Q̄ = r̄
+    for (std::int64_t i = 0; i < N; ++i) force_bar[b * N + i] = static_cast<T>(r_bar[i]);
   for (std::int64_t i = 0; i < N; ++i) {
     for (std::int64_t j = 0; j < N; ++j) G[i * K + j] = -r_bar[i] * qdd[j];
     G[i * K + N] = -r_bar[i];  // C q̇ enters r with a minus sign

@@ -74,7 +74,10 @@ class LNNc final : public LearnedWorld {
   template <class V>
   V lagrangian(const V& x, const V* action, const ForwardMode& mode) const;
 
+  // The generalised force Q [B, N] on the equation's right side (B·u and the force network), or
+  // undefined where the model has neither.
   at::Tensor forces(const at::Tensor& x, const at::Tensor& u) const;
+  bool has_forces() const { return config_.action_input != ActionInput::lagrangian || config_.generalized; }
 
   // M, C and ∇_q L of the Euler–Lagrange equation at the states x.
   // `actor` null: partial derivatives (only the sign choice at construction asks for them in full
@@ -115,7 +118,8 @@ class LNNc final : public LearnedWorld {
   };
   HostParameters host_parameters(bool trained) const;
 
-  // Integrator stages on the host kernels (the integrators the fused step does not serve: RK4):
+  // Integrator stages on the host kernels (the integrators the fused step does not serve, RK4,
+  // and any integrator of a model with generalised forces, which the stages add in ATen):
   // the fit where `training.host_kernels`, predictions where `training.host_predictions`. The
   // one-stage integrators' autograd path stays the ATen reference the fused kernels are held to.
   bool stages_on_host(const at::Tensor& x, const ForwardMode& mode) const;
@@ -129,7 +133,8 @@ class LNNc final : public LearnedWorld {
   HostLagrangianProblem host_problem() const;
 
   // The host kernels (host_lagrangian_fit.hpp) serve one plain-MLP member with the action
-  // inside L only and closed-form derivatives; the fused fit and step a one-stage integrator.
+  // inside L (and maybe a force too) and closed-form derivatives; the fused fit and step a
+  // one-stage integrator without generalised forces.
   bool serves_on_host() const;
   bool fits_on_host() const override;
 

@@ -61,7 +61,7 @@ at::Tensor LNNc::host_accelerations(const at::Tensor& x, const at::Tensor& u, co
   const HostParameters net = host_parameters(mode.training);
   const bool penalty = mode.diagnostics && config_.mass_penalty > 0;
   const HostLagrangianStageResult stage = host_lagrangian_stage(host_problem(), in.z, in.tangents, in.curvatures, in.jacobian_q, net.weights,
-                                                                net.biases, net.head, penalty);
+                                                                net.biases, net.head, penalty, forces(x, u));
   if (mode.diagnostics) {
     mode.diagnostics->sums["mass_not_pd"] += static_cast<double>(stage.indefinite);
     mode.diagnostics->sums["mass_samples"] += static_cast<double>(x.size(0));
@@ -87,12 +87,11 @@ HostLagrangianProblem LNNc::host_problem() const {
 bool LNNc::serves_on_host() const {
   const auto& shape = lagrangian_.shape();
   return shape.architecture == LagrangianArchitecture::mlp && shape.ensemble == 1 && shape.dropout == 0 &&
-         config_.action_input == ActionInput::lagrangian && !config_.generalized &&
-         config_.derivatives == DerivativePath::closed_form && HostLagrangianProblem::supported(shape.activation);
+         config_.action_input != ActionInput::force && config_.derivatives == DerivativePath::closed_form && HostLagrangianProblem::supported(shape.activation);
 }
 
 bool LNNc::fits_on_host() const {
-  return serves_on_host() && HostLagrangianProblem::supported(lagrangian_.shape().activation, integrator_);
+  return serves_on_host() && !has_forces() && HostLagrangianProblem::supported(lagrangian_.shape().activation, integrator_);
 }
 
 LNNc::HostInputs LNNc::host_inputs(const at::Tensor& x_in, const at::Tensor& u, const Actor* actor, const at::Tensor& actor_rows) const {
