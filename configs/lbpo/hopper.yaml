@@ -21,6 +21,10 @@ agent:
   capacity: 300000
   world_model:
     hidden: [256, 256]       # §4.3.3
+    training:
+      # 100 SGD steps a fit (the LNNc default 300), as the Acrobot and InvertedPendulum recipes:
+      # on the host stages a 300-step fit was 116 of an update's 274 s (2026-12-22, docs/algorithms.md).
+      num_sgd_iters: 100
   model_free_agent:
     gamma: 0.99
     returns: gae
@@ -44,8 +48,12 @@ agent:
         entropy_coef: 0.0   # thesis §4.1.2: the entropy bonus for exploration (off here, as in configs/ppo/hopper.yaml)
         kl_coef: 0.0        # thesis §4.1.2: the KL(π_old‖π_θ) penalty that stabilises the update (off here)
       - type: Dreaming
+        lr: 1.0e-4        # the dreaming step bounded by its own learning rate, as the other LBPO recipes (docs/lbpo-recipes.md)
+        from_imagined: false  # from real states only, as the other LBPO recipes; the imagined batch's dreaming was 74 of an update's 274 s
         horizon: 5
-        num_sgd_iters: 10
+        # 5 iterations (Acrobot's): with 10, dreaming from real states was 45 of an update's 81 CPU-s
+        # and 300k real steps ~3.1 CPU-hours, over issue #37's 3 (measured 2026-12-22, binary 75272d1).
+        num_sgd_iters: 5
         batch_size: 1024
         # Measured 2026-12-22 (runner.total_steps=4096, the fit cut to 5 SGD steps): the graph of
         # 1,024 rows' 5 imagined steps through the generalised-force LNNc (second-order jets in 12
