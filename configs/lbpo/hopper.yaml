@@ -58,7 +58,8 @@ agent:
         # Measured 2026-12-22 (runner.total_steps=4096, the fit cut to 5 SGD steps): the graph of
         # 1,024 rows' 5 imagined steps through the generalised-force LNNc (second-order jets in 12
         # directions at every RK4 stage) passed 15 GB resident before the first backward; in
-        # chunks of 64 rows the run peaked at 2.5 GB.
+        # chunks of 64 rows the run peaked at 2.5 GB. On the host stages (since 75272d1) a row's
+        # graph is a few tensors (tests/algorithms/dreaming_memory_test.cpp); the chunks stay as a bound.
         chunk_size: 64
         action_noise: 0.1
 runner:

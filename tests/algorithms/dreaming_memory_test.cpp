@@ -1,7 +1,8 @@
-// The dreaming update's memory is bounded by its chunks, not by its batch: LBPO's Hopper model
-// (the generalised-force LNNc, second-order jets in 12 directions at every RK4 stage) holds ~15 MB
-// of graph a dreamed row, so 1,024 rows at once passed 15 GB (docs/results); in chunks the peak is
-// a chunk's graph. Measured here with the kernel's high-water mark of the resident size.
+// The dreaming update's memory is bounded by its chunks, not by its batch: through the ATen
+// stages LBPO's Hopper model (the generalised-force LNNc, second-order jets in 12 directions)
+// holds ~10–15 MB of graph a dreamed row, so 1,024 rows at once passed 15 GB (docs/results); in
+// chunks the peak is a chunk's graph. On the host stages (the default) a row's graph is a few
+// tensors. Measured here with the kernel's high-water mark of the resident size.
 #include <catch2/catch.hpp>
 
 #include <fstream>
@@ -35,10 +36,11 @@ bool reset_peak() {
 }
 // The peak resident size one update of LBPO's Hopper recipe adds, in MB, with dreaming's chunks of
 // `chunk` rows: 256 real rows (8 environments × 32 steps) dreamed once, the fit (one SGD step on
-// 16 rows) and planning (one step) cut down so that the dreaming graph is what peaks.
-double update_peak_mb(std::int64_t chunk) {
+// 16 rows) and planning (one step) cut down so that the dreaming graph is what peaks; `host`:
+// dreaming's predictions on the host stages, else on ATen's.
+double update_peak_mb(std::int64_t chunk, bool host) {
   auto run = load_run(config_path("lbpo/hopper.yaml"),
-                      {"runner.rollout_steps=32", "agent.world_model.training.num_sgd_iters=1", "agent.world_model.training.batch_size=16",
+                      {"runner.rollout_steps=32", std::string("agent.world_model.training.host_predictions=") + (host ? "true" : "false"), "agent.world_model.training.num_sgd_iters=1", "agent.world_model.training.batch_size=16",
                        "agent.num_planning_steps=1", "agent.planning_batch_size=8", "agent.model_free_agent.updaters.1.num_sgd_iters=1",
                        "agent.model_free_agent.updaters.1.batch_size=256",
                        "agent.model_free_agent.updaters.1.chunk_size=" + std::to_string(chunk)});
@@ -53,16 +55,21 @@ double update_peak_mb(std::int64_t chunk) {
 }  // namespace
 
 TEST_CASE("dreaming through LBPO's Hopper model stays within its chunks' memory", "[dreaming][memory][mujoco]") {
-  const double small = update_peak_mb(16), large = update_peak_mb(64);
-  if (small < 0 || large < 0) {
+  const double small = update_peak_mb(16, false), large = update_peak_mb(64, false), host = update_peak_mb(256, true);
+  if (small < 0 || large < 0 || host < 0) {
     WARN("no /proc/self/clear_refs here: the peak cannot be measured");
     return;
   }
-  INFO("peaks above the resident size before the update: " << small << " MB in chunks of 16, " << large << " MB in chunks of 64");
+  INFO("peaks above the resident size before the update: " << small << " MB in chunks of 16, " << large << " MB in chunks of 64 (ATen stages); "
+                                                           << host << " MB in one chunk of 256 (host stages)");
   // The stated budget: in chunks of 16 rows the update peaks within 1 GB of what it began with
   // (measured: ~0.6 GB; the 256 rows at once: ~3 GB).
   CHECK(small < 1024.0);
   // The graph grows with the chunk, not with the batch: 48 more rows a chunk, ~10 MB each (measured:
   // 1.1 GB in chunks of 64); were the chunks ignored, both peaks would be the whole batch's.
   CHECK(large > small + 200.0);
+  // On the host stages all 256 rows at once stay within the same budget, below ATen's chunks of
+  // 64 (measured 2026-12-22: 0.53 GB, against 0.61 and 1.12 GB).
+  CHECK(host < 1024.0);
+  CHECK(host < large - 200.0);
 }
