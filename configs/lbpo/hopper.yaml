@@ -21,6 +21,11 @@ agent:
   capacity: 300000
   world_model:
     hidden: [256, 256]       # §4.3.3
+    # Semi-implicit Euler over the 0.008 s step, not the simulator's RK4: on the same first 2,048
+    # real steps (seed 0) the 100-step fit's loss was 0.66 against 134 with RK4's four stages (M
+    # indefinite on 9 % of the rows against 24 %), at a quarter of the cost (one update 22 against
+    # 81 CPU-s; measured 2026-12-22, binary 75272d1, docs/lbpo-recipes.md).
+    integrator: semi_implicit_euler
     training:
       # 100 SGD steps a fit (the LNNc default 300), as the Acrobot and InvertedPendulum recipes:
       # on the host stages a 300-step fit was 116 of an update's 274 s (2026-12-22, docs/algorithms.md).
@@ -51,8 +56,8 @@ agent:
         lr: 1.0e-4        # the dreaming step bounded by its own learning rate, as the other LBPO recipes (docs/lbpo-recipes.md)
         from_imagined: false  # from real states only, as the other LBPO recipes; the imagined batch's dreaming was 74 of an update's 274 s
         horizon: 5
-        # 5 iterations (Acrobot's): with 10, dreaming from real states was 45 of an update's 81 CPU-s
-        # and 300k real steps ~3.1 CPU-hours, over issue #37's 3 (measured 2026-12-22, binary 75272d1).
+        # 5 iterations (Acrobot's), for cost: with RK4 and 10, dreaming from real states was 45 of an
+        # update's 81 CPU-s (measured 2026-12-22, binary 75272d1); not measured for learning.
         num_sgd_iters: 5
         batch_size: 1024
         # Measured 2026-12-22 (runner.total_steps=4096, the fit cut to 5 SGD steps): the graph of
