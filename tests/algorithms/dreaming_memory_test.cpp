@@ -36,11 +36,13 @@ bool reset_peak() {
 }
 // The peak resident size one update of LBPO's Hopper recipe adds, in MB, with dreaming's chunks of
 // `chunk` rows: 256 real rows (8 environments × 32 steps) dreamed once, the fit (one SGD step on
-// 16 rows) and planning (one step) cut down so that the dreaming graph is what peaks; `host`:
+// 16 rows) and planning (one step) cut down so that the dreaming graph is what peaks, the model
+// integrating with MuJoCo's RK4 (the recipe's one-stage integrator holds a quarter of it); `host`:
 // dreaming's predictions on the host stages, else on ATen's.
 double update_peak_mb(std::int64_t chunk, bool host) {
   auto run = load_run(config_path("lbpo/hopper.yaml"),
-                      {"runner.rollout_steps=32", std::string("agent.world_model.training.host_predictions=") + (host ? "true" : "false"), "agent.world_model.training.num_sgd_iters=1", "agent.world_model.training.batch_size=16",
+                      {"runner.rollout_steps=32", std::string("agent.world_model.training.host_predictions=") + (host ? "true" : "false"),
+                       "agent.world_model.integrator=rk4",  // the simulator's: four stages a step, the heaviest graph "agent.world_model.training.num_sgd_iters=1", "agent.world_model.training.batch_size=16",
                        "agent.num_planning_steps=1", "agent.planning_batch_size=8", "agent.model_free_agent.updaters.1.num_sgd_iters=1",
                        "agent.model_free_agent.updaters.1.batch_size=256",
                        "agent.model_free_agent.updaters.1.chunk_size=" + std::to_string(chunk)});
