@@ -146,7 +146,9 @@ TEST_CASE("an interrupted run resumes to exactly the metrics of an uninterrupted
                           " > " + (base / "cut.log").string() + " 2>&1 & echo $!";
   auto started = run_command(cmd);
   const int pid = std::stoi(started.output);
-  for (int i = 0; i < 600 && metrics_without_timing(dir).size() < 3; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  // (Up to a minute, so that a heavily loaded machine's slower reports still come first; this
+  // waited 12 s before, and the test failed once beside seven other jobs, passing alone.)
+  for (int i = 0; i < 3000 && metrics_without_timing(dir).size() < 3; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
   // Part-way into the next report interval: updates and finished episodes since the last report
   // must survive the checkpoint too.
   std::this_thread::sleep_for(std::chrono::milliseconds(170));
