@@ -31,6 +31,12 @@ agent:
     gae_lambda: 0.95
     normalize_advantages: true
     standardize_returns: false
+    # The proximal rates fall to 0 over the run (one cosine half-period in real steps), as the
+    # Pendulum recipe: with constant rates the policies dipped after solving on three of five seeds
+    # and seed 2's last one scored 354; annealed, all five last policies score 1,000 over 100
+    # episodes (median steps to 950: 20,480 against 16,384; seeds 0-4, Fig. 4.7's protocol,
+    # 2026-12-22, docs/lbpo-recipes.md).
+    lr_schedule: cosine
     critic_uses_previous_action: false
     actor_activation: tanh
     critic_activation: tanh
