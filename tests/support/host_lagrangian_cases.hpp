@@ -75,17 +75,17 @@ void for_each_host_configuration(const std::vector<std::string>& integrators, co
       for (const std::string activation : {"softplus", "tanh"})
         for (const std::string& integrator : integrators)
           for (const std::string& variant : variants) {
-          const std::string common = "{type: LNNc, mode: " + mode + ", architecture: mlp, hidden: [32, 24], activation: " + activation +
-                                     ", integrator: " + integrator + variant + ", velocity_regularizer: 0.05, training: {precision: float64";
-          INFO(id << ": " << common);
-          auto with = [&](const std::string& value) {
-            std::string yaml = common;
-            for (const std::string& key : switches) yaml += ", " + key + ": " + value;
-            return make_model(yaml + "}}", *env, 3);
-          };
-          auto host = with("true"), reference = with("false");
-          for (auto* m : {&host, &reference}) REQUIRE(dynamic_cast<LearnedWorld&>(**m).dynamics_gradient(batch, &actor, false));
-          check(integrator, batch, actor, *nets, *host, *reference);
+            const std::string common = "{type: LNNc, mode: " + mode + ", architecture: mlp, hidden: [32, 24], activation: " + activation +
+                                       ", integrator: " + integrator + variant + ", velocity_regularizer: 0.05, training: {precision: float64";
+            INFO(id << ": " << common);
+            auto with = [&](const std::string& value) {
+              std::string yaml = common;
+              for (const std::string& key : switches) yaml += ", " + key + ": " + value;
+              return make_model(yaml + "}}", *env, 3);
+            };
+            auto host = with("true"), reference = with("false");
+            for (auto* m : {&host, &reference}) REQUIRE(dynamic_cast<LearnedWorld&>(**m).dynamics_gradient(batch, &actor, false));
+            check(integrator, batch, actor, *nets, *host, *reference);
           }
   }
 }

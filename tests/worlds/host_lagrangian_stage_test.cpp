@@ -39,47 +39,47 @@ TEST_CASE("LNNc's fit on the host stages (RK4, generalised forces) gives the ref
     const auto nets32 = steep_policy(*env, 8, at::kFloat), nets64 = steep_policy(*env, 8, at::kDouble);
     const PolicyActor actor32(*nets32), actor64(*nets64);
     for (const auto& [integrator, forces] : staged_cases) {
-    // Pendulum's random partial models under RK4 with a force blow up on this batch (losses of
-    // 1e6 and 1e15; float64 paths then agree to 2e-10 and 4e-10, float32 ones not at all):
-    // measured, too ill-conditioned for any float32 comparison. RK4 with forces on CartPole and
-    // Acrobot (whose simulator integrates with RK4), the one-stage ones on all three.
-    if (id == "Pendulum-v1" && integrator == "rk4" && !forces.empty()) continue;
-    for (const std::string mode : {"partial", "full"})
-      for (const std::string activation : {"softplus", "tanh"})
-        for (const std::string loss : {"huber_delta: 0.5", "normalize: true"}) {
-          INFO(id << ": " << staged_model(mode, activation, "float64", loss, true, integrator, forces));
-          auto gradient = [&](const std::string& precision, bool host) {
-            auto model = make_model(staged_model(mode, activation, precision, loss, host, integrator, forces), *env, 3);
-            const auto g = dynamic_cast<LearnedWorld&>(*model).dynamics_gradient(batch, precision == "float64" ? &actor64 : &actor32, false);
-            REQUIRE(g);
-            return std::make_pair(g->first, g->second.to(at::kDouble));
-          };
-          const auto [host_loss, host] = gradient("float64", true);
-          const auto [reference_loss, reference] = gradient("float64", false);
-          INFO("loss " << host_loss << " / " << reference_loss << " (relative " << std::abs(host_loss - reference_loss) / std::abs(reference_loss) << ")" << ", gradient " << relative(host, reference) << " of "
-                       << reference.norm().item<double>());
-          CHECK(reference.norm().item<double>() > 0);
-          CHECK(std::abs(host_loss - reference_loss) <= 1e-10 * std::abs(reference_loss));
-          CHECK(relative(host, reference) <= 1e-8);
-          CHECK(relative(host, reference) > 0);  // another path's rounding: the host stages did compute it
-          // float32 against the float64 truth, for gross errors only (see host_lagrangian_fit_test:
-          // third derivatives in float32 on these steep cases, which RK4's stages amplify), beside
-          // the float32 reference's own distance. Measured: the host path's gradient within
-          // 3e-5–4.3e-2 (the reference's 3e-5–2.4e-2), its loss within 3e-7–1.7e-2 (2e-7–8.6e-3).
-          // Which path comes out closer is rounding luck on these ill-conditioned cases: with
-          // host_gemm's AVX-512 kernel, per product as accurate as OpenBLAS's (rms 1.4e-7 of the
-          // product both), the host path's distance was up to 5.5x the reference's (3.6x on
-          // OpenBLAS) on Acrobot, below it on others. A missing or wrong term is O(1).
-          const auto [host32_loss, host32] = gradient("float32", true);
-          const auto [reference32_loss, reference32] = gradient("float32", false);
-          const double host_error = relative(host32, reference), reference_error = relative(reference32, reference);
-          const double host_loss_error = std::abs(host32_loss - reference_loss) / std::abs(reference_loss);
-          const double reference_loss_error = std::abs(reference32_loss - reference_loss) / std::abs(reference_loss);
-          INFO("float32: loss " << host_loss_error << " (reference " << reference_loss_error << "), gradient " << host_error
-                                << " (reference " << reference_error << ")");
-          CHECK(host_loss_error <= 10 * reference_loss_error + 1e-3);
-          CHECK(host_error <= 10 * reference_error + 1e-3);
-        }
+      // Pendulum's random partial models under RK4 with a force blow up on this batch (losses of
+      // 1e6 and 1e15; float64 paths then agree to 2e-10 and 4e-10, float32 ones not at all):
+      // measured, too ill-conditioned for any float32 comparison. RK4 with forces on CartPole and
+      // Acrobot (whose simulator integrates with RK4), the one-stage ones on all three.
+      if (id == "Pendulum-v1" && integrator == "rk4" && !forces.empty()) continue;
+      for (const std::string mode : {"partial", "full"})
+        for (const std::string activation : {"softplus", "tanh"})
+          for (const std::string loss : {"huber_delta: 0.5", "normalize: true"}) {
+            INFO(id << ": " << staged_model(mode, activation, "float64", loss, true, integrator, forces));
+            auto gradient = [&](const std::string& precision, bool host) {
+              auto model = make_model(staged_model(mode, activation, precision, loss, host, integrator, forces), *env, 3);
+              const auto g = dynamic_cast<LearnedWorld&>(*model).dynamics_gradient(batch, precision == "float64" ? &actor64 : &actor32, false);
+              REQUIRE(g);
+              return std::make_pair(g->first, g->second.to(at::kDouble));
+            };
+            const auto [host_loss, host] = gradient("float64", true);
+            const auto [reference_loss, reference] = gradient("float64", false);
+            INFO("loss " << host_loss << " / " << reference_loss << " (relative " << std::abs(host_loss - reference_loss) / std::abs(reference_loss) << ")" << ", gradient " << relative(host, reference) << " of "
+                         << reference.norm().item<double>());
+            CHECK(reference.norm().item<double>() > 0);
+            CHECK(std::abs(host_loss - reference_loss) <= 1e-10 * std::abs(reference_loss));
+            CHECK(relative(host, reference) <= 1e-8);
+            CHECK(relative(host, reference) > 0);  // another path's rounding: the host stages did compute it
+            // float32 against the float64 truth, for gross errors only (see host_lagrangian_fit_test:
+            // third derivatives in float32 on these steep cases, which RK4's stages amplify), beside
+            // the float32 reference's own distance. Measured: the host path's gradient within
+            // 3e-5–4.3e-2 (the reference's 3e-5–2.4e-2), its loss within 3e-7–1.7e-2 (2e-7–8.6e-3).
+            // Which path comes out closer is rounding luck on these ill-conditioned cases: with
+            // host_gemm's AVX-512 kernel, per product as accurate as OpenBLAS's (rms 1.4e-7 of the
+            // product both), the host path's distance was up to 5.5x the reference's (3.6x on
+            // OpenBLAS) on Acrobot, below it on others. A missing or wrong term is O(1).
+            const auto [host32_loss, host32] = gradient("float32", true);
+            const auto [reference32_loss, reference32] = gradient("float32", false);
+            const double host_error = relative(host32, reference), reference_error = relative(reference32, reference);
+            const double host_loss_error = std::abs(host32_loss - reference_loss) / std::abs(reference_loss);
+            const double reference_loss_error = std::abs(reference32_loss - reference_loss) / std::abs(reference_loss);
+            INFO("float32: loss " << host_loss_error << " (reference " << reference_loss_error << "), gradient " << host_error
+                                  << " (reference " << reference_error << ")");
+            CHECK(host_loss_error <= 10 * reference_loss_error + 1e-3);
+            CHECK(host_error <= 10 * reference_error + 1e-3);
+          }
     }
   }
 }
