@@ -44,6 +44,11 @@ agent:
     lr_critic: 3.0e-4
     weight_decay: 0.0
     initial_log_std: 0.0
+    # configs/ppo/hopper.yaml's linear anneal to 0 over the real steps (CleanRL's anneal_lr); the
+    # Dreaming updater's own lr below is not scheduled. Without it (2026-12-22, seeds 0-3) two seeds
+    # reached 2,000 (2,523 at 143,360; 3,161 at 266,240) and none kept it (finals 418-1,214).
+    lr_schedule: linear
+    lr_min_fraction: 0.0
     updaters:
       - type: Proximal
         num_sgd_iters: 10

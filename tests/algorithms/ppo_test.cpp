@@ -187,6 +187,25 @@ TEST_CASE("a finished run resumed with a larger budget gives the metrics of the 
   CHECK_THAT(read(dir / "summary.json"), Contains("\"env_steps\": 8192"));
 }
 
+TEST_CASE("a resumed run's summary counts the seconds of every process that ran it", "[ppo][runner][resume][cost]") {
+  const auto dir = scratch_dir("resume-cost") / "run";
+  const std::string cartpole = config_path("ppo/cartpole.yaml");
+  auto first = run_command(cli() + " train " + cartpole + " runner.total_steps=20480 runner.report_every=2048 --run-dir " + dir.string());
+  REQUIRE(first.exit_code == 0);
+  const double first_cpu = summary_number(dir, "cpu_seconds");
+  const double first_wall = summary_number(dir, "wall_seconds");
+  REQUIRE(first_cpu > 0);
+  const TensorMap last = load_checkpoint(dir / "checkpoints" / "step-000000020480.ckpt");
+  CHECK(last.at("runner.cost.cpu_seconds").item<double>() == Approx(first_cpu).epsilon(0.05));
+  // One more report's worth: a twentieth of the first process's work. Counting this process alone
+  // (the cost the summary gave before) would come to far less than the first's.
+  auto resumed = run_command(cli() + " train --resume " + dir.string() + " runner.total_steps=21504");
+  INFO(resumed.output);
+  REQUIRE(resumed.exit_code == 0);
+  CHECK(summary_number(dir, "cpu_seconds") >= first_cpu);
+  CHECK(summary_number(dir, "wall_seconds") >= first_wall);
+}
+
 TEST_CASE("a torn newest checkpoint is skipped on resume: the run goes on from the previous one", "[runner][checkpoint][resume]") {
   auto dir = scratch_dir("torn-resume") / "run";
   auto whole = run_command(cli() + " train " + config_path("ppo/cartpole.yaml") +

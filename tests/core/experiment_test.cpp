@@ -207,6 +207,25 @@ TEST_CASE("a selected slice of an experiment runs alone and the full command the
   CHECK_THAT(report, Catch::Matchers::Contains("as few as 1 seed: fewer than 5, not a claim"));
   CHECK_THAT(report, Catch::Matchers::Contains("size=ci --arms PPO-lr3e-3 --environments cartpole`"));  // how it was made
   CHECK_THAT(report, Catch::Matchers::Contains("pendulum: PPO-lr3e-3 vs PPO: not measured yet"));
+  // The runs' records alone (config, metrics, summary; no checkpoints), copied elsewhere, give the
+  // same report: a folder of them can be kept, re-reported and merged with other slices later.
+  const auto records = dir / "records";
+  auto copied = run_command("bash " + std::string(ATHLETES_SOURCE_DIR) + "/scripts/experiment_records.sh " + (dir / "out").string() + " " +
+                            records.string());
+  INFO(copied.output);
+  REQUIRE(copied.exit_code == 0);
+  CHECK_THAT(copied.output, Catch::Matchers::Contains("copied the records of 3 finished runs"));
+  CHECK(std::filesystem::exists(records / "runs" / "PPO" / "cartpole" / "seed-1" / "metrics.csv"));
+  CHECK_FALSE(std::filesystem::exists(records / "runs" / "PPO" / "cartpole" / "seed-1" / "checkpoints"));
+  std::filesystem::remove(records / "REPORT.md");
+  auto rereported = run_command(cli() + " experiment " + (dir / "grid.yaml").string() + " size=ci -o " + records.string() + " --report-only");
+  INFO(rereported.output);
+  REQUIRE(rereported.exit_code == 0);
+  const auto results = [](const std::string& text) { return text.substr(text.find("\n## "), text.find("## Cost") - text.find("\n## ")); };
+  CHECK(results(read_file(records / "REPORT.md")) == results(report));
+  CHECK(run_command("bash " + std::string(ATHLETES_SOURCE_DIR) + "/scripts/experiment_records.sh " + (dir / "nowhere").string() + " " +
+                    records.string())
+            .exit_code == 2);
   for (const std::string bad : {" --arms PPX", " --environments hopper", " --seeds 7"}) {
     auto r = run_command(experiment + bad);
     CAPTURE(bad);

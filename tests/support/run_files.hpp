@@ -1,5 +1,6 @@
 #pragma once
 // Reading what a run directory holds, for comparisons in tests.
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -15,6 +16,13 @@ inline std::string read(const std::filesystem::path& p) {
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+/// A number of the run's summary.json (`"key": value`); NaN when it has none.
+inline double summary_number(const std::filesystem::path& dir, const std::string& key) {
+  const std::string summary = read(dir / "summary.json");
+  const auto at = summary.find("\"" + key + "\": ");
+  return at == std::string::npos ? std::nan("") : std::stod(summary.substr(at + key.size() + 4));
 }
 
 /// metrics.csv without the timing columns (sps, time.*), for exact comparison.

@@ -108,8 +108,8 @@ class RolloutRunner final : public Runner {
 
   RunOutcome run(RunContext& ctx) override {
     auto log = ctx.build.logger;
-    const auto wall_start = std::chrono::steady_clock::now();
-    const double cpu_start = cpu_seconds();
+    wall_start_ = std::chrono::steady_clock::now();
+    cpu_start_ = cpu_seconds();
     const std::int64_t B = ctx.env.spec().num_envs;
     Collector collector(ctx.env, config_.rollout_length(), ctx.build.device);
     RunOutcome outcome;
@@ -195,7 +195,8 @@ class RolloutRunner final : public Runner {
       }
       if (ctx.dir && !(outcome.interrupted && interrupted_state_written_)) checkpointing_.write(state(ctx, collector), *ctx.dir, env_steps_);
     }
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    const Cost cost = cost_so_far();
+    const double wall = cost.wall_seconds;
     outcome.summary = {{"env_steps", static_cast<double>(env_steps_)},
                        {"episodes", static_cast<double>(reporting_.episodes())},
                        {"eval_return_mean", final_ ? final_->first : evaluation_.mean()},
@@ -203,7 +204,7 @@ class RolloutRunner final : public Runner {
                        {"best_eval_return_mean", best_.mean()},
                        {"best_eval_env_steps", static_cast<double>(best_.env_steps())},
                        {"wall_seconds", wall},
-                       {"cpu_seconds", cpu_seconds() - cpu_start},
+                       {"cpu_seconds", cost.cpu_seconds},
                        {"interrupted", outcome.interrupted ? 1.0 : 0.0},
                        {"non_finite", outcome.non_finite ? 1.0 : 0.0}};
     if (ctx.dir) {
@@ -258,7 +259,20 @@ class RolloutRunner final : public Runner {
     reporting_.save(s, "runner.report.");
     checkpointing_.save(s, "runner.checkpoint.");
     best_.save(s, "runner.best.");
+    const Cost cost = cost_so_far();
+    s["runner.cost.wall_seconds"] = at::scalar_tensor(cost.wall_seconds, at::kDouble);
+    s["runner.cost.cpu_seconds"] = at::scalar_tensor(cost.cpu_seconds, at::kDouble);
     return s;
+  }
+
+  // What the run has cost up to now, over every process that ran it: the seconds the state it
+  // resumed from had cost, and this process's since. Work lost with a killed process (after its
+  // last checkpoint) is not counted: it is done again, and counted, by the process that resumes.
+  struct Cost {
+    double wall_seconds = 0, cpu_seconds = 0;
+  };
+  Cost cost_so_far() const {
+    return {cost_before_.wall_seconds + seconds_since(wall_start_), cost_before_.cpu_seconds + cpu_seconds() - cpu_start_};
   }
 
   void resume(RunContext& ctx, Collector& collector) {
@@ -291,6 +305,9 @@ class RolloutRunner final : public Runner {
     reporting_.load(s, "runner.report.");
     checkpointing_.load(s, "runner.checkpoint.");
     best_.load(s, "runner.best.");
+    // (Checkpoints written before the cost was kept in them start the count at this process.)
+    if (s.count("runner.cost.cpu_seconds"))
+      cost_before_ = {require(s, "runner.cost.wall_seconds").item<double>(), require(s, "runner.cost.cpu_seconds").item<double>()};
     ctx.dir->truncate_after(static_cast<double>(env_steps_));
     ctx.build.logger->info("resumed from {} at {} env steps", file.string(), env_steps_);
   }
@@ -352,6 +369,9 @@ class RolloutRunner final : public Runner {
   BestKeeping best_;
   std::optional<std::pair<double, double>> final_;  // the final evaluation's {mean, std}
   std::int64_t env_steps_ = 0;
+  std::chrono::steady_clock::time_point wall_start_ = std::chrono::steady_clock::now();  // this process's part of the run
+  double cpu_start_ = cpu_seconds();
+  Cost cost_before_;  // the earlier processes' part (resume)
   double last_update_seconds_ = -1;  // none yet
   bool interrupted_state_written_ = false;
   bool bar_drawn_ = false;
