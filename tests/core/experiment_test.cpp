@@ -60,7 +60,7 @@ std::string comparable_summary(const std::filesystem::path& dir) {  // the CSV w
 }
 
 struct Recomputed {
-  int reached = 0, seeds = 0;
+  int reached = 0, seeds = 0, held = 0;  // held: the last evaluation at the threshold
   std::string median;
   double mean_final = 0;
 };
@@ -94,6 +94,7 @@ Recomputed recompute(const std::filesystem::path& runs, double threshold) {
   const double m = n % 2 ? steps[n / 2] : (std::isinf(steps[n / 2]) ? steps[n / 2] : 0.5 * (steps[n / 2 - 1] + steps[n / 2]));
   r.median = std::isinf(m) ? "never" : std::to_string(static_cast<long long>(std::llround(m)));
   for (double f : finals) r.mean_final += f / static_cast<double>(n);
+  for (double f : finals) r.held += f >= threshold;
   return r;
 }
 
@@ -122,13 +123,14 @@ TEST_CASE("an experiment runs its grid, resumes after an interrupt and reports w
       const Recomputed r = recompute(dir / "whole" / "runs" / arm / env, env == "pendulum" ? -1100 : 150);
       CHECK(r.seeds == 2);
       // The row of summary.csv: environment,arm,seeds,reached,median_steps,...,mean_final,...
-      const std::regex row(env + "," + arm + ",(\\d+),(\\d+),([^,]*),[^,]*,[^,]*,[^,]*,([^,]*),");
+      const std::regex row(env + "," + arm + ",(\\d+),(\\d+),([^,]*),[^,]*,[^,]*,[^,]*,([^,]*),[^,]*,(\\d+),");
       std::smatch m;
       REQUIRE(std::regex_search(summary, m, row));
       CHECK(std::stoi(m[1]) == r.seeds);
       CHECK(std::stoi(m[2]) == r.reached);
       CHECK(m[3].str() == r.median);
       CHECK(std::stod(m[4]) == Approx(r.mean_final).epsilon(1e-8));
+      CHECK(std::stoi(m[5]) == r.held);
     }
   const std::string report = read_file(dir / "whole" / "REPORT.md");
   CHECK_THAT(report, Catch::Matchers::Contains("## pendulum (threshold -1100)"));
@@ -204,6 +206,7 @@ TEST_CASE("a selected slice of an experiment runs alone and the full command the
   CHECK_THAT(report, Catch::Matchers::Contains("cartpole: PPO-lr3e-3 vs PPO: "));
   CHECK_THAT(report, Catch::Matchers::Contains("/1 reached) vs "));
   CHECK_THAT(report, Catch::Matchers::Contains("on the seeds both finished (1)"));
+  CHECK_THAT(report, Catch::Matchers::Contains("/1 vs ") && Catch::Matchers::Contains(", last evaluation at the threshold "));
   CHECK_THAT(report, Catch::Matchers::Contains("as few as 1 seed: fewer than 5, not a claim"));
   CHECK_THAT(report, Catch::Matchers::Contains("size=ci --arms PPO-lr3e-3 --environments cartpole`"));  // how it was made
   CHECK_THAT(report, Catch::Matchers::Contains("pendulum: PPO-lr3e-3 vs PPO: not measured yet"));
@@ -278,4 +281,41 @@ TEST_CASE("every shipped experiment file loads every config at full and CI size,
   const std::string report = comparable_report(dir / "fig4_1");
   CHECK_THAT(report, Catch::Matchers::Contains("### 4.1"));
   CHECK(count(report, "| proximal |") == 2);  // a row on each environment
+}
+
+TEST_CASE("the report tells a run that stayed solved from one that reached the threshold and fell back", "[experiment][cli][report]") {
+  const auto dir = scratch_dir("experiment-held");
+  write_text(dir / "grid.yaml", R"(title: Held or lost
+environments:
+  - {name: cartpole, threshold: 150}
+arms:
+  - {name: A, recipe: "ppo/{env}"}
+  - {name: B, recipe: "ppo/{env}", overrides: [agent.lr_actor=3.0e-3]}
+seeds: [0, 1]
+claims:
+  - {id: "T", statement: "A learns faster", arm: A, against: [B]}
+)");
+  // Records as a finished run leaves them (the report reads nothing else): A's seed 0 crosses at
+  // 2,000 and collapses, seed 1 crosses at 1,000 and holds; B's seed 0 crosses at the end, seed 1 never.
+  const auto record = [&](const std::string& arm, int seed, const std::vector<std::pair<int, double>>& evaluations) {
+    const auto run = dir / "out" / "runs" / arm / "cartpole" / ("seed-" + std::to_string(seed));
+    std::string csv = "env_steps,eval_return_mean\n";
+    for (const auto& [steps, value] : evaluations) csv += std::to_string(steps) + "," + std::to_string(value) + "\n";
+    write_text(run / "metrics.csv", csv);
+    write_text(run / "summary.json", R"({"cpu_seconds": 1.5, "interrupted": 0, "wall_seconds": 2.5})");
+  };
+  record("A", 0, {{1000, 100}, {2000, 200}, {3000, 90}});
+  record("A", 1, {{1000, 160}, {2000, 170}, {3000, 180}});
+  record("B", 0, {{1000, 50}, {2000, 120}, {3000, 155}});
+  record("B", 1, {{1000, 20}, {2000, 30}, {3000, 40}});
+  auto r = run_command(cli() + " experiment " + (dir / "grid.yaml").string() + " -o " + (dir / "out").string() + " --report-only");
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const std::string summary = read_file(dir / "out" / "summary.csv");
+  CHECK_THAT(summary, Catch::Matchers::Contains("final_at_threshold"));
+  CHECK_THAT(summary, Catch::Matchers::Contains("cartpole,A,2,2,1500,1000,2000,135,135,45,1,"));
+  CHECK_THAT(summary, Catch::Matchers::Contains("cartpole,B,2,1,never,3000,3000,97.5,97.5,57.5,1,"));
+  const std::string report = read_file(dir / "out" / "REPORT.md");
+  CHECK_THAT(report, Catch::Matchers::Contains("| A | 2 | 2/2 | 2000, 1000 | 1500 | 1000–2000 | 90.0, 180.0 | 1/2 |"));
+  CHECK_THAT(report, Catch::Matchers::Contains("median steps to threshold 1500 (2/2 reached) vs never (1/2), last evaluation at the threshold 1/2 vs 1/2: better"));
 }

@@ -64,6 +64,7 @@ std::string read_text(const std::filesystem::path& p) {
 struct PairedSummary {
   std::vector<std::int64_t> seeds;
   int reached_a = 0, reached_b = 0;
+  int held_a = 0, held_b = 0;  // last evaluations at the threshold or above
   std::optional<double> steps_a, steps_b, final_a, final_b;  // steps: nullopt is "never"
 };
 
@@ -73,7 +74,7 @@ double median_value(std::vector<double> v) {
   return n % 2 ? v[n / 2] : (std::isinf(v[n / 2]) ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]));
 }
 
-PairedSummary pair_up(const ArmSummary& a, const ArmSummary& b) {
+PairedSummary pair_up(const ArmSummary& a, const ArmSummary& b, std::optional<double> threshold) {
   PairedSummary p;
   std::vector<double> steps_a, steps_b, finals_a, finals_b;
   const double never = std::numeric_limits<double>::infinity();
@@ -86,6 +87,8 @@ PairedSummary pair_up(const ArmSummary& a, const ArmSummary& b) {
       steps_b.push_back(rb.steps_to_threshold ? static_cast<double>(*rb.steps_to_threshold) : never);
       p.reached_a += ra.steps_to_threshold.has_value();
       p.reached_b += rb.steps_to_threshold.has_value();
+      p.held_a += threshold && ra.final_return && *ra.final_return >= *threshold;
+      p.held_b += threshold && rb.final_return && *rb.final_return >= *threshold;
       if (ra.final_return && rb.final_return) {
         finals_a.push_back(*ra.final_return);
         finals_b.push_back(*rb.final_return);
@@ -164,6 +167,7 @@ std::vector<ArmSummary> summarize_experiment(const ExperimentPlan& plan) {
           s.max_steps = std::max(s.max_steps.value_or(*r.steps_to_threshold), *r.steps_to_threshold);
         }
         if (r.final_return) finals.push_back(*r.final_return);
+        if (env.threshold && r.final_return && *r.final_return >= *env.threshold) ++s.held;
         cpu.push_back(r.cpu_seconds);
         wall.push_back(r.wall_seconds);
       }
@@ -192,14 +196,15 @@ namespace {
 void write_summary_csv(const ExperimentPlan& plan, const std::vector<ArmSummary>& summaries) {
   {
     std::ofstream csv(plan.output / "summary.csv.partial");
-    csv << "environment,arm,seeds,reached,median_steps,min_steps,max_steps,median_final,mean_final,std_final,median_cpu_seconds,median_wall_seconds\n";
+    csv << "environment,arm,seeds,reached,median_steps,min_steps,max_steps,median_final,mean_final,std_final,final_at_threshold,"
+           "median_cpu_seconds,median_wall_seconds\n";
     csv.precision(10);
     for (const auto& s : summaries) {
       csv << s.environment << "," << s.arm << "," << s.runs.size() << "," << s.reached << "," << format_steps(s.median_steps) << ","
           << (s.min_steps ? std::to_string(*s.min_steps) : "") << "," << (s.max_steps ? std::to_string(*s.max_steps) : "") << ",";
       if (s.median_final) csv << *s.median_final << "," << *s.mean_final << "," << *s.std_final;
       else csv << ",,";
-      csv << "," << s.median_cpu_seconds << "," << s.median_wall_seconds << "\n";
+      csv << "," << s.held << "," << s.median_cpu_seconds << "," << s.median_wall_seconds << "\n";
     }
   }
   std::filesystem::rename(plan.output / "summary.csv.partial", plan.output / "summary.csv");
@@ -222,7 +227,9 @@ std::string claim_section(const ExperimentPlan& plan, const ExperimentClaim& cla
         lines.push_back("- " + env_name + ": " + claim.arm + " vs " + rival_name + ": not measured yet");
         continue;
       }
-      const PairedSummary p = pair_up(*mine, *rival);
+      std::optional<double> threshold;
+      if (const ExperimentEnvironment* env = environment_of(plan, env_name)) threshold = env->threshold;
+      const PairedSummary p = pair_up(*mine, *rival, threshold);
       if (p.seeds.empty()) {
         lines.push_back("- " + env_name + ": " + claim.arm + " vs " + rival_name + ": no seed finished by both yet");
         continue;
@@ -239,6 +246,9 @@ std::string claim_section(const ExperimentPlan& plan, const ExperimentClaim& cla
         win = a < b;
         line += "median steps to threshold " + format_steps(p.steps_a) + " (" + std::to_string(p.reached_a) + "/" + n +
                 " reached) vs " + format_steps(p.steps_b) + " (" + std::to_string(p.reached_b) + "/" + n + ")";
+        // Beside it, whether the runs stayed solved: a run that crossed and collapsed counts above.
+        if (threshold)
+          line += ", last evaluation at the threshold " + std::to_string(p.held_a) + "/" + n + " vs " + std::to_string(p.held_b) + "/" + n;
       } else {
         decided = p.final_a && p.final_b;
         win = decided && *p.final_a > *p.final_b;
@@ -313,29 +323,33 @@ void write_experiment_report(const ExperimentPlan& plan, const std::string& comm
     const ExperimentEnvironment& env = *environment_of(plan, env_name);
     md << "## " << env_name;
     if (env.threshold) md << " (threshold " << env.threshold.value() << ")";
-    md << "\n\n| arm | seeds | reached | steps to threshold per seed | median | min–max | final return (mean ± std) |\n"
-       << "|---|---|---|---|---|---|---|\n";
+    md << "\n\n| arm | seeds | reached | steps to threshold per seed | median | min–max | final return per seed | final at threshold | final return (mean ± std) |\n"
+       << "|---|---|---|---|---|---|---|---|---|\n";
     std::vector<CurveGroup> groups;
     for (const auto& arm : c.arms) {
       if (!arm.program.empty()) continue;
       const ArmSummary* s = find_summary(summaries, arm.name, env_name);
       if (!s) {
-        md << "| " << arm.name << " | 0 | – | not run yet | | | |\n";
+        md << "| " << arm.name << " | 0 | – | not run yet | | | | | |\n";
         continue;
       }
-      std::string per_seed;
-      for (std::size_t k = 0; k < s->runs.size(); ++k)
+      std::string per_seed, finals;
+      for (std::size_t k = 0; k < s->runs.size(); ++k) {
         per_seed += (k ? ", " : "") + (s->runs[k].steps_to_threshold ? std::to_string(*s->runs[k].steps_to_threshold) : std::string("never"));
+        finals += (k ? ", " : "") + (s->runs[k].final_return ? format_number(*s->runs[k].final_return) : std::string("–"));
+      }
       md << "| " << arm.name << " | " << s->runs.size() << " | " << (env.threshold ? std::to_string(s->reached) + "/" + std::to_string(s->runs.size()) : "–")
          << " | " << (env.threshold ? per_seed : "–") << " | " << (env.threshold ? format_steps(s->median_steps) : "–") << " | "
-         << (s->min_steps ? std::to_string(*s->min_steps) + "–" + std::to_string(*s->max_steps) : "–") << " | "
+         << (s->min_steps ? std::to_string(*s->min_steps) + "–" + std::to_string(*s->max_steps) : "–") << " | " << finals << " | "
+         << (env.threshold ? std::to_string(s->held) + "/" + std::to_string(s->runs.size()) : "–") << " | "
          << (s->mean_final ? format_number(*s->mean_final) + " ± " + format_number(*s->std_final) : "–") << " |\n";
       CurveGroup g{arm.name, {}};
       for (const auto& run : plan.runs)
         if (run.arm == arm.name && run.environment == env_name && run_state(run.dir) == RunState::finished) g.runs.push_back(run.dir);
       if (!g.runs.empty()) groups.push_back(std::move(g));
     }
-    md << "\nA seed that never reached the threshold counts as +∞ in the median; \"final\" is the last evaluation.\n\n";
+    md << "\nA seed that never reached the threshold counts as +∞ in the median; \"final\" is the last evaluation (a run that "
+          "reached the threshold and fell below it again is counted in \"reached\", not in \"final at threshold\").\n\n";
     if (!groups.empty()) {
       try {
         PlotOptions options;

@@ -125,6 +125,7 @@ struct ArmSummary {
   std::vector<std::int64_t> seeds;
   std::vector<RunResult> runs;
   int reached = 0;
+  int held = 0;  // seeds whose last evaluation is at the threshold or above: solved at the end, not only once
   std::optional<double> median_steps;  // a seed that never reached counts as +inf; nullopt: the median is "never"
   std::optional<std::int64_t> min_steps, max_steps;
   std::optional<double> median_final, mean_final, std_final;
