@@ -44,9 +44,11 @@ agent:
     lr_critic: 3.0e-4
     weight_decay: 0.0
     initial_log_std: 0.0
-    # configs/ppo/hopper.yaml's linear anneal to 0 over the real steps (CleanRL's anneal_lr); the
-    # Dreaming updater's own lr below is not scheduled. Without it (2026-12-22, seeds 0-3) two seeds
-    # reached 2,000 (2,523 at 143,360; 3,161 at 266,240) and none kept it (finals 418-1,214).
+    # configs/ppo/hopper.yaml's linear anneal to 0 over the real steps (CleanRL's anneal_lr), like
+    # for like with the PPO arm; the Dreaming updater's own lr below is not scheduled. Fig. 4.7's
+    # protocol, seeds 0-4 (2026-12-24): 1/5 reached 2,000, none kept it (finals 446-1,153); with
+    # constant rates (2026-12-22, seeds 0-3) 2/4, none kept it (418-1,214). Neither is the thesis's.
+    # docs/results/README.md, "LBPO at MuJoCo scale".
     lr_schedule: linear
     lr_min_fraction: 0.0
     updaters:
