@@ -311,6 +311,7 @@ class Dyna final : public Agent {
       m["planning.ends.diverged"] = static_cast<double>(ends.diverged);
       m["planning.ends.uncertain"] = static_cast<double>(ends.uncertain);
       if (ends.disagreement_count > 0) m["planning.disagreement"] = ends.mean_disagreement();
+      m["planning.reward_outside_data"] = static_cast<double>(ends.rewards_outside_data) / static_cast<double>(rollout.size() * rollout.envs());
     }
     const auto update_start = clock::now();
     UpdateContext imagined = context;

@@ -224,7 +224,10 @@ StepResult SurrogateEnvironment::step(const at::Tensor& action) {
   if (clip_low_.defined()) x_next = at::maximum(at::minimum(x_next, clip_high_), clip_low_);
   at::Tensor reward = (options_.borrow.reward ? physics_->reward(x_, u, x_next) : model_->reward(x_, u, x_next))
                           .to(at::kCPU, at::kDouble);
-  if (guards.bound_reward && !options_.borrow.reward) reward = reward.clamp(reward_low_, reward_high_);
+  if (!options_.borrow.reward) {
+    ends_.rewards_outside_data += reward.lt(reward_low_).logical_or(reward.gt(reward_high_)).sum().item<std::int64_t>();
+    if (guards.bound_reward) reward = reward.clamp(reward_low_, reward_high_);
+  }
   if (spread.defined() && guards.disagreement_penalty > 0)
     reward = reward - guards.disagreement_penalty.value * spread.clamp_max(1e30);
   at::Tensor terminated = options_.borrow.termination ? physics_->terminated(x_next) : model_->continues(x_next) < 0.5;

@@ -56,10 +56,13 @@ struct ImaginedEpisodeGuards {
   config::Bounded<double, 0.0, 1e6> disagreement_penalty = 0.0;
 };
 
-/// How the imagined episodes of a stretch of steps ended (take_end_counts() resets them), and
-/// the members' mean disagreement over its steps (NaN without an ensemble).
+/// How the imagined episodes of a stretch of steps ended (take_end_counts() resets them), the
+/// members' mean disagreement over its steps (NaN without an ensemble), and how many of its
+/// learned rewards fell outside the data's range (set_data_ranges), before any `bound_reward`
+/// clamp: the model's reward head extrapolating, often at a step that leaves the state bounds.
 struct ImaginedEnds {
   std::int64_t time_limit = 0, bounds = 0, terminated = 0, diverged = 0, uncertain = 0;
+  std::int64_t rewards_outside_data = 0;
   double disagreement_sum = 0;
   std::int64_t disagreement_count = 0;
   double mean_disagreement() const { return disagreement_count ? disagreement_sum / static_cast<double>(disagreement_count) : NAN; }
