@@ -101,6 +101,12 @@ class Dyna final : public Agent {
     // real states, k growing linearly from `from` to `to` between these iterations.
     std::optional<BranchSchedule> branch_length;
     PlanningGate planning_gate = PlanningGate::always;
+    // A fit that leaves the model worse on the newest real transitions -- which it was just fitted
+    // to -- than it was on them before is undone (the model's whole state, its optimiser's too):
+    // the gate above measures the model before its fit, so a fit that diverges would otherwise be
+    // planned in at once (measured on LBPO Hopper: a fit's loss jumping from 0.03 to 154 in the
+    // report where the policy fell from 1,098 to 148).
+    bool reject_worse_fits = false;
     ImaginedEpisodeGuards guards;
     std::optional<ImaginedDataTrust> trust;  // unset: imagined data counts as real data does
     // Real steps between the world model's fits and the planning that follows them (MBPO's
@@ -160,15 +166,31 @@ class Dyna final : public Agent {
     steps_since_fit_ += real.size() * real.envs();
     const bool fit = !config_.world_update_every || steps_since_fit_ >= config_.world_update_every->value;
     // D_off = trim(D_off ∪ D_on, capacity)
+    Transitions fresh;
+    std::optional<double> error_before_fit;
     if (real.size() > 0) {
-      const Transitions fresh = transitions(real);
-      if (fit && buffer_.size() > 0) model_trusted_ = measure_model(fresh, m) || config_.planning_gate == PlanningGate::always;
+      fresh = transitions(real);
+      if (fit && buffer_.size() > 0) {
+        const OneStepErrors e = one_step_errors(fresh);
+        error_before_fit = e.model;
+        model_trusted_ = judge_model(fresh, e, m) || config_.planning_gate == PlanningGate::always;
+      }
       buffer_.append(fresh);
       m["real.reward_per_step"] = fresh.reward.mean().item<double>();
     }
     auto start = clock::now();
     if (fit) {
+      TensorMap before;
+      const bool judged = config_.reject_worse_fits && error_before_fit;
+      if (judged) world_->save(before, "");
       merge_metrics(m, world_->update(buffer_, model_free_->actor()), "world_model");
+      if (judged) {
+        const double after = one_step_errors(fresh).model;
+        const bool worse = !(after <= *error_before_fit);  // a non-finite error is worse too
+        if (worse) world_->load(before, "");
+        m["world_model.fresh_rmse_after_fit"] = after;
+        m["world_model.fit_rejected"] = worse ? 1.0 : 0.0;
+      }
       steps_since_fit_ = 0;
     }
     m["time.world_update"] = seconds(start);
@@ -226,17 +248,26 @@ class Dyna final : public Agent {
             (1.0 - r.terminated.narrow(0, 0, T).reshape({T * B}).to(at::kCPU, at::kDouble))};
   }
 
-  // The world model's one-step error on real data it has not been fitted to yet, beside the
-  // constant-velocity predictor's (x' = (q + δt q̇, q̇)): RMS over the state, angles wrapped.
-  // True when the model's is the smaller. With `trust`, the trust in imagined data follows.
-  bool measure_model(const Transitions& fresh, Metrics& m) {
+  // The world model's one-step error on real transitions beside the constant-velocity
+  // predictor's (x' = (q + δt q̇, q̇)): RMS over the state, angles wrapped.
+  struct OneStepErrors {
+    double model, baseline;
+  };
+  OneStepErrors one_step_errors(const Transitions& fresh) const {
     torch::NoGradGuard no_grad;
     const std::int64_t N = static_cast<std::int64_t>(spec_.coordinates.size());
     const at::Tensor predicted = world_->dynamics(fresh.x, fresh.u, model_free_->actor()).to(at::kCPU, at::kDouble);
     const at::Tensor q = fresh.x.narrow(1, 0, N), v = fresh.x.narrow(1, N, N);
     const at::Tensor constant_velocity = at::cat({q + spec_.dt * v, v}, 1);
-    const double model = wrap_angles(predicted - fresh.x_next, spec_.coordinates).pow(2).mean().sqrt().item<double>();
-    const double baseline = wrap_angles(constant_velocity - fresh.x_next, spec_.coordinates).pow(2).mean().sqrt().item<double>();
+    return {wrap_angles(predicted - fresh.x_next, spec_.coordinates).pow(2).mean().sqrt().item<double>(),
+            wrap_angles(constant_velocity - fresh.x_next, spec_.coordinates).pow(2).mean().sqrt().item<double>()};
+  }
+
+  // The model judged on real data it has not been fitted to yet (its errors `e` there): true when
+  // its error is below constant velocity's. With `trust`, the trust in imagined data follows.
+  bool judge_model(const Transitions& fresh, const OneStepErrors& e, Metrics& m) {
+    torch::NoGradGuard no_grad;
+    const double model = e.model, baseline = e.baseline;
     m["world_model.fresh_rmse"] = model;
     m["world_model.fresh_rmse_constant_velocity"] = baseline;
     if (config_.trust) {
