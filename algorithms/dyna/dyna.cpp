@@ -101,12 +101,14 @@ class Dyna final : public Agent {
     // real states, k growing linearly from `from` to `to` between these iterations.
     std::optional<BranchSchedule> branch_length;
     PlanningGate planning_gate = PlanningGate::always;
-    // A fit that leaves the model worse on the newest real transitions -- which it was just fitted
-    // to -- than it was on them before is undone (the model's whole state, its optimiser's too):
-    // the gate above measures the model before its fit, so a fit that diverges would otherwise be
-    // planned in at once (measured on LBPO Hopper: a fit's loss jumping from 0.03 to 154 in the
-    // report where the policy fell from 1,098 to 148).
-    bool reject_worse_fits = false;
+    // A fit after which the model's one-step error on the newest real transitions -- which it was
+    // just fitted to -- is above this multiple of its error on them before is undone (the model's
+    // whole state, its optimiser's too): the gate above judges the model before its fit, so a fit
+    // that diverges would otherwise be planned in at once (measured on LBPO Hopper: a fit's loss
+    // jumping from 0.03 to 154 in the report where the policy fell from 1,098 to 148). Not 1: a
+    // fit of 100 SGD steps over a large buffer moves the error on 2,048 of its rows either way
+    // (at 1, 30-100 % of LBPO Hopper's fits were undone).
+    std::optional<config::Bounded<double, 1.0, 1e9>> reject_fits_worse_by;
     ImaginedEpisodeGuards guards;
     std::optional<ImaginedDataTrust> trust;  // unset: imagined data counts as real data does
     // Real steps between the world model's fits and the planning that follows them (MBPO's
@@ -181,12 +183,12 @@ class Dyna final : public Agent {
     auto start = clock::now();
     if (fit) {
       TensorMap before;
-      const bool judged = config_.reject_worse_fits && error_before_fit;
+      const bool judged = config_.reject_fits_worse_by && error_before_fit;
       if (judged) world_->save(before, "");
       merge_metrics(m, world_->update(buffer_, model_free_->actor()), "world_model");
       if (judged) {
         const double after = one_step_errors(fresh).model;
-        const bool worse = !(after <= *error_before_fit);  // a non-finite error is worse too
+        const bool worse = !(after <= config_.reject_fits_worse_by->value * *error_before_fit);  // so is a non-finite one
         if (worse) world_->load(before, "");
         m["world_model.fresh_rmse_after_fit"] = after;
         m["world_model.fit_rejected"] = worse ? 1.0 : 0.0;
