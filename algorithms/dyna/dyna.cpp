@@ -107,7 +107,8 @@ class Dyna final : public Agent {
     // that diverges would otherwise be planned in at once (measured on LBPO Hopper: a fit's loss
     // jumping from 0.03 to 154 in the report where the policy fell from 1,098 to 148). Not 1: a
     // fit of 100 SGD steps over a large buffer moves the error on 2,048 of its rows either way
-    // (at 1, 30-100 % of LBPO Hopper's fits were undone).
+    // (at 1, 30-100 % of LBPO Hopper's fits were undone). The first fit, with nothing measured
+    // before it, is kept.
     std::optional<config::Bounded<double, 1.0, 1e9>> reject_fits_worse_by;
     ImaginedEpisodeGuards guards;
     std::optional<ImaginedDataTrust> trust;  // unset: imagined data counts as real data does

@@ -59,7 +59,8 @@ struct ImaginedEpisodeGuards {
 /// How the imagined episodes of a stretch of steps ended (take_end_counts() resets them), the
 /// members' mean disagreement over its steps (NaN without an ensemble), and how many of its
 /// learned rewards fell outside the data's range (set_data_ranges), before any `bound_reward`
-/// clamp: the model's reward head extrapolating, often at a step that leaves the state bounds.
+/// clamp: the model's reward head extrapolating (a step that leaves the state bounds is scored at
+/// the state it reached).
 struct ImaginedEnds {
   std::int64_t time_limit = 0, bounds = 0, terminated = 0, diverged = 0, uncertain = 0;
   std::int64_t rewards_outside_data = 0;
