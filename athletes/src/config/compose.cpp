@@ -94,6 +94,9 @@ Node* walk(Node& tree, const std::vector<std::string>& parts, bool create, const
     } else {
       next = cur->find(k);
       if (!next && create) next = &cur->set(k, Node::map(command_line_mark(o.text)));
+      // An unset optional (a null left by the defaults) becomes a mapping of this override's
+      // keys: its errors then point at the command line, not at a built-in default.
+      else if (next && create && next->is_null()) next->set_mark(command_line_mark(o.text));
     }
     path = join_path(path, k);
     if (!next) {
