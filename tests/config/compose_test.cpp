@@ -76,6 +76,17 @@ TEST_CASE("overrides: set, add, force-add, delete, list index", "[config][compos
   CHECK(get(r.tree, "agent", "hidden").items()[1].text() == "32");
 }
 
+TEST_CASE("an unset key filled with + overrides is placed on the command line", "[config][compose][errors]") {
+  Tree t;
+  write_text(t.root / "runs/unset.yaml", "defaults:\n  - agent: ppo\nagent:\n  schedule: ~\n");
+  auto r = compose(t.file("runs/unset.yaml"), {"+agent.schedule.from=1", "+agent.schedule.to=5"});
+  const Node& schedule = get(r.tree, "agent", "schedule");
+  REQUIRE(schedule.is_map());
+  CHECK(schedule.find("to")->text() == "5");
+  // What is found wrong with the mapping as a whole is pointed at the override that made it one.
+  CHECK_THAT(schedule.mark().str(), Contains("<command line: +agent.schedule.from=1>"));
+}
+
 TEST_CASE("group=option swaps a defaults entry, +group adds one, ~group removes one", "[config][compose]") {
   Tree t;
   auto r = compose(t.file("runs/main.yaml"), {"env=pendulum"});
