@@ -57,7 +57,11 @@ agent:
         lr: 1.0e-4        # the dreaming step bounded by its own learning rate, as the Pendulum and Acrobot recipes (docs/lbpo-recipes.md)
         from_imagined: false  # from real states only, as the Pendulum and Acrobot recipes: dreaming on the imagined batch was a quarter of an update's cost
         horizon: 5
-        num_sgd_iters: 10
+        # 5 iterations (Acrobot's and Hopper's; the recipe's before: 10), for cost: Fig. 4.7's
+        # protocol, seeds 0-4 (2026-12-24, binary de5936b): 950 on 5/5 at a median 16,384 (10
+        # iterations: 20,480), every last policy at 1,000 over 100 episodes (as with 10), 349
+        # CPU-s a 49,152-step run against 516 (docs/lbpo-recipes.md).
+        num_sgd_iters: 5
         batch_size: 1024
         action_noise: 0.1
 runner:

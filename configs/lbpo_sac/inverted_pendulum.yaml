@@ -27,7 +27,10 @@ agent:
   planning_gate: always
   world_model:
     hidden: [256, 256]
-    training: {continue_loss: cross_entropy, balance_continues: true}
+    # 100 SGD steps a fit, as configs/lbpo/inverted_pendulum.yaml (the LNNc default 300): with 300
+    # the RK4 fits every 250 real steps were 90-127 of ~130 CPU-s per 1,000 real steps (binary
+    # 793e7b8, seed 0, 2026-12-22); with 100, ~46 CPU-s per 1,000 (binary de5936b, 2026-12-24).
+    training: {num_sgd_iters: 100, continue_loss: cross_entropy, balance_continues: true}
   model_free_agent:
     type: SAC
     lr: 3.0e-4
