@@ -3,6 +3,9 @@
 # §4.3.3: 256 hidden units and 1600 planning steps. PPO's settings are configs/ppo/hopper.yaml's,
 # with the same 8 environments, evaluation schedule and real-step budget; imagined rewards and
 # terminations come from the model's learned heads. Measured results: docs/results/README.md.
+# Measured in Fig. 4.7's protocol (seeds 0-4, 2026-12-24): this recipe reaches 2,000 on 1/5 and keeps
+# it on none; the same algorithm with Dyna-MLP's MLP in place of the LNNc
+# (configs/dyna/mlp_dreaming_hopper.yaml) reaches it on 4/5 and keeps it on 3/5.
 defaults:
   - env: hopper
   - agent: dyna

@@ -6,7 +6,11 @@
 # configs/mbpo/inverted_pendulum.yaml, with the continue head's balanced cross-entropy (the episode
 # ends where the pole falls: a rare event in the data). Branches of 5 imagined steps from 400 real
 # states per fit fill SAC's model buffer (half of every batch); dreaming as in
-# configs/lbpo_sac/pendulum.yaml. Not measured yet: the MuJoCo costs are issue #37's.
+# configs/lbpo_sac/pendulum.yaml. Measured (2026-12-24, docs/results/README.md, "LBPO over SAC on
+# InvertedPendulum-v4"): it does not learn the task where SAC alone does. On seed 0 an RK4 fit
+# diverged at 4,096 real steps and the imagined transitions broke SAC's critics (its loss 1e10);
+# with semi-implicit Euler, planning gated and imagined rewards clamped to the data's range
+# (bench/sample_efficiency/arms/inverted_pendulum_lbpo_sac_semi_implicit.txt) 950 on 2/5 seeds.
 defaults:
   - env: inverted_pendulum
   - agent: dyna

@@ -4,8 +4,9 @@
 # from 1 to 15 between 20k and 100k real steps; SAC with 20 gradient steps per real step on
 # batches that are 5 % real; 125k real steps. Hopper terminates on unhealthy states: the ensemble's
 # continue head learns them (cross-entropy, balanced classes). Differences from MBPO:
-# deterministic members, no elites, ReLU instead of swish. Not yet measured here (2.5M
-# gradient steps: about five CPU-hours at bench/sac_sps's rate).
+# deterministic members, no elites, ReLU instead of swish. Not yet measured for learning; its cost
+# was (2026-12-24, seed 0 to 8,001 steps): ~145 CPU-s per 1,000 real steps after the warm-up, SAC's
+# 20 gradient steps and the ensemble's fits about half each — ~4.9 CPU-hours a 125k-step seed.
 defaults:
   - env: hopper
   - agent: dyna

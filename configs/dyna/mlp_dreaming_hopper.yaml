@@ -1,0 +1,75 @@
+# LBPO on MuJoCo's Hopper-v4 with Dyna-MLP's world model — configs/lbpo/hopper.yaml with the
+# world-model group swapped (agent/world_model: mlp; the LNNc's integrator dropped, its 256 hidden
+# units and 100 SGD steps a fit kept), as Fig. 4.4's MLP arm is configs/lbpo/pendulum.yaml's:
+#   Dyna(world_model: MLP, model_free_agent: PPO(updaters: [Proximal, Dreaming])).
+# An ablation, not a thesis arm: it separates what the Lagrangian model does on Hopper from what
+# LBPO's dreaming and annealed rates do (docs/results/README.md, "LBPO at MuJoCo scale").
+defaults:
+  - env: hopper
+  - agent: dyna
+  - agent/world_model: mlp
+  - agent/model_free_agent: ppo_dreaming
+  - runner: on_policy
+  - _self_
+seed: 0
+agent:
+  num_planning_steps: 1600   # §4.3.3
+  planning_batch_size: 8     # one imagined rollout per real environment: 12,800 imagined steps per iteration
+  # MuJoCo's states have no natural bounds: imagined episodes end (truncated, bootstrapped) where
+  # a state leaves the replay data's range widened by half its extent. Measured without it (seed 0,
+  # both models): the first iteration's 1,600-step imagined rollouts overflowed the critic.
+  data_bounds_margin: 0.5
+  capacity: 300000
+  world_model:
+    hidden: [256, 256]       # §4.3.3
+    training:
+      num_sgd_iters: 100     # configs/lbpo/hopper.yaml's
+  model_free_agent:
+    gamma: 0.99
+    returns: gae
+    gae_lambda: 0.95
+    normalize_advantages: true
+    standardize_returns: false
+    critic_uses_previous_action: false
+    actor_activation: tanh
+    critic_activation: tanh
+    orthogonal_init: true
+    lr_actor: 3.0e-4
+    lr_critic: 3.0e-4
+    weight_decay: 0.0
+    initial_log_std: 0.0
+    # configs/ppo/hopper.yaml's linear anneal to 0 over the real steps (CleanRL's anneal_lr), like
+    # for like with the PPO arm; the Dreaming updater's own lr below is not scheduled. Fig. 4.7's
+    # protocol, seeds 0-4 (2026-12-24): 1/5 reached 2,000, none kept it (finals 446-1,153); with
+    # constant rates (2026-12-22, seeds 0-3) 2/4, none kept it (418-1,214). Neither is the thesis's.
+    # docs/results/README.md, "LBPO at MuJoCo scale".
+    lr_schedule: linear
+    lr_min_fraction: 0.0
+    updaters:
+      - type: Proximal
+        num_sgd_iters: 10
+        num_minibatches: 32
+        clip_eps: 0.2
+        max_grad_norm: 0.5
+        entropy_coef: 0.0   # thesis §4.1.2: the entropy bonus for exploration (off here, as in configs/ppo/hopper.yaml)
+        kl_coef: 0.0        # thesis §4.1.2: the KL(π_old‖π_θ) penalty that stabilises the update (off here)
+      - type: Dreaming
+        lr: 1.0e-4        # the dreaming step bounded by its own learning rate, as the other LBPO recipes (docs/lbpo-recipes.md)
+        from_imagined: false  # from real states only, as the other LBPO recipes; the imagined batch's dreaming was 74 of an update's 274 s
+        horizon: 5
+        # 5 iterations (Acrobot's), for cost: with RK4 and 10, dreaming from real states was 45 of an
+        # update's 81 CPU-s (measured 2026-12-22, binary 75272d1); not measured for learning.
+        num_sgd_iters: 5
+        batch_size: 1024
+        # Measured 2026-12-22 (runner.total_steps=4096, the fit cut to 5 SGD steps): the graph of
+        # 1,024 rows' 5 imagined steps through the generalised-force LNNc (second-order jets in 12
+        # directions at every RK4 stage) passed 15 GB resident before the first backward; in
+        # chunks of 64 rows the run peaked at 2.5 GB. On the host stages (since 75272d1) a row's
+        # graph is a few tensors (tests/algorithms/dreaming_memory_test.cpp); the chunks stay as a bound.
+        chunk_size: 64
+        action_noise: 0.1
+runner:
+  rollout_steps: 256
+  total_steps: 300000
+  report_every: 20480
+  eval_episodes: 10
