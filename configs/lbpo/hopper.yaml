@@ -5,7 +5,8 @@
 # terminations come from the model's learned heads. Measured results: docs/results/README.md.
 # Measured in Fig. 4.7's protocol (seeds 0-4, 2026-12-24): this recipe reaches 2,000 on 1/5 and keeps
 # it on none; the same algorithm with Dyna-MLP's MLP in place of the LNNc
-# (configs/dyna/mlp_dreaming_hopper.yaml) reaches it on 4/5 and keeps it on 3/5.
+# (`athletes train lbpo/hopper agent/world_model=mlp ~agent.world_model.integrator`) reaches it on
+# 4/5 and keeps it on 3/5.
 defaults:
   - env: hopper
   - agent: dyna

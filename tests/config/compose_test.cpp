@@ -87,6 +87,24 @@ TEST_CASE("an unset key filled with + overrides is placed on the command line", 
   CHECK_THAT(schedule.mark().str(), Contains("<command line: +agent.schedule.from=1>"));
 }
 
+TEST_CASE("~key removes a written key before completion checks it, key=value sets after", "[config][compose]") {
+  // A completion that refuses a key its component lacks and fills in a default, as the codec does.
+  Tree t;
+  auto complete = [](Node& tree) {
+    Node& agent = *tree.find("agent");
+    if (agent.find("lr")) throw ConfigError(agent.find("lr")->mark(), "agent.lr", "unknown key 'lr'");
+    if (!agent.find("clip")) agent.set("clip", Node::scalar("0.2", Mark{}));
+  };
+  // runs/main.yaml writes agent.lr; the completion refuses it unless the deletion came first.
+  auto r = compose(t.file("runs/main.yaml"), {"~agent.lr", "agent.clip=0.3"}, complete);
+  CHECK(!get(r.tree, "agent").find("lr"));
+  CHECK(get(r.tree, "agent", "clip").text() == "0.3");  // a key only the completion wrote, then set
+  CHECK_THROWS_WITH(compose(t.file("runs/main.yaml"), {}, complete), Contains("unknown key 'lr'"));
+  // A deletion of a key only the completion writes still runs after it (and so finds it).
+  auto late = compose(t.file("runs/main.yaml"), {"~agent.lr", "~agent.clip"}, complete);
+  CHECK(!get(late.tree, "agent").find("clip"));
+}
+
 TEST_CASE("group=option swaps a defaults entry, +group adds one, ~group removes one", "[config][compose]") {
   Tree t;
   auto r = compose(t.file("runs/main.yaml"), {"env=pendulum"});

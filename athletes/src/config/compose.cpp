@@ -111,6 +111,26 @@ Node* walk(Node& tree, const std::vector<std::string>& parts, bool create, const
   return cur;
 }
 
+// Whether `key` (dotted, list items by index) names a node of `tree`, without creating any.
+bool holds(const Node& tree, const std::string& key) {
+  const Node* cur = &tree;
+  for (const auto& k : split(key, '.')) {
+    if (k.empty()) return false;
+    if (cur->is_sequence()) {
+      char* end = nullptr;
+      const unsigned long idx = std::strtoul(k.c_str(), &end, 10);
+      if (!end || *end != 0 || idx >= cur->items().size()) return false;
+      cur = &cur->items()[idx];
+    } else if (cur->is_map()) {
+      cur = cur->find(k);
+      if (!cur) return false;
+    } else {
+      return false;
+    }
+  }
+  return true;
+}
+
 void fail_missing(const Node& parent, const std::string& key, const std::string& path, const Override& o) {
   std::vector<std::string> known;
   for (const auto& e : parent.entries()) known.push_back(e.key);
@@ -361,13 +381,20 @@ ComposeResult compose(const std::string& config, const std::vector<std::string>&
                               " to add it)");
       }
     }
-  // Overrides of `plugins` come first: completing the tree loads the plugins it names.
-  auto is_plugins = [](const Override& o) { return o.key == "plugins" || o.key.rfind("plugins.", 0) == 0; };
-  for (const auto& o : values)
-    if (is_plugins(o)) apply(result.tree, o);
+  // Overrides of `plugins` come first: completing the tree loads the plugins it names. So do
+  // deletions of keys the files wrote: completing checks every key against its component, and a
+  // key that a swapped group's component lacks (`agent/world_model=mlp
+  // ~agent.world_model.integrator`) must be gone by then. The other overrides come after, so that
+  // they can set keys only the completion fills in (the components' defaults).
+  auto early = [&](const Override& o) {
+    return o.key == "plugins" || o.key.rfind("plugins.", 0) == 0 || (o.op == Override::Op::Delete && holds(result.tree, o.key));
+  };
+  std::vector<bool> applied(values.size(), false);
+  for (std::size_t i = 0; i < values.size(); ++i)
+    if (early(values[i])) apply(result.tree, values[i]), applied[i] = true;
   if (complete) complete(result.tree);
-  for (const auto& o : values)
-    if (!is_plugins(o)) apply(result.tree, o);
+  for (std::size_t i = 0; i < values.size(); ++i)
+    if (!applied[i]) apply(result.tree, values[i]);
   result.primary = primary;
   result.chosen = composer.chosen;
   return result;

@@ -28,7 +28,9 @@ std::vector<std::filesystem::path> config_search_path(const std::filesystem::pat
 
 /// `config` is a file path or a name relative to a search root (`ppo/cartpole`, `.yaml` optional).
 /// `complete`, if given, runs between the defaults and the value overrides: it may fill in the
-/// defaults of the schema so that `key=value` can set a key the files do not mention.
+/// defaults of the schema so that `key=value` can set a key the files do not mention. Deletions
+/// of keys the files hold (and overrides of `plugins`) are applied before it, so that `~key`
+/// removes a key the component of a swapped group would refuse.
 ComposeResult compose(const std::string& config, const std::vector<std::string>& overrides,
                       const std::function<void(Node&)>& complete = {});
 
