@@ -26,3 +26,11 @@ TEST_CASE("every shipped recipe loads and builds its session", "[config][recipes
   }
   CHECK(built >= 38);
 }
+
+TEST_CASE("a group swapped on the command line sheds the old component's keys with ~key", "[config][recipes]") {
+  // lbpo/hopper writes agent.world_model.integrator, a key of the LNNc that the MLP does not have.
+  const std::string recipe = (std::filesystem::path(ATHLETES_SOURCE_DIR) / "configs/lbpo/hopper.yaml").string();
+  CHECK_THROWS_WITH(load_run(recipe, {"agent/world_model=mlp"}), Catch::Matchers::Contains("unknown key 'integrator'"));
+  const LoadedRun run = load_run(recipe, {"agent/world_model=mlp", "~agent.world_model.integrator"});
+  CHECK_NOTHROW(Session(run));
+}
