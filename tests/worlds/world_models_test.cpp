@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <fstream>
+#include <map>
 
 #include "athletes/build_context.hpp"
 #include "athletes/config/yaml.hpp"
@@ -43,6 +44,7 @@ TEST_CASE("every world model builds, predicts, fits, saves and loads on every ph
       "{type: LNNc, training: {num_sgd_iters: 5}}",
       "{type: LNNc, architecture: mlp, ensemble: 2, generalized: true, training: {num_sgd_iters: 5}}",
       "{type: LNNc, mode: full, derivatives: autograd, integrator: rk4, training: {num_sgd_iters: 5}}",
+      "{type: LNNc, polynomial_degree: 2, training: {num_sgd_iters: 5, head_features: base}}",
       "{type: SINDy, ensemble: 3, training: {num_sgd_iters: 5}}",
       "{type: GroundTruth}"};
   for (const std::string id : {"Pendulum-v1", "CartPole-v1", "Acrobot-v1"}) {
@@ -67,6 +69,8 @@ TEST_CASE("every world model builds, predicts, fits, saves and loads on every ph
       auto copy = make_model(yaml, *env, 99);  // other initial parameters
       copy->load(saved, "w.");
       CHECK(copy->dynamics(data.x, data.u, actor).equal(next));
+      CHECK(copy->reward(data.x, data.u, next).equal(model->reward(data.x, data.u, next)));
+      CHECK(copy->continues(next).equal(model->continues(next)));
     }
   }
 }
@@ -274,7 +278,8 @@ TEST_CASE("the heads' predictions without a graph run on HostMlp and equal the m
   // base features and LNNc's wrapped angles with degree-2 products.
   const std::vector<std::string> models{
       "{type: MLP, hidden: [32, 32], training: {num_sgd_iters: 10, batch_size: 64, lr_reward: 1.0e-2}}",
-      "{type: LNNc, mode: partial, hidden: [16, 16], polynomial_degree: 2, raw_angles: true, training: {num_sgd_iters: 5, batch_size: 64, lr_reward: 1.0e-2}}"};
+      "{type: LNNc, mode: partial, hidden: [16, 16], polynomial_degree: 2, raw_angles: true, training: {num_sgd_iters: 5, batch_size: 64, lr_reward: 1.0e-2}}",
+      "{type: LNNc, mode: partial, hidden: [16, 16], polynomial_degree: 2, raw_angles: true, training: {num_sgd_iters: 5, batch_size: 64, lr_reward: 1.0e-2, head_features: base}}"};
   for (const std::string id : {"Pendulum-v1", "CartPole-v1", "Acrobot-v1"})
   for (const std::string& yaml : models) {
     INFO(id << " " << yaml);
@@ -302,4 +307,36 @@ TEST_CASE("the heads' predictions without a graph run on HostMlp and equal the m
       CHECK(r_module.abs().max().item<double>() > 1e-3);
     }
   }
+}
+
+TEST_CASE("head_features: base gives a model's reward and continue heads an MLP model's inputs", "[worlds][encoding]") {
+  // LNNc's dynamics see degree-2 products and raw angles; with head_features: base its heads see
+  // what the MLP world's heads see (sin q, cos q, the other coordinates, the velocities): the
+  // same parameter shapes and, fitted to the same data, the same standardisation of those inputs.
+  auto env = make_env("{type: Acrobot-v1, num_envs: 8}");
+  TransitionBuffer data;
+  data.append(random_transitions(*env, 8, 31));
+  auto saved_after_fit = [&](const std::string& yaml) {
+    auto model = make_model(yaml, *env, 7);
+    model->update(data, nullptr);
+    TensorMap saved;
+    model->save(saved, "w.");
+    return saved;
+  };
+  auto head_shapes = [](const TensorMap& saved) {
+    std::map<std::string, std::vector<std::int64_t>> shapes;
+    for (const auto& [k, v] : saved)
+      if (k.rfind("w.heads.", 0) == 0) shapes[k] = v.sizes().vec();
+    return shapes;
+  };
+  const std::string lnnc = "{type: LNNc, mode: partial, hidden: [16, 16], polynomial_degree: 2, raw_angles: true, training: {num_sgd_iters: 5";
+  const TensorMap mlp = saved_after_fit("{type: MLP, hidden: [16, 16], training: {num_sgd_iters: 5}}");
+  const TensorMap base = saved_after_fit(lnnc + ", head_features: base}}"), model = saved_after_fit(lnnc + "}}");
+  REQUIRE(!head_shapes(mlp).empty());
+  CHECK(head_shapes(base) == head_shapes(mlp));
+  CHECK(head_shapes(model) != head_shapes(mlp));
+  REQUIRE(base.count("w.norm.head_feature_mean"));
+  CHECK(base.at("w.norm.head_feature_mean").allclose(mlp.at("w.norm.feature_mean")));
+  CHECK(base.at("w.norm.head_feature_inv_std").allclose(mlp.at("w.norm.feature_inv_std")));
+  CHECK(!model.count("w.norm.head_feature_mean"));  // the dynamics' standardisation serves the heads
 }

@@ -47,7 +47,8 @@ LearnedWorld::LearnedWorld(const WorldTraining& training, BuildContext& ctx, boo
   angle_mask_ = at::tensor(bytes, at::kByte).to(at::kBool).to(ctx.device);
   net_ = std::make_shared<ParameterTree>("dynamics");
   heads_ = std::make_shared<ParameterTree>("heads");
-  const std::int64_t F = encoding_.size();
+  head_encoding_ = training.head_features == HeadFeatures::base ? StateEncoding(spec_.coordinates, false, 1) : encoding_;
+  const std::int64_t F = head_encoding_.size();
   reward_head_ = Mlp(*heads_, "reward", 2 * F + u_dim_, training.reward_hidden, 1, Activation::relu, generator_);
   continue_head_ = Mlp(*heads_, "continue", F, training.reward_hidden, 1, Activation::relu, generator_);
   u_scale_ = at::ones({u_dim_}, options_);
@@ -86,6 +87,9 @@ at::Tensor LearnedWorld::state_difference(const at::Tensor& a, const at::Tensor&
 void LearnedWorld::fit_normalization(const Transitions& all) {
   torch::NoGradGuard no_grad;
   features_.fit(encoding_.features(all.x), training_.standardize_bounded_features ? std::vector<bool>{} : encoding_.bounded_features());
+  if (heads_have_own_features())
+    head_standardizer_.fit(head_encoding_.features(all.x),
+                           training_.standardize_bounded_features ? std::vector<bool>{} : head_encoding_.bounded_features());
   u_scale_ = all.u.std(0).clamp_min(1e-3);
   if (all.size() < 2) u_scale_ = at::ones_like(u_scale_);
   delta_scale_ = state_difference(all.x_next, all.x).std(0).clamp_min(1e-6);
@@ -95,16 +99,24 @@ at::Tensor LearnedWorld::dynamics(const at::Tensor& x, const at::Tensor& u, cons
   return predict(x.to(options_), u.to(options_).reshape({x.size(0), u_dim_}), actor, ForwardMode{});
 }
 
+bool LearnedWorld::heads_have_own_features() const {
+  return head_encoding_.raw_angles != encoding_.raw_angles || head_encoding_.degree != encoding_.degree;
+}
+
+at::Tensor LearnedWorld::head_features(const at::Tensor& x) const {
+  return heads_have_own_features() ? head_standardizer_(head_encoding_.features(x)) : features_(encoding_.features(x));
+}
+
 at::Tensor LearnedWorld::head_input(const at::Tensor& x, const at::Tensor& u, const at::Tensor& x_next) const {
   if (heads_on_host(x)) {
-    const std::int64_t B = x.size(0), F = encoding_.size();
+    const std::int64_t B = x.size(0), F = head_encoding_.size();
     at::Tensor input = at::empty({B, 2 * F + u_dim_}, x.options());
     host_features(x, input, 0);
     input.narrow(1, F, u_dim_).copy_(u / u_scale_);
     host_features(x_next, input, F + u_dim_);
     return input;
   }
-  return at::cat({features_(encoding_.features(x)), u / u_scale_, features_(encoding_.features(x_next))}, 1);
+  return at::cat({head_features(x), u / u_scale_, head_features(x_next)}, 1);
 }
 
 at::Tensor LearnedWorld::reward(const at::Tensor& x, const at::Tensor& u, const at::Tensor& x_next) const {
@@ -119,7 +131,7 @@ at::Tensor LearnedWorld::continues(const at::Tensor& x_next) const {
   if (heads_on_host(xn)) {
     return host_head(*continue_host_, reward_host_->parameter_count(), host_features(xn)).sigmoid_();
   }
-  const at::Tensor input = features_(encoding_.features(xn));
+  const at::Tensor input = head_features(xn);
   return at::sigmoid(continue_head_(input)).squeeze(1);
 }
 
@@ -290,7 +302,7 @@ Metrics LearnedWorld::update(const TransitionBuffer& data, const Actor* actor) {
         head_loss = head_loss + l;
       }
       if (training_.learn_continue) {
-        const at::Tensor o = continue_head_(features_(encoding_.features(batch.x_next))).squeeze(1), y = batch.continues;
+        const at::Tensor o = continue_head_(head_features(batch.x_next)).squeeze(1), y = batch.continues;
         const at::Tensor w = at::where(y < 0.5, at::full_like(y, termination_weight_), at::full_like(y, continuation_weight_));
         const at::Tensor per_row = training_.continue_loss == ContinueLoss::cross_entropy ? at::softplus(o) - y * o
                                                                                              : (at::sigmoid(o) - y).pow(2);
@@ -328,6 +340,10 @@ void LearnedWorld::save(TensorMap& out, const std::string& prefix) const {
   if (fitted_) {
     out[prefix + "norm.feature_mean"] = features_.mean.cpu();
     out[prefix + "norm.feature_inv_std"] = features_.inv_std.cpu();
+    if (heads_have_own_features()) {
+      out[prefix + "norm.head_feature_mean"] = head_standardizer_.mean.cpu();
+      out[prefix + "norm.head_feature_inv_std"] = head_standardizer_.inv_std.cpu();
+    }
   }
   out[prefix + "norm.u_scale"] = u_scale_.cpu();
   out[prefix + "norm.delta_scale"] = delta_scale_.cpu();
@@ -345,6 +361,10 @@ void LearnedWorld::load(const TensorMap& in, const std::string& prefix) {
   if (fitted_) {
     features_.mean = require(in, prefix + "norm.feature_mean").to(options_);
     features_.inv_std = require(in, prefix + "norm.feature_inv_std").to(options_);
+    if (heads_have_own_features()) {
+      head_standardizer_.mean = require(in, prefix + "norm.head_feature_mean").to(options_);
+      head_standardizer_.inv_std = require(in, prefix + "norm.head_feature_inv_std").to(options_);
+    }
   }
   u_scale_ = require(in, prefix + "norm.u_scale").to(options_);
   delta_scale_ = require(in, prefix + "norm.delta_scale").to(options_);

@@ -32,6 +32,13 @@ struct Transitions;
 // sigmoid saturates on the wrong side.
 ATHLETES_ENUM(ContinueLoss, squared_error, cross_entropy)
 
+// What the reward and continue heads see of a state: the features the dynamics network sees
+// (`model`: LNNc's degree-2 products and raw angles included), or the base encoding an MLP model
+// sees (`base`: sin q, cos q, the other coordinates and the velocities, standardised). Products
+// of unbounded features grow quadratically off the data, and a head trained on them extrapolates
+// along with them.
+ATHLETES_ENUM(HeadFeatures, model, base)
+
 /// How a learned world model is fitted (Table C.1's world-model rows).
 struct WorldTraining {
   config::Bounded<std::int64_t, 0, 100000000> num_sgd_iters = 2000;  // per update
@@ -49,6 +56,7 @@ struct WorldTraining {
   // pole's fall to the state bounds). No effect on data without terminations.
   bool balance_continues = false;
   std::vector<std::int64_t> reward_hidden{64, 64};
+  HeadFeatures head_features = HeadFeatures::model;
   bool normalize = true;
   // CPU float32: fit the dynamics with the model's hand-written host kernels where it has them
   // (LNNc, a plain-MLP Lagrangian: one fused kernel with a one-stage integrator, RK4's stages as
@@ -163,6 +171,8 @@ class LearnedWorld : public WorldModel {
   std::shared_ptr<ParameterTree> net_;    // the dynamics parameters
   std::shared_ptr<ParameterTree> heads_;  // reward and continue heads
   Standardizer features_;      // of encoding_.features(x)
+  StateEncoding head_encoding_;   // what the heads see: encoding_, or its base (training.head_features)
+  Standardizer head_standardizer_;  // of head_encoding_.features(x): features_ where the encodings agree
   at::Tensor u_scale_;         // [U]: inputs are divided by it
   at::Tensor delta_scale_;     // [2N]: std of the wrapped one-step change x' − x
   bool fitted_ = false;
@@ -185,7 +195,12 @@ class LearnedWorld : public WorldModel {
   /// The output [B] of a head shaped as `shape` at `input`, from its parameters at `offset` in the
   /// heads' flat buffer.
   at::Tensor host_head(const HostMlp& shape, std::int64_t offset, const at::Tensor& input) const;
-  /// The standardised features of x [B, 2N] into out's columns from `column` on (float32, CPU).
+  /// Whether the heads see features of their own (training.head_features = base on a model whose
+  /// encoding is not the base one).
+  bool heads_have_own_features() const;
+  /// The heads' standardised features of x [B, 2N] (autograd path).
+  at::Tensor head_features(const at::Tensor& x) const;
+  /// The heads' standardised features of x [B, 2N] into out's columns from `column` on (float32, CPU).
   void host_features(const at::Tensor& x, at::Tensor& out, std::int64_t column) const;
   /// The same as a [B, F] tensor of their own.
   at::Tensor host_features(const at::Tensor& x) const;

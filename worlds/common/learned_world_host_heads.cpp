@@ -64,15 +64,16 @@ void LearnedWorld::host_heads_step(const Transitions& batch, double& reward_loss
 
 void LearnedWorld::host_features(const at::Tensor& x, at::Tensor& out, std::int64_t column) const {
   const at::Tensor xc = x.contiguous();
-  const at::Tensor mean = features_.mean.defined() ? features_.mean.contiguous() : at::Tensor();
-  const at::Tensor inv_std = features_.inv_std.defined() ? features_.inv_std.contiguous() : at::Tensor();
-  host_state_features<float>(encoding_, mean.defined() ? mean.data_ptr<float>() : nullptr,
+  const Standardizer& s = heads_have_own_features() ? head_standardizer_ : features_;
+  const at::Tensor mean = s.mean.defined() ? s.mean.contiguous() : at::Tensor();
+  const at::Tensor inv_std = s.inv_std.defined() ? s.inv_std.contiguous() : at::Tensor();
+  host_state_features<float>(head_encoding_, mean.defined() ? mean.data_ptr<float>() : nullptr,
                              inv_std.defined() ? inv_std.data_ptr<float>() : nullptr, xc.data_ptr<float>(), xc.size(0),
                              out.data_ptr<float>(), out.size(1), column);
 }
 
 at::Tensor LearnedWorld::host_features(const at::Tensor& x) const {
-  at::Tensor out = at::empty({x.size(0), encoding_.size()}, x.options());
+  at::Tensor out = at::empty({x.size(0), head_encoding_.size()}, x.options());
   host_features(x, out, 0);
   return out;
 }
