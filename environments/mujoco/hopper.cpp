@@ -49,6 +49,9 @@ class HopperTask final : public Task {
   explicit HopperTask(HopperRules rules) : r_(rules) {}
   std::string model() const override { return "hopper.xml"; }
   int frame_skip() const override { return r_.frame_skip; }
+  // A slide along an infinite flat floor: the dynamics, the health check (state_vector()[2:], the
+  // height, the pitch) and the forward reward ((x' − x)/dt) do not depend on where along it.
+  std::vector<std::string> invariant_joints() const override { return {"rootx"}; }
   EnvironmentSpec gymnasium_spec() const override {
     EnvironmentSpec s;
     s.id = r_.version == GymnasiumVersion::v4 ? "Hopper-v4" : "Hopper-v5";

@@ -3,6 +3,7 @@
 #include <ATen/ATen.h>
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -37,6 +38,11 @@ EnvironmentSpec mujoco_spec(const Task& task, const Model& m, ObservationLayout 
     throw std::runtime_error(s.id + ": the model's state is not (q, q̇) of scalar joints");
   s.coordinates.names = joints;
   for (int j = 0; j < m.njnt; ++j) s.coordinates.is_angle.push_back(m.jnt_type[j] == mjJNT_HINGE);
+  const auto invariant = task.invariant_joints();
+  for (const auto& name : invariant)
+    if (std::find(joints.begin(), joints.end(), name) == joints.end())
+      throw std::runtime_error(s.id + ": no joint '" + name + "' to be invariant in its model");
+  for (const auto& name : joints) s.coordinates.is_invariant.push_back(std::find(invariant.begin(), invariant.end(), name) != invariant.end());
   for (int k = 0; k < m.nq; ++k) s.state_names.push_back("qpos" + std::to_string(k));
   for (int k = 0; k < m.nv; ++k) s.state_names.push_back("qvel" + std::to_string(k));
   s.reference_abs_tolerance = 1e-9;

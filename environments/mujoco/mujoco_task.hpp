@@ -6,6 +6,7 @@
 #include <ATen/core/Tensor.h>
 
 #include <cstdint>
+#include <vector>
 #include <string>
 
 #include "athletes/environment.hpp"
@@ -36,6 +37,9 @@ class Task {
   virtual int frame_skip() const = 0;
   virtual std::int64_t default_max_steps() const { return 1000; }
   virtual CameraConfig camera() const { return {}; }
+  /// The joints the task is invariant to shifting (Coordinates::is_invariant): neither the
+  /// dynamics nor the termination depend on their values, the reward only through their change.
+  virtual std::vector<std::string> invariant_joints() const { return {}; }
   /// id, spaces, observation names and threshold in Gymnasium's layout (the environment adds the
   /// coordinates, state names, dt and the generalised layout).
   virtual EnvironmentSpec gymnasium_spec() const = 0;

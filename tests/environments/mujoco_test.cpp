@@ -15,6 +15,8 @@
 #include "environments/mujoco/mujoco_physics.hpp"
 #include "support/environments.hpp"
 #include "support/helpers.hpp"
+#include "athletes/transition_buffer.hpp"
+#include "worlds/common/random_transitions.hpp"
 
 using namespace athletes;
 using namespace athletes::testing;
@@ -122,6 +124,7 @@ TEST_CASE("MuJoCo spaces, coordinates and layouts are Gymnasium's", "[env][mujoc
   CHECK(ps.observation_space.flat_size() == 4);
   CHECK(ps.coordinates.names == std::vector<std::string>{"slider", "hinge"});
   CHECK(ps.coordinates.is_angle == std::vector<bool>{false, true});
+  CHECK(ps.coordinates.is_invariant == std::vector<bool>{false, false});  // the slider's rail has ends
   CHECK(ps.reward_threshold == 950.0);
 
   auto hop = make_env("{type: Hopper-v4}");
@@ -131,6 +134,7 @@ TEST_CASE("MuJoCo spaces, coordinates and layouts are Gymnasium's", "[env][mujoc
   CHECK(hs.action_space.flat_size() == 3);
   CHECK(hs.coordinates.names == std::vector<std::string>{"rootx", "rootz", "rooty", "thigh_joint", "leg_joint", "foot_joint"});
   CHECK(hs.state_names.size() == 12);
+  CHECK(hs.coordinates.is_invariant == std::vector<bool>{true, false, false, false, false, false});
   StepResult r = hop->reset(3);
   // The state keeps rootx where the observation drops it.
   CHECK(r.state.size(1) == 12);
@@ -304,4 +308,21 @@ TEST_CASE("the MuJoCo actuator map is gear times the clamped control on the driv
   at::Tensor u = at::tensor({0.5, -2.0, 0.25}, at::kDouble).unsqueeze(0);
   at::Tensor f = physics->generalized_force(u);
   CHECK(at::allclose(f, at::tensor({0.0, 0.0, 0.0, 100.0, -200.0, 50.0}, at::kDouble).unsqueeze(0)));
+}
+
+TEST_CASE("Hopper is invariant to shifting rootx, as its coordinates declare", "[environments][mujoco]") {
+  // MuJoCo's own step from states moved 3 m along the floor (contacts included: the hopper starts
+  // standing on its foot, and under random actions it falls): the next states move by the same
+  // 3 m, the rewards and terminations are the same.
+  auto env = make_env("{type: Hopper-v4, num_envs: 8}");
+  const Transitions t = random_transitions(*env, 64, 9);
+  const auto physics = physics_of(*env);
+  const at::Tensor shift = at::zeros({1, 12}, t.x.options()).index_fill_(1, at::tensor({0L}), 3.0);
+  const at::Tensor u = t.u.to(t.x.scalar_type());
+  const at::Tensor next = physics->step(t.x, u), moved = physics->step(t.x + shift, u);
+  CHECK((moved - shift - next).abs().max().item<double>() < 1e-9);
+  CHECK((physics->reward(t.x + shift, u, moved) - physics->reward(t.x, u, next)).abs().max().item<double>() < 1e-9);
+  CHECK(physics->terminated(moved).equal(physics->terminated(next)));
+  // falls among them: the declaration is tested where the floor acts hardest
+  CHECK((t.continues < 0.5).any().item<bool>());
 }

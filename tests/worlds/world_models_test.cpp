@@ -7,6 +7,7 @@
 
 #include <fstream>
 #include <map>
+#include <optional>
 
 #include "athletes/build_context.hpp"
 #include "athletes/config/yaml.hpp"
@@ -339,4 +340,52 @@ TEST_CASE("head_features: base gives a model's reward and continue heads an MLP 
   CHECK(base.at("w.norm.head_feature_mean").allclose(mlp.at("w.norm.feature_mean")));
   CHECK(base.at("w.norm.head_feature_inv_std").allclose(mlp.at("w.norm.feature_inv_std")));
   CHECK(!model.count("w.norm.head_feature_mean"));  // the dynamics' standardisation serves the heads
+}
+
+TEST_CASE("drop_invariant_coordinates makes a model's predictions invariant to shifting Hopper's rootx", "[worlds][encoding]") {
+  // Hopper's rootx is declared invariant (a slide over a flat floor). With the option every
+  // feature leaves it out: predictions from states moved along the floor move with them, the
+  // reward and continue heads do not change, and the reward head still sees rootx's change (the
+  // forward reward). Without it the predictions depend on where the hopper is.
+  auto env = make_env("{type: Hopper-v4, num_envs: 8}");
+  TransitionBuffer data;
+  data.append(random_transitions(*env, 16, 13));
+  const Transitions t = data.all();
+  const at::Tensor shift = at::zeros({1, 12}, t.x.options()).index_fill_(1, at::tensor({0L}), 5.0);
+  // A feedback of what the policy sees (Hopper's observation drops rootx): full mode's L holds the
+  // actor, which must not look at rootx either.
+  struct ObservationFeedback final : Actor {
+    at::Tensor physical_input(const at::Tensor& x) const override {
+      const at::Tensor s = at::tanh(0.3 * x.narrow(1, 1, x.size(1) - 1).sum(1, true));
+      return at::cat({s, -0.5 * s, 0.25 * s}, 1);
+    }
+  } actor;
+  for (const std::string model : {"{type: LNNc, mode: full, generalized: true, hidden: [16, 16], polynomial_degree: 2, integrator: semi_implicit_euler",
+                                  "{type: MLP, hidden: [16, 16]"}) {
+    const std::string training = ", training: {num_sgd_iters: 5, batch_size: 64, lr_reward: 1.0e-2";
+    auto dropped = make_model(model + training + ", drop_invariant_coordinates: true}}", *env, 3);
+    auto kept = make_model(model + training + "}}", *env, 3);
+    const bool full = model.find("mode: full") != std::string::npos;
+    dropped->update(data, full ? &actor : nullptr);
+    kept->update(data, full ? &actor : nullptr);
+    INFO(model);
+    for (const bool graph : {false, true}) {  // the host heads and kernels, then the modules
+      INFO("graph " << graph);
+      std::optional<torch::NoGradGuard> no_grad;
+      if (!graph) no_grad.emplace();
+      auto moved_by = [&](WorldModel& m) {
+        const at::Tensor next = m.dynamics(t.x, t.u, full ? &actor : nullptr);
+        const at::Tensor moved = m.dynamics(t.x + shift, t.u, full ? &actor : nullptr);
+        return (moved - shift - next).abs().max().item<double>();
+      };
+      CHECK(moved_by(*dropped) < 1e-4);
+      CHECK(moved_by(*kept) > 1e-3);
+      const at::Tensor r = dropped->reward(t.x, t.u, t.x_next), c = dropped->continues(t.x_next);
+      CHECK((dropped->reward(t.x + shift, t.u, t.x_next + shift) - r).abs().max().item<double>() < 1e-4);
+      CHECK((dropped->continues(t.x_next + shift) - c).abs().max().item<double>() < 1e-5);
+      // rootx's change is an input of the reward head: twice the step forward, another reward
+      const at::Tensor further = t.x_next + (t.x_next - t.x) * at::one_hot(at::tensor({0L}), 12).to(t.x.options());
+      CHECK((dropped->reward(t.x, t.u, further) - r).abs().max().item<double>() > 1e-4);
+    }
+  }
 }

@@ -35,21 +35,23 @@ LearnedWorld::LearnedWorld(const WorldTraining& training, BuildContext& ctx, boo
   physics_ = ctx.physics;
   if (spec_.coordinates.size() == 0)
     throw std::invalid_argument(spec_.id + " has no generalised coordinates: a world model cannot be fitted to it");
-  encoding_ = StateEncoding(spec_.coordinates, raw_angles, degree);
+  encoding_ = StateEncoding(spec_.coordinates, raw_angles, degree, training.drop_invariant_coordinates);
   n_ = static_cast<std::int64_t>(spec_.coordinates.size());
   u_dim_ = spec_.action_space.is_discrete() ? 1 : spec_.action_space.flat_size();
   dt_ = spec_.dt;
   options_ = at::TensorOptions()
                  .dtype(training.precision == Precision::float64 ? at::kDouble : at::kFloat)
                  .device(ctx.device);
-  std::vector<bool> mask = encoding_.angle_mask();
+  std::vector<bool> mask = StateEncoding::angle_mask(spec_.coordinates);
   std::vector<std::uint8_t> bytes(mask.begin(), mask.end());
   angle_mask_ = at::tensor(bytes, at::kByte).to(at::kBool).to(ctx.device);
   net_ = std::make_shared<ParameterTree>("dynamics");
   heads_ = std::make_shared<ParameterTree>("heads");
-  head_encoding_ = training.head_features == HeadFeatures::base ? StateEncoding(spec_.coordinates, false, 1) : encoding_;
-  const std::int64_t F = head_encoding_.size();
-  reward_head_ = Mlp(*heads_, "reward", 2 * F + u_dim_, training.reward_hidden, 1, Activation::relu, generator_);
+  head_encoding_ = training.head_features == HeadFeatures::base ? StateEncoding(spec_.coordinates, false, 1, training.drop_invariant_coordinates)
+                                                                    : encoding_;
+  const std::int64_t F = head_encoding_.size(), I = static_cast<std::int64_t>(head_encoding_.invariant.size());
+  if (I > 0) invariant_columns_ = at::tensor(head_encoding_.invariant, at::kLong).to(ctx.device);
+  reward_head_ = Mlp(*heads_, "reward", 2 * F + u_dim_ + I, training.reward_hidden, 1, Activation::relu, generator_);
   continue_head_ = Mlp(*heads_, "continue", F, training.reward_hidden, 1, Activation::relu, generator_);
   u_scale_ = at::ones({u_dim_}, options_);
   delta_scale_ = at::ones({2 * n_}, options_);
@@ -107,15 +109,24 @@ at::Tensor LearnedWorld::head_features(const at::Tensor& x) const {
   return heads_have_own_features() ? head_standardizer_(head_encoding_.features(x)) : features_(encoding_.features(x));
 }
 
+at::Tensor LearnedWorld::invariant_change(const at::Tensor& x, const at::Tensor& x_next) const {
+  // The change of a coordinate the features leave out, on the scale of its one-step changes.
+  return (x_next.index_select(1, invariant_columns_) - x.index_select(1, invariant_columns_)) /
+         delta_scale_.index_select(0, invariant_columns_);
+}
+
 at::Tensor LearnedWorld::head_input(const at::Tensor& x, const at::Tensor& u, const at::Tensor& x_next) const {
   if (heads_on_host(x)) {
     const std::int64_t B = x.size(0), F = head_encoding_.size();
-    at::Tensor input = at::empty({B, 2 * F + u_dim_}, x.options());
+    const std::int64_t I = invariant_columns_.defined() ? invariant_columns_.numel() : 0;
+    at::Tensor input = at::empty({B, 2 * F + u_dim_ + I}, x.options());
     host_features(x, input, 0);
     input.narrow(1, F, u_dim_).copy_(u / u_scale_);
     host_features(x_next, input, F + u_dim_);
+    if (I > 0) input.narrow(1, 2 * F + u_dim_, I).copy_(invariant_change(x, x_next));
     return input;
   }
+  if (invariant_columns_.defined()) return at::cat({head_features(x), u / u_scale_, head_features(x_next), invariant_change(x, x_next)}, 1);
   return at::cat({head_features(x), u / u_scale_, head_features(x_next)}, 1);
 }
 

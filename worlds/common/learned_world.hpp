@@ -57,6 +57,11 @@ struct WorldTraining {
   bool balance_continues = false;
   std::vector<std::int64_t> reward_hidden{64, 64};
   HeadFeatures head_features = HeadFeatures::model;
+  // true: the coordinates the task is invariant to shifting (Coordinates::is_invariant: Hopper's
+  // rootx) are left out of every feature, the dynamics' and the heads'; the reward head sees
+  // their change x' − x instead (Hopper's forward reward). Their velocities stay features. Gymnasium's
+  // observations drop rootx for the same reason: a state 10 m down the floor is the same state.
+  bool drop_invariant_coordinates = false;
   bool normalize = true;
   // CPU float32: fit the dynamics with the model's hand-written host kernels where it has them
   // (LNNc, a plain-MLP Lagrangian: one fused kernel with a one-stage integrator, RK4's stages as
@@ -181,6 +186,10 @@ class LearnedWorld : public WorldModel {
 
  private:
   at::Tensor head_input(const at::Tensor& x, const at::Tensor& u, const at::Tensor& x_next) const;
+  /// x' − x of the coordinates the features leave out (head_encoding_.invariant), [B, I], scaled
+  /// by their one-step changes' spread: what the reward head sees of them.
+  at::Tensor invariant_change(const at::Tensor& x, const at::Tensor& x_next) const;
+  at::Tensor invariant_columns_;  // [I] long; undefined: none left out
   /// The autograd loss of `batch` (its non-finite rows dropped from it and counted); undefined
   /// when no row is finite.
   at::Tensor autograd_dynamics_loss(Transitions& batch, const Actor* actor, TrainingDiagnostics& diagnostics, Metrics& extra,

@@ -15,13 +15,20 @@ namespace athletes {
 struct StateEncoding {
   std::int64_t n = 0;  // number of coordinates N
   std::vector<std::int64_t> angles, others;
+  std::vector<std::int64_t> invariant;  // coordinates left out (Coordinates::is_invariant, when dropped); their velocities stay
   bool raw_angles = false;
   std::int64_t degree = 1;  // 1: base features; 2: plus their pairwise products
 
   StateEncoding() = default;
-  StateEncoding(const Coordinates& c, bool raw_angles_, std::int64_t degree_) : raw_angles(raw_angles_), degree(degree_) {
+  /// `drop_invariant`: the coordinates the task is invariant to shifting are not features.
+  StateEncoding(const Coordinates& c, bool raw_angles_, std::int64_t degree_, bool drop_invariant = false)
+      : raw_angles(raw_angles_), degree(degree_) {
     n = static_cast<std::int64_t>(c.size());
-    for (std::int64_t i = 0; i < n; ++i) (c.is_angle[static_cast<std::size_t>(i)] ? angles : others).push_back(i);
+    for (std::int64_t i = 0; i < n; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      if (drop_invariant && c.invariant(k)) invariant.push_back(i);
+      else (c.is_angle[k] ? angles : others).push_back(i);
+    }
   }
 
   std::int64_t base_size() const {
@@ -79,10 +86,11 @@ struct StateEncoding {
     return b;
   }
 
-  /// Which entries of x are angles (their differences are wrapped), [2N].
-  std::vector<bool> angle_mask() const {
-    std::vector<bool> m(static_cast<std::size_t>(2 * n), false);
-    for (auto i : angles) m[static_cast<std::size_t>(i)] = true;
+  /// Which entries of x are angles (their differences are wrapped), [2N]: those of `c`, also the
+  /// ones left out of the features.
+  static std::vector<bool> angle_mask(const Coordinates& c) {
+    std::vector<bool> m(2 * c.size(), false);
+    for (std::size_t i = 0; i < c.size(); ++i) m[i] = c.is_angle[i];
     return m;
   }
 };

@@ -23,6 +23,11 @@ ATHLETES_ENUM(ObservationLayout, gymnasium, generalized)
 struct Coordinates {
   std::vector<std::string> names;  // of q
   std::vector<bool> is_angle;      // networks see sin/cos of angles; angle losses wrap
+  // Coordinates the task is invariant to shifting (empty: none): neither the dynamics nor the
+  // termination depend on their values, the reward only through their change (Hopper's rootx, a
+  // free slide over an infinite flat floor). Models may leave them out of their features.
+  std::vector<bool> is_invariant;
+  bool invariant(std::size_t i) const { return i < is_invariant.size() && is_invariant[i]; }
   std::size_t size() const { return names.size(); }
 };
 
