@@ -6,7 +6,10 @@
 # Measured in Fig. 4.7's protocol (seeds 0-4, 2026-12-24): this recipe reaches 2,000 on 1/5 and keeps
 # it on none; the same algorithm with Dyna-MLP's MLP in place of the LNNc
 # (`athletes train lbpo/hopper agent/world_model=mlp ~agent.world_model.integrator`) reaches it on
-# 4/5 and keeps it on 3/5.
+# 4/5 and keeps it on 3/5. Probed on seeds 0-2 (2026-12-25), neither reached 2,000: the LNNc's
+# heads on the base features (`agent.world_model.training.head_features=base`), and rootx left out
+# of its features (`agent.world_model.training.drop_invariant_coordinates=true`: the one-step error
+# down to the MLP's, 0.17-0.27 of constant velocity's).
 defaults:
   - env: hopper
   - agent: dyna
