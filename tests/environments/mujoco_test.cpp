@@ -12,10 +12,10 @@
 
 #include "athletes/check_env.hpp"
 #include "athletes/physics.hpp"
+#include "athletes/transition_buffer.hpp"
 #include "environments/mujoco/mujoco_physics.hpp"
 #include "support/environments.hpp"
 #include "support/helpers.hpp"
-#include "athletes/transition_buffer.hpp"
 #include "worlds/common/random_transitions.hpp"
 
 using namespace athletes;
