@@ -1,0 +1,121 @@
+#include "athletes/tools/imagined_episodes.hpp"
+
+#include <ATen/ATen.h>
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "athletes/agent.hpp"
+#include "athletes/environment.hpp"
+#include "athletes/physics.hpp"
+#include "athletes/world_model.hpp"
+
+namespace athletes {
+
+namespace {
+
+double mean_of(const at::Tensor& values) { return values.to(at::kDouble).mean().item<double>(); }
+
+// RMS over the rows in `mask` and every entry of a state difference, angles wrapped; NaN where
+// no row is left (every episode ended).
+double state_rms(const at::Tensor& difference, const at::Tensor& mask, const Coordinates& coordinates) {
+  if (!mask.any().item<bool>()) return NAN;
+  return wrap_angles(difference.index({mask}), coordinates).pow(2).mean().sqrt().item<double>();
+}
+
+// Each row's RMS error over its state's entries.
+at::Tensor row_rms(const at::Tensor& difference, const Coordinates& coordinates) {
+  return wrap_angles(difference, coordinates).pow(2).mean(1).sqrt();
+}
+
+double rms(const at::Tensor& difference, const at::Tensor& mask) {
+  if (!mask.any().item<bool>()) return NAN;
+  return difference.index({mask}).pow(2).mean().sqrt().item<double>();
+}
+
+}  // namespace
+
+std::vector<ImaginedEpisodeStep> compare_imagined_episodes(const WorldModel& model, const Physics& physics,
+                                                           const EnvironmentSpec& spec, Agent& agent,
+                                                           const at::Tensor& starts, std::int64_t horizon) {
+  at::NoGradGuard no_grad;
+  const Coordinates& coordinates = spec.coordinates;
+  const std::int64_t N = static_cast<std::int64_t>(coordinates.size());
+  if (N == 0) throw std::invalid_argument(spec.id + " has no generalised coordinates: its episodes cannot be imagined");
+  if (starts.dim() != 2 || starts.size(1) != 2 * N)
+    throw std::invalid_argument(spec.id + ": start states must be [K, " + std::to_string(2 * N) + "], got " + c10::str(starts.sizes()));
+  if (horizon < 1) throw std::invalid_argument("the horizon must be at least one step");
+  const std::int64_t K = starts.size(0);
+  const Actor* actor = agent.actor();
+  // The agent sees what the environment would show it in that state.
+  auto act = [&](const at::Tensor& x) {
+    const at::Tensor obs = spec.layout == ObservationLayout::gymnasium ? physics.observe(x).to(at::kFloat) : x.to(at::kFloat);
+    return physical_input(spec, agent.act_deterministic(obs)).to(at::kCPU, at::kDouble).reshape({K, -1});
+  };
+  auto host = [](const at::Tensor& t) { return t.to(at::kCPU, at::kDouble); };
+
+  const at::Tensor x0 = starts.to(at::kCPU, at::kDouble).contiguous();
+  const at::Tensor q0 = x0.narrow(1, 0, N), v0 = x0.narrow(1, N, N);
+  at::Tensor x = x0.clone(), open = x0.clone(), imagined = x0.clone();
+  at::Tensor real_alive = at::ones({K}, at::kBool), model_alive = at::ones({K}, at::kBool);
+  at::Tensor diverged = at::zeros({K}, at::kBool), open_finite = at::ones({K}, at::kBool);
+  at::Tensor real_return = at::zeros({K}, at::kDouble), model_return = at::zeros({K}, at::kDouble);
+
+  std::vector<ImaginedEpisodeStep> steps;
+  steps.reserve(static_cast<std::size_t>(horizon));
+  for (std::int64_t t = 1; t <= horizon; ++t) {
+    ImaginedEpisodeStep s;
+    // The simulator, and the model fed the same inputs (open loop).
+    const at::Tensor u = act(x);
+    const at::Tensor x_next = host(physics.step(x, u));
+    const at::Tensor reward = host(physics.reward(x, u, x_next)).reshape({K});
+    const at::Tensor terminated = physics.terminated(x_next).to(at::kCPU).reshape({K});
+    const at::Tensor open_next = host(model.dynamics(open, u, actor));
+    // The policy acting on the model's own states (closed loop): what Dyna plans in.
+    const at::Tensor u_imagined = act(imagined);
+    const at::Tensor imagined_next = host(model.dynamics(imagined, u_imagined, actor));
+    const at::Tensor finite = imagined_next.isfinite().all(1);
+    const at::Tensor imagined_reward = host(model.reward(imagined, u_imagined, imagined_next)).reshape({K}).nan_to_num(0.0, 0.0, 0.0);
+    const at::Tensor imagined_continues = host(model.continues(imagined_next)).reshape({K}) >= 0.5;
+    // The heads on the real transition.
+    const at::Tensor forced_reward = host(model.reward(x, u, x_next)).reshape({K});
+    const at::Tensor forced_ends = host(model.continues(x_next)).reshape({K}) < 0.5;
+
+    open_finite = open_finite.logical_and(open_next.isfinite().all(1));  // a diverged row stays out of the errors
+    s.open_loop_error = state_rms(open_next - x_next, real_alive.logical_and(open_finite), coordinates);
+    const at::Tensor both = real_alive.logical_and(model_alive).logical_and(finite);
+    s.closed_loop_error = state_rms(imagined_next - x_next, both, coordinates);
+    const at::Tensor constant_velocity = at::cat({q0 + static_cast<double>(t) * spec.dt * v0, v0}, 1);
+    if (both.any().item<bool>()) {
+      const at::Tensor imagined_rows = row_rms(imagined_next - x_next, coordinates).index({both});
+      s.closed_loop_median = imagined_rows.median().item<double>();
+      s.closed_loop_lost = mean_of(imagined_rows > row_rms(constant_velocity - x_next, coordinates).index({both}));
+    } else {
+      s.closed_loop_median = s.closed_loop_lost = NAN;
+    }
+    s.constant_velocity_error = state_rms(constant_velocity - x_next, real_alive, coordinates);
+    s.reward_error = rms(forced_reward - reward, real_alive);
+    s.continue_error = real_alive.any().item<bool>() ? mean_of(forced_ends.ne(terminated).index({real_alive})) : NAN;
+
+    real_return += at::where(real_alive, reward, at::zeros_like(reward));
+    model_return += at::where(model_alive.logical_and(finite), imagined_reward, at::zeros_like(imagined_reward));
+    diverged = diverged.logical_or(model_alive.logical_and(finite.logical_not()));
+    real_alive = real_alive.logical_and(terminated.logical_not());
+    model_alive = model_alive.logical_and(finite).logical_and(imagined_continues);
+    s.real_alive = mean_of(real_alive);
+    s.model_alive = mean_of(model_alive);
+    s.diverged = mean_of(diverged);
+    s.real_return = mean_of(real_return);
+    s.model_return = mean_of(model_return);
+    s.return_error = mean_of((model_return - real_return).abs());
+    steps.push_back(s);
+
+    x = x_next;
+    open = at::where(open_finite.unsqueeze(1), open_next, open);
+    imagined = at::where(finite.unsqueeze(1), imagined_next, imagined);
+  }
+  return steps;
+}
+
+}  // namespace athletes

@@ -1,0 +1,183 @@
+// compare_imagined_episodes and `athletes world eval`: a world model's imagined episodes against
+// the simulator's from the same start states. The environment's own equations as the model give
+// no error and the same returns and ends; a known error in the model shows where it should.
+#include <catch2/catch.hpp>
+#include <torch/torch.h>
+
+#include <fstream>
+
+#include "athletes/agent.hpp"
+#include "athletes/build_context.hpp"
+#include "athletes/config/yaml.hpp"
+#include "athletes/log.hpp"
+#include "athletes/physics.hpp"
+#include "athletes/registry.hpp"
+#include "athletes/spec.hpp"
+#include "athletes/tools/imagined_episodes.hpp"
+#include "support/environments.hpp"
+#include "support/helpers.hpp"
+#include "worlds/ground_truth/ground_truth.hpp"
+
+using namespace athletes;
+using namespace athletes::testing;
+
+namespace {
+
+// The true step with the first velocity `push` faster, or an episode that never ends.
+class MisfitTruth final : public WorldModel {
+ public:
+  MisfitTruth(std::shared_ptr<const Physics> physics, double push, bool never_ends)
+      : truth_(physics), n_(static_cast<std::int64_t>(physics->coordinates().size())), push_(push), never_ends_(never_ends) {}
+  at::Tensor dynamics(const at::Tensor& x, const at::Tensor& u, const Actor* actor) const override {
+    at::Tensor next = truth_.dynamics(x, u, actor).clone();
+    next.select(1, n_) += push_;
+    return next;
+  }
+  at::Tensor reward(const at::Tensor& x, const at::Tensor& u, const at::Tensor& n) const override { return truth_.reward(x, u, n); }
+  at::Tensor continues(const at::Tensor& x_next) const override {
+    return never_ends_ ? at::ones({x_next.size(0)}, x_next.options()) : truth_.continues(x_next);
+  }
+  Metrics update(const TransitionBuffer&, const Actor*) override { return {}; }
+  void save(TensorMap&, const std::string&) const override {}
+  void load(const TensorMap&, const std::string&) override {}
+
+ private:
+  GroundTruth truth_;
+  std::int64_t n_;
+  double push_;
+  bool never_ends_;
+};
+
+std::unique_ptr<Agent> ppo_for(const Environment& env) {
+  BuildContext ctx;
+  ctx.logger = logger();
+  ctx.env = std::make_shared<EnvironmentSpec>(env.spec());
+  ctx.physics = physics_of(env);
+  return Spec<Agent>::from_node(config::parse_yaml("{type: PPO}", "<test>"), "agent").build(ctx);
+}
+
+// Pendulum states away from the ±8 the simulator clips θ̇ to.
+at::Tensor pendulum_starts(std::int64_t K) {
+  at::Generator g = at::make_generator<at::CPUGeneratorImpl>(3);
+  const at::Tensor theta = (at::rand({K, 1}, g, at::kDouble) * 2 - 1) * M_PI;
+  const at::Tensor theta_dot = (at::rand({K, 1}, g, at::kDouble) * 2 - 1) * 2.0;
+  return at::cat({theta, theta_dot}, 1);
+}
+
+}  // namespace
+
+TEST_CASE("the environment's own equations imagine the simulator's episodes exactly", "[tools][imagined]") {
+  auto env = make_env("{type: Pendulum-v1}");
+  const auto physics = physics_of(*env);
+  auto agent = ppo_for(*env);
+  const GroundTruth truth(physics);
+  const auto steps = compare_imagined_episodes(truth, *physics, env->spec(), *agent, pendulum_starts(16), 30);
+  REQUIRE(steps.size() == 30);
+  for (const ImaginedEpisodeStep& s : steps) {
+    CHECK(s.open_loop_error <= 1e-12);
+    CHECK(s.closed_loop_error <= 1e-12);
+    CHECK(s.closed_loop_median <= 1e-12);
+    CHECK(s.closed_loop_lost == 0.0);
+    CHECK(s.return_error <= 1e-9);
+    CHECK(s.model_return == Approx(s.real_return).epsilon(1e-12));
+    CHECK(s.reward_error <= 1e-12);
+    CHECK(s.continue_error == 0.0);
+    CHECK(s.real_alive == 1.0);  // the pendulum never terminates
+    CHECK(s.model_alive == 1.0);
+    CHECK(s.diverged == 0.0);
+  }
+  CHECK(steps[0].real_return < 0.0);  // Pendulum's rewards are all negative: the sums are real ones
+  CHECK(steps.back().constant_velocity_error > 0.1);  // and constant velocity is no model of it
+}
+
+TEST_CASE("a model's known error shows in the first step and grows along the episode", "[tools][imagined]") {
+  auto env = make_env("{type: Pendulum-v1}");
+  const auto physics = physics_of(*env);
+  auto agent = ppo_for(*env);
+  const double push = 0.01;  // θ̇ a little faster every step
+  const MisfitTruth model(physics, push, false);
+  const auto steps = compare_imagined_episodes(model, *physics, env->spec(), *agent, pendulum_starts(16), 40);
+  // One step from the true state: the difference is (0, push), RMS over the two entries.
+  CHECK(steps[0].open_loop_error == Approx(push / std::sqrt(2.0)).epsilon(1e-9));
+  CHECK(steps[0].closed_loop_error == Approx(push / std::sqrt(2.0)).epsilon(1e-9));
+  CHECK(steps[0].closed_loop_median == Approx(push / std::sqrt(2.0)).epsilon(1e-9));
+  CHECK(steps[19].open_loop_error > 5 * steps[0].open_loop_error);
+  CHECK(steps[19].closed_loop_error > 5 * steps[0].closed_loop_error);
+  CHECK(steps.back().return_error > 1e-3);
+  CHECK(steps[0].reward_error == 0.0);  // its reward head is the true one on the real transitions
+}
+
+TEST_CASE("imagined ends follow the model's continue head, real ones the task's rule (Hopper)", "[tools][imagined][mujoco]") {
+  auto env = make_env("{type: Hopper-v4, num_envs: 16}");
+  const auto physics = physics_of(*env);
+  auto agent = ppo_for(*env);
+  // Healthy starts tilted forward and moving, so that most fall within the horizon.
+  at::Tensor starts = env->reset(7).state.clone();
+  starts.select(1, 8) += at::linspace(-1.0, 1.0, 16, at::kDouble);  // rooty's velocity
+  const std::int64_t H = 60;
+  const auto exact = compare_imagined_episodes(GroundTruth(physics), *physics, env->spec(), *agent, starts, H);
+  const auto endless = compare_imagined_episodes(MisfitTruth(physics, 0.0, true), *physics, env->spec(), *agent, starts, H);
+  REQUIRE(exact.back().real_alive == 0.0);  // every hopper fell within the horizon
+  REQUIRE(exact[0].real_alive == 1.0);
+  double most_wrong = 0, alive_before = 1.0;
+  for (std::int64_t t = 0; t < H; ++t) {
+    CAPTURE(t);
+    const ImaginedEpisodeStep &s = exact[static_cast<std::size_t>(t)], &e = endless[static_cast<std::size_t>(t)];
+    CHECK(s.model_alive == s.real_alive);
+    CHECK(s.return_error <= 1e-6);
+    CHECK(e.model_alive == 1.0);
+    CHECK(e.real_alive == s.real_alive);
+    if (alive_before > 0) {
+      CHECK(s.continue_error == 0.0);
+      CHECK(s.closed_loop_error <= 1e-9);
+      most_wrong = std::max(most_wrong, e.continue_error);
+    } else {  // nothing left to compare: no figure rather than a made-up one
+      CHECK(std::isnan(s.continue_error));
+      CHECK(std::isnan(s.closed_loop_error));
+    }
+    alive_before = s.real_alive;
+  }
+  CHECK(most_wrong > 0.0);  // the steps where a hopper fell and its model says it did not
+  CHECK(endless.back().model_return > exact.back().model_return);  // it goes on collecting the healthy reward
+}
+
+TEST_CASE("athletes world eval compares a run's model with the simulator and refuses a model-free run", "[tools][imagined][cli]") {
+  const std::string source = ATHLETES_SOURCE_DIR;
+  const auto dir = scratch_dir("world-eval");
+  auto train = run_command(cli() + " train " + source + "/configs/dyna/sindy_pendulum.yaml runner.total_steps=2048 " +
+                           "runner.report_every=2048 runner.eval_episodes=0 --run-dir " + (dir / "sindy").string());
+  INFO(train.output);
+  REQUIRE(train.exit_code == 0);
+  const auto csv = dir / "steps.csv";
+  auto eval = run_command(cli() + " world eval " + (dir / "sindy").string() + " --starts 8 --horizon 25 --csv " + csv.string());
+  INFO(eval.output);
+  REQUIRE(eval.exit_code == 0);
+  CHECK_THAT(eval.output, Catch::Matchers::Contains("imagined episodes of Pendulum-v1 against the simulator: 8 start states"));
+  CHECK_THAT(eval.output, Catch::Matchers::Contains("closed-loop"));
+  std::ifstream in(csv);
+  std::string header, line;
+  std::getline(in, header);
+  CHECK(header.rfind("step,real_alive,model_alive,diverged,open_loop_error,closed_loop_error", 0) == 0);
+  int rows = 0;
+  while (std::getline(in, line)) ++rows;
+  CHECK(rows == 25);
+
+  auto ppo = run_command(cli() + " train " + source + "/configs/ppo/pendulum.yaml runner.total_steps=2048 " +
+                         "runner.report_every=2048 runner.eval_episodes=0 --run-dir " + (dir / "ppo").string());
+  REQUIRE(ppo.exit_code == 0);
+  auto refused = run_command(cli() + " world eval " + (dir / "ppo").string());
+  CHECK(refused.exit_code != 0);
+  CHECK_THAT(refused.output, Catch::Matchers::Contains("no world model"));
+  // Along another run's policy: in the same environment, the model-free run's; in another, refused.
+  auto along = run_command(cli() + " world eval " + (dir / "sindy").string() + " --starts 4 --horizon 5 --policy-from " +
+                           (dir / "ppo").string());
+  INFO(along.output);
+  CHECK(along.exit_code == 0);
+  CHECK_THAT(along.output, Catch::Matchers::Contains("from the policy of " + (dir / "ppo").string()));
+  auto cartpole = run_command(cli() + " train " + source + "/configs/ppo/cartpole.yaml runner.total_steps=1024 " +
+                              "runner.report_every=1024 runner.eval_episodes=0 --run-dir " + (dir / "cartpole").string());
+  REQUIRE(cartpole.exit_code == 0);
+  auto mismatch = run_command(cli() + " world eval " + (dir / "sindy").string() + " --policy-from " + (dir / "cartpole").string());
+  CHECK(mismatch.exit_code != 0);
+  CHECK_THAT(mismatch.output, Catch::Matchers::Contains("acts in CartPole-v1, the model's in Pendulum-v1"));
+}
