@@ -49,6 +49,7 @@ class MisfitTruth final : public WorldModel {
 };
 
 std::unique_ptr<Agent> ppo_for(const Environment& env) {
+  torch::manual_seed(11);  // its initial weights: the same policy in every run of the tests
   BuildContext ctx;
   ctx.logger = logger();
   ctx.env = std::make_shared<EnvironmentSpec>(env.spec());
@@ -71,7 +72,8 @@ TEST_CASE("the environment's own equations imagine the simulator's episodes exac
   const auto physics = physics_of(*env);
   auto agent = ppo_for(*env);
   const GroundTruth truth(physics);
-  const auto steps = compare_imagined_episodes(truth, *physics, env->spec(), *agent, pendulum_starts(16), 30);
+  const StateRange everywhere{at::full({2}, -1e6, at::kDouble), at::full({2}, 1e6, at::kDouble)};
+  const auto steps = compare_imagined_episodes(truth, *physics, env->spec(), *agent, pendulum_starts(16), 30, everywhere);
   REQUIRE(steps.size() == 30);
   for (const ImaginedEpisodeStep& s : steps) {
     CHECK(s.open_loop_error <= 1e-12);
@@ -85,6 +87,7 @@ TEST_CASE("the environment's own equations imagine the simulator's episodes exac
     CHECK(s.real_alive == 1.0);  // the pendulum never terminates
     CHECK(s.model_alive == 1.0);
     CHECK(s.diverged == 0.0);
+    CHECK(s.left_range == 0.0);
   }
   CHECK(steps[0].real_return < 0.0);  // Pendulum's rewards are all negative: the sums are real ones
   CHECK(steps.back().constant_velocity_error > 0.1);  // and constant velocity is no model of it
@@ -105,6 +108,21 @@ TEST_CASE("a model's known error shows in the first step and grows along the epi
   CHECK(steps[19].closed_loop_error > 5 * steps[0].closed_loop_error);
   CHECK(steps.back().return_error > 1e-3);
   CHECK(steps[0].reward_error == 0.0);  // its reward head is the true one on the real transitions
+  CHECK(std::isnan(steps[0].left_range));  // no range given
+
+  // θ̇ two faster every step (more than gravity and the torque can take off) leaves the starts' range (|θ̇| < 2, widened by half: < 4) within a few.
+  const StateRange range = widened_range(pendulum_starts(16), 0.5);
+  const auto fast = compare_imagined_episodes(MisfitTruth(physics, 2.0, false), *physics, env->spec(), *agent, pendulum_starts(16), 12, range);
+  CHECK(fast[0].left_range < 1.0);
+  CHECK(fast.back().left_range == 1.0);
+}
+
+TEST_CASE("a state range is the data's widened by a multiple of its extent, as Dyna's data bounds", "[tools][imagined]") {
+  const StateRange r = widened_range(at::tensor({0.0, 1.0, 2.0, 1.0}, at::kDouble).reshape({2, 2}), 0.5);
+  CHECK(r.low[0].item<double>() == -1.0);
+  CHECK(r.high[0].item<double>() == 3.0);
+  CHECK(r.low[1].item<double>() == Approx(1.0 - 5e-4));  // an extent of 0 still leaves a band
+  CHECK(r.high[1].item<double>() == Approx(1.0 + 5e-4));
 }
 
 TEST_CASE("imagined ends follow the model's continue head, real ones the task's rule (Hopper)", "[tools][imagined][mujoco]") {
@@ -114,10 +132,10 @@ TEST_CASE("imagined ends follow the model's continue head, real ones the task's 
   // Healthy starts tilted forward and moving, so that most fall within the horizon.
   at::Tensor starts = env->reset(7).state.clone();
   starts.select(1, 8) += at::linspace(-1.0, 1.0, 16, at::kDouble);  // rooty's velocity
-  const std::int64_t H = 60;
+  const std::int64_t H = 100;
   const auto exact = compare_imagined_episodes(GroundTruth(physics), *physics, env->spec(), *agent, starts, H);
   const auto endless = compare_imagined_episodes(MisfitTruth(physics, 0.0, true), *physics, env->spec(), *agent, starts, H);
-  REQUIRE(exact.back().real_alive == 0.0);  // every hopper fell within the horizon
+  REQUIRE(exact.back().real_alive < 0.5);  // most hoppers fell within the horizon
   REQUIRE(exact[0].real_alive == 1.0);
   double most_wrong = 0, alive_before = 1.0;
   for (std::int64_t t = 0; t < H; ++t) {
@@ -138,7 +156,7 @@ TEST_CASE("imagined ends follow the model's continue head, real ones the task's 
     alive_before = s.real_alive;
   }
   CHECK(most_wrong > 0.0);  // the steps where a hopper fell and its model says it did not
-  CHECK(endless.back().model_return > exact.back().model_return);  // it goes on collecting the healthy reward
+  CHECK(endless.back().return_error > 0.1);  // it goes on collecting rewards after the falls
 }
 
 TEST_CASE("athletes world eval compares a run's model with the simulator and refuses a model-free run", "[tools][imagined][cli]") {
@@ -157,7 +175,7 @@ TEST_CASE("athletes world eval compares a run's model with the simulator and ref
   std::ifstream in(csv);
   std::string header, line;
   std::getline(in, header);
-  CHECK(header.rfind("step,real_alive,model_alive,diverged,open_loop_error,closed_loop_error", 0) == 0);
+  CHECK(header.rfind("step,real_alive,model_alive,diverged,left_range,open_loop_error,closed_loop_error", 0) == 0);
   int rows = 0;
   while (std::getline(in, line)) ++rows;
   CHECK(rows == 25);

@@ -31,8 +31,12 @@ const WorldModel& world_model_of(const TrainedRun& trained) {
 // One state from each of K episodes of the agent's deterministic policy in the real environment
 // (its registered time limit), at a step drawn uniformly from the episode: states of the
 // distribution a Dyna agent's replay data holds, where its planning starts.
-at::Tensor policy_start_states(TrainedRun& acting, const std::filesystem::path& dir, std::int64_t K, std::uint64_t seed,
-                               const std::vector<std::string>& plugins) {
+struct PolicyStates {
+  at::Tensor starts;   // [K, 2N]
+  at::Tensor visited;  // [R, 2N]: every state of the K episodes
+};
+PolicyStates policy_start_states(TrainedRun& acting, const std::filesystem::path& dir, std::int64_t K, std::uint64_t seed,
+                                 const std::vector<std::string>& plugins) {
   at::NoGradGuard no_grad;
   Session& session = *acting.session;
   LoadedRun run = load_run((dir / "config.yaml").string(), {"env.max_episode_steps=null", "env.num_envs=" + std::to_string(K)}, plugins);
@@ -40,10 +44,11 @@ at::Tensor policy_start_states(TrainedRun& acting, const std::filesystem::path& 
   auto env = run.config.env.build(ctx);
   StepResult r = env->reset(seed);
   if (!r.state.defined()) throw std::invalid_argument(env->spec().id + " gives no generalised states: nothing to imagine from");
-  std::vector<at::Tensor> states;
+  std::vector<at::Tensor> states, running_rows;
   at::Tensor length = at::zeros({K}, at::kLong), running = at::ones({K}, at::kBool);
   while (running.any().item<bool>()) {
     states.push_back(r.state.clone());
+    running_rows.push_back(running.clone());
     set_acting_policy(*env, session.agent().actor());
     r = env->step(session.agent().act_deterministic(r.observation));
     length += running.to(at::kLong);
@@ -52,13 +57,13 @@ at::Tensor policy_start_states(TrainedRun& acting, const std::filesystem::path& 
   const at::Tensor visited = at::stack(states);  // [T, K, 2N]
   at::Generator g = at::make_generator<at::CPUGeneratorImpl>(seed);
   const at::Tensor at_step = (at::rand({K}, g, at::kDouble) * length.to(at::kDouble)).floor().to(at::kLong).clamp_max(length - 1);
-  return visited.permute({1, 0, 2}).index({at::arange(K), at_step}).contiguous();
+  return {visited.permute({1, 0, 2}).index({at::arange(K), at_step}).contiguous(), visited.index({at::stack(running_rows)})};
 }
 
 void print_table(const std::vector<ImaginedEpisodeStep>& steps) {
-  std::printf("%6s %6s %6s %8s %10s %11s %8s %6s %10s %10s %10s %10s %8s %8s\n", "step", "real", "model", "diverged",
+  std::printf("%6s %6s %6s %8s %6s %10s %11s %8s %6s %10s %10s %10s %10s %8s %8s\n", "step", "real", "model", "diverged", "left",
               "open-loop", "closed-loop", "median", "lost", "const-vel", "real", "model", "|return", "reward", "continue");
-  std::printf("%6s %6s %6s %8s %10s %11s %8s %6s %10s %10s %10s %10s %8s %8s\n", "", "alive", "alive", "", "error", "error", "",
+  std::printf("%6s %6s %6s %8s %6s %10s %11s %8s %6s %10s %10s %10s %10s %8s %8s\n", "", "alive", "alive", "", "range", "error", "error", "",
               "", "error", "return", "return", "error|", "error", "error");
   const std::int64_t H = static_cast<std::int64_t>(steps.size());
   std::vector<std::int64_t> shown;
@@ -67,8 +72,8 @@ void print_table(const std::vector<ImaginedEpisodeStep>& steps) {
   shown.push_back(H);
   for (std::int64_t t : shown) {
     const ImaginedEpisodeStep& s = steps[static_cast<std::size_t>(t - 1)];
-    std::printf("%6lld %6.3f %6.3f %8.3f %10.4g %11.4g %8.4g %6.3f %10.4g %10.5g %10.5g %10.5g %8.3g %8.3f\n",
-                static_cast<long long>(t), s.real_alive, s.model_alive, s.diverged, s.open_loop_error, s.closed_loop_error,
+    std::printf("%6lld %6.3f %6.3f %8.3f %6.3f %10.4g %11.4g %8.4g %6.3f %10.4g %10.5g %10.5g %10.5g %8.3g %8.3f\n",
+                static_cast<long long>(t), s.real_alive, s.model_alive, s.diverged, s.left_range, s.open_loop_error, s.closed_loop_error,
                 s.closed_loop_median, s.closed_loop_lost, s.constant_velocity_error, s.real_return, s.model_return, s.return_error,
                 s.reward_error, s.continue_error);
   }
@@ -78,11 +83,11 @@ void write_csv(const std::vector<ImaginedEpisodeStep>& steps, const std::string&
   std::ofstream out(file);
   if (!out) throw std::runtime_error("cannot write " + file);
   out.precision(9);
-  out << "step,real_alive,model_alive,diverged,open_loop_error,closed_loop_error,closed_loop_median,closed_loop_lost,"
+  out << "step,real_alive,model_alive,diverged,left_range,open_loop_error,closed_loop_error,closed_loop_median,closed_loop_lost,"
          "constant_velocity_error,real_return,model_return,return_error,reward_error,continue_error\n";
   std::int64_t t = 0;
   for (const ImaginedEpisodeStep& s : steps)
-    out << ++t << "," << s.real_alive << "," << s.model_alive << "," << s.diverged << "," << s.open_loop_error << ","
+    out << ++t << "," << s.real_alive << "," << s.model_alive << "," << s.diverged << "," << s.left_range << "," << s.open_loop_error << ","
         << s.closed_loop_error << "," << s.closed_loop_median << "," << s.closed_loop_lost << "," << s.constant_velocity_error << "," << s.real_return << "," << s.model_return << ","
         << s.return_error << "," << s.reward_error << "," << s.continue_error << "\n";
   if (!out) throw std::runtime_error("could not write " + file);
@@ -96,6 +101,7 @@ std::function<int()> add_world_eval(CLI::App& world, GlobalOptions& global) {
     std::string run_dir, policy_from, csv;
     std::string checkpoint = "last", policy_checkpoint = "last";
     std::int64_t starts = 64, horizon = 100;
+    double range_margin = 0.5;
     std::uint64_t seed = 12345;
   };
   auto o = std::make_shared<Options>();
@@ -104,6 +110,10 @@ std::function<int()> add_world_eval(CLI::App& world, GlobalOptions& global) {
   eval->add_option("--starts", o->starts, "Start states: one from each of this many episodes of the policy")
       ->capture_default_str()->check(CLI::PositiveNumber);
   eval->add_option("--horizon", o->horizon, "Steps of each imagined episode")->capture_default_str()->check(CLI::PositiveNumber);
+  eval->add_option("--range-margin", o->range_margin,
+                   "Count imagined episodes leaving the policy's states' range widened by this multiple of its extent "
+                   "(Dyna's data_bounds_margin)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
   eval->add_option("--seed", o->seed, "Seed of the episodes the start states come from")->capture_default_str();
   eval->add_option("--policy-from", o->policy_from,
                    "Act with this run's policy instead (the same environment): two models compared along one policy")
@@ -123,8 +133,9 @@ std::function<int()> add_world_eval(CLI::App& world, GlobalOptions& global) {
       throw std::invalid_argument("--policy-from's run acts in " + acting.session->env().spec().id + ", the model's in " + spec.id);
     const auto physics = physics_of(modelled.session->env());
     if (!physics) throw std::invalid_argument(spec.id + " has no differentiable physics to compare the model with");
-    const at::Tensor starts = policy_start_states(acting, acting_dir, o->starts, o->seed, g->plugins);
-    const auto steps = compare_imagined_episodes(world, *physics, spec, acting.session->agent(), starts, o->horizon);
+    const PolicyStates states = policy_start_states(acting, acting_dir, o->starts, o->seed, g->plugins);
+    const auto steps = compare_imagined_episodes(world, *physics, spec, acting.session->agent(), states.starts, o->horizon,
+                                                 widened_range(states.visited, o->range_margin));
     std::cout << "imagined episodes of " << spec.id << " against the simulator: " << o->starts << " start states from the policy of "
               << acting_dir.string() << " (" << acting.checkpoint.filename().string() << "), the world model of " << o->run_dir << " ("
               << modelled.checkpoint.filename().string() << ")\n";

@@ -36,9 +36,17 @@ double rms(const at::Tensor& difference, const at::Tensor& mask) {
 
 }  // namespace
 
+StateRange widened_range(const at::Tensor& states, double margin) {
+  const at::Tensor x = states.to(at::kCPU, at::kDouble);
+  const at::Tensor lo = std::get<0>(x.min(0)), hi = std::get<0>(x.max(0));
+  const at::Tensor width = (hi - lo).clamp_min(1e-3) * margin;  // as the surrogate's data bounds
+  return {lo - width, hi + width};
+}
+
 std::vector<ImaginedEpisodeStep> compare_imagined_episodes(const WorldModel& model, const Physics& physics,
                                                            const EnvironmentSpec& spec, Agent& agent,
-                                                           const at::Tensor& starts, std::int64_t horizon) {
+                                                           const at::Tensor& starts, std::int64_t horizon,
+                                                           const StateRange& range) {
   at::NoGradGuard no_grad;
   const Coordinates& coordinates = spec.coordinates;
   const std::int64_t N = static_cast<std::int64_t>(coordinates.size());
@@ -60,6 +68,12 @@ std::vector<ImaginedEpisodeStep> compare_imagined_episodes(const WorldModel& mod
   at::Tensor x = x0.clone(), open = x0.clone(), imagined = x0.clone();
   at::Tensor real_alive = at::ones({K}, at::kBool), model_alive = at::ones({K}, at::kBool);
   at::Tensor diverged = at::zeros({K}, at::kBool), open_finite = at::ones({K}, at::kBool);
+  at::Tensor left = at::zeros({K}, at::kBool);
+  const bool ranged = range.low.defined();
+  if (ranged && (range.low.numel() != 2 * N || range.high.numel() != 2 * N))
+    throw std::invalid_argument(spec.id + ": a state range needs " + std::to_string(2 * N) + " entries");
+  const at::Tensor low = ranged ? range.low.to(at::kCPU, at::kDouble).reshape({1, 2 * N}) : at::Tensor();
+  const at::Tensor high = ranged ? range.high.to(at::kCPU, at::kDouble).reshape({1, 2 * N}) : at::Tensor();
   at::Tensor real_return = at::zeros({K}, at::kDouble), model_return = at::zeros({K}, at::kDouble);
 
   std::vector<ImaginedEpisodeStep> steps;
@@ -101,11 +115,13 @@ std::vector<ImaginedEpisodeStep> compare_imagined_episodes(const WorldModel& mod
     real_return += at::where(real_alive, reward, at::zeros_like(reward));
     model_return += at::where(model_alive.logical_and(finite), imagined_reward, at::zeros_like(imagined_reward));
     diverged = diverged.logical_or(model_alive.logical_and(finite.logical_not()));
+    if (ranged) left = left.logical_or(finite.logical_not()).logical_or((imagined_next < low).logical_or(imagined_next > high).any(1));
     real_alive = real_alive.logical_and(terminated.logical_not());
     model_alive = model_alive.logical_and(finite).logical_and(imagined_continues);
     s.real_alive = mean_of(real_alive);
     s.model_alive = mean_of(model_alive);
     s.diverged = mean_of(diverged);
+    s.left_range = ranged ? mean_of(left) : NAN;
     s.real_return = mean_of(real_return);
     s.model_return = mean_of(model_return);
     s.return_error = mean_of((model_return - real_return).abs());

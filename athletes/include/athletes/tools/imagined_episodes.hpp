@@ -24,6 +24,7 @@ struct ImaginedEpisodeStep {
   double real_alive = 0;    // share of the real episodes not terminated (the task's rule) by t
   double model_alive = 0;   // share of the imagined (closed-loop) ones not ended by t: continue head < 0.5 or a non-finite state
   double diverged = 0;      // share of imagined episodes whose state became non-finite by t
+  double left_range = 0;    // share of imagined episodes (running or not) that have left `range` by t
   double open_loop_error = 0;          // the model fed the real episode's inputs
   double closed_loop_error = 0;        // the policy acting on the model's own states, as in planning
   // The same rows' median error (an RMS is one exploding row's), and the share of them whose
@@ -37,10 +38,21 @@ struct ImaginedEpisodeStep {
   double reward_error = 0, continue_error = 0;
 };
 
+/// A box of states [2N] (Dyna's `data_bounds_margin` truncates imagined episodes leaving the replay
+/// data's, widened): where a model has seen data.
+struct StateRange {
+  at::Tensor low, high;
+};
+
+/// The range of `states` [R, 2N] per entry, widened by `margin` × its extent (Dyna's rule).
+StateRange widened_range(const at::Tensor& states, double margin);
+
 /// `starts` [K, 2N] float64 states of the environment `physics` steps; `model` is stepped with the
-/// agent's actor (a full-mode model's dynamics contain it). Runs without gradients.
+/// agent's actor (a full-mode model's dynamics contain it). Imagined episodes are not ended on
+/// leaving `range` (undefined: no range), only counted. Runs without gradients.
 std::vector<ImaginedEpisodeStep> compare_imagined_episodes(const WorldModel& model, const Physics& physics,
                                                            const EnvironmentSpec& spec, Agent& agent,
-                                                           const at::Tensor& starts, std::int64_t horizon);
+                                                           const at::Tensor& starts, std::int64_t horizon,
+                                                           const StateRange& range = {});
 
 }  // namespace athletes
