@@ -16,6 +16,7 @@
 #include "athletes/tools/imagined_episodes.hpp"
 #include "support/environments.hpp"
 #include "support/helpers.hpp"
+#include "support/world_models.hpp"
 #include "worlds/ground_truth/ground_truth.hpp"
 
 using namespace athletes;
@@ -109,12 +110,26 @@ TEST_CASE("a model's known error shows in the first step and grows along the epi
   CHECK(steps.back().return_error > 1e-3);
   CHECK(steps[0].reward_error == 0.0);  // its reward head is the true one on the real transitions
   CHECK(std::isnan(steps[0].left_range));  // no range given
+  CHECK(std::isnan(steps[0].disagreement));  // one model, no members to disagree
 
   // θ̇ two faster every step (more than gravity and the torque can take off) leaves the starts' range (|θ̇| < 2, widened by half: < 4) within a few.
   const StateRange range = widened_range(pendulum_starts(16), 0.5);
   const auto fast = compare_imagined_episodes(MisfitTruth(physics, 2.0, false), *physics, env->spec(), *agent, pendulum_starts(16), 12, range);
   CHECK(fast[0].left_range < 1.0);
   CHECK(fast.back().left_range == 1.0);
+}
+
+TEST_CASE("an ensemble's disagreement along the imagined episodes is reported, zero where its members agree", "[tools][imagined]") {
+  auto env = make_env("{type: Pendulum-v1}");
+  const auto physics = physics_of(*env);
+  auto agent = ppo_for(*env);
+  const auto same = make_model("{type: Ensemble, members: 3, member: {type: GroundTruth}}", *env);
+  for (const ImaginedEpisodeStep& s : compare_imagined_episodes(*same, *physics, env->spec(), *agent, pendulum_starts(8), 5))
+    CHECK(s.disagreement == 0.0);
+  const auto untrained = make_model("{type: Ensemble, members: 3, member: {type: MLP, hidden: [16]}}", *env, 4);
+  const auto steps = compare_imagined_episodes(*untrained, *physics, env->spec(), *agent, pendulum_starts(8), 5);
+  CHECK(steps[0].disagreement > 0.0);  // differently initialised members
+  CHECK(std::isfinite(steps[0].disagreement));
 }
 
 TEST_CASE("a state range is the data's widened by a multiple of its extent, as Dyna's data bounds", "[tools][imagined]") {

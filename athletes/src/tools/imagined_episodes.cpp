@@ -88,7 +88,8 @@ std::vector<ImaginedEpisodeStep> compare_imagined_episodes(const WorldModel& mod
     const at::Tensor open_next = host(model.dynamics(open, u, actor));
     // The policy acting on the model's own states (closed loop): what Dyna plans in.
     const at::Tensor u_imagined = act(imagined);
-    const at::Tensor imagined_next = host(model.dynamics(imagined, u_imagined, actor));
+    const Prediction predicted = model.predict(imagined, u_imagined, actor);
+    const at::Tensor imagined_next = host(predicted.next);
     const at::Tensor finite = imagined_next.isfinite().all(1);
     const at::Tensor imagined_reward = host(model.reward(imagined, u_imagined, imagined_next)).reshape({K}).nan_to_num(0.0, 0.0, 0.0);
     const at::Tensor imagined_continues = host(model.continues(imagined_next)).reshape({K}) >= 0.5;
@@ -109,6 +110,9 @@ std::vector<ImaginedEpisodeStep> compare_imagined_episodes(const WorldModel& mod
       s.closed_loop_median = s.closed_loop_lost = NAN;
     }
     s.constant_velocity_error = state_rms(constant_velocity - x_next, real_alive, coordinates);
+    s.disagreement = predicted.disagreement.defined() && model_alive.any().item<bool>()
+                         ? host(predicted.disagreement).reshape({K}).index({model_alive}).median().item<double>()
+                         : NAN;
     s.reward_error = rms(forced_reward - reward, real_alive);
     s.continue_error = real_alive.any().item<bool>() ? mean_of(forced_ends.ne(terminated).index({real_alive})) : NAN;
 

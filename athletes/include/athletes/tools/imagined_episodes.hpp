@@ -30,6 +30,9 @@ struct ImaginedEpisodeStep {
   // The same rows' median error (an RMS is one exploding row's), and the share of them whose
   // error is above what constant velocity would have guessed for that row.
   double closed_loop_median = 0, closed_loop_lost = 0;
+  // An ensemble's disagreement on the closed loop's step (WorldModel::predict), the median over
+  // the imagined episodes still running: what `guards.max_disagreement` reads. NaN for one model.
+  double disagreement = 0;
   double constant_velocity_error = 0;  // q₀ + t·dt·q̇₀, q̇₀: a model above it knows less than that
   double real_return = 0, model_return = 0;  // mean reward summed to t, each until its episode ended
   double return_error = 0;                   // mean |model's − real| of those sums, per start
