@@ -9,7 +9,9 @@
 # 4/5 and keeps it on 3/5. Probed on seeds 0-2 (2026-12-25), neither reached 2,000: the LNNc's
 # heads on the base features (`agent.world_model.training.head_features=base`), and rootx left out
 # of its features (`agent.world_model.training.drop_invariant_coordinates=true`: the one-step error
-# down to the MLP's, 0.17-0.27 of constant velocity's).
+# down to the MLP's, 0.17-0.27 of constant velocity's). `athletes world eval RUN --policy-from
+# MLP_RUN` (2026-12-25, seeds 0-4): the LNNc's imagined episodes stray and explode within 10-50
+# steps on states a little beyond its data, the MLP's do not (docs/results/README.md).
 defaults:
   - env: hopper
   - agent: dyna
