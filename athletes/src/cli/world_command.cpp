@@ -28,13 +28,14 @@ const WorldModel& world_model_of(const TrainedRun& trained) {
   return *world;
 }
 
-// One state from each of K episodes of the agent's deterministic policy in the real environment
-// (its registered time limit), at a step drawn uniformly from the episode: states of the
-// distribution a Dyna agent's replay data holds, where its planning starts.
 struct PolicyStates {
   at::Tensor starts;   // [K, 2N]
   at::Tensor visited;  // [R, 2N]: every state of the K episodes
 };
+
+// One state from each of K episodes of the agent's deterministic policy in the real environment
+// (its registered time limit), at a step drawn uniformly from the episode: states of the
+// distribution a Dyna agent's replay data holds, where its planning starts.
 PolicyStates policy_start_states(TrainedRun& acting, const std::filesystem::path& dir, std::int64_t K, std::uint64_t seed,
                                  const std::vector<std::string>& plugins) {
   at::NoGradGuard no_grad;
@@ -87,8 +88,9 @@ void write_csv(const std::vector<ImaginedEpisodeStep>& steps, const std::string&
          "disagreement,constant_velocity_error,real_return,model_return,return_error,reward_error,continue_error\n";
   std::int64_t t = 0;
   for (const ImaginedEpisodeStep& s : steps)
-    out << ++t << "," << s.real_alive << "," << s.model_alive << "," << s.diverged << "," << s.left_range << "," << s.open_loop_error << ","
-        << s.closed_loop_error << "," << s.closed_loop_median << "," << s.closed_loop_lost << "," << s.disagreement << "," << s.constant_velocity_error << "," << s.real_return << "," << s.model_return << ","
+    out << ++t << "," << s.real_alive << "," << s.model_alive << "," << s.diverged << "," << s.left_range << ","
+        << s.open_loop_error << "," << s.closed_loop_error << "," << s.closed_loop_median << "," << s.closed_loop_lost << ","
+        << s.disagreement << "," << s.constant_velocity_error << "," << s.real_return << "," << s.model_return << ","
         << s.return_error << "," << s.reward_error << "," << s.continue_error << "\n";
   if (!out) throw std::runtime_error("could not write " + file);
 }
