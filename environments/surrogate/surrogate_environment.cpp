@@ -8,6 +8,7 @@
 
 #include "athletes/physics.hpp"
 #include "athletes/registry.hpp"
+#include "athletes/state_range.hpp"
 #include "athletes/world_model.hpp"
 
 namespace athletes {
@@ -126,12 +127,10 @@ at::Tensor SurrogateEnvironment::observe(const at::Tensor& x) const {
 void SurrogateEnvironment::set_start_states(const at::Tensor& states) {
   start_states_ = states.detach().to(x_.options());
   if (!options_.data_bounds_margin || start_states_.size(0) == 0) return;
-  // The data's range per coordinate, widened by margin × extent (an extent of 0 still leaves a
-  // band of margin × 1e-3), within the spec's own bounds.
-  const at::Tensor lo = std::get<0>(start_states_.min(0)), hi = std::get<0>(start_states_.max(0));
-  const at::Tensor width = (hi - lo).clamp_min(1e-3) * *options_.data_bounds_margin;
-  low_ = lo - width;
-  high_ = hi + width;
+  // The data's range per coordinate, widened by margin × extent, within the spec's own bounds.
+  const StateRange range = widened_range(start_states_, *options_.data_bounds_margin);
+  low_ = range.low.to(x_.options());
+  high_ = range.high.to(x_.options());
   if (!spec_.state_low.empty()) {
     low_ = at::maximum(low_, at::tensor(spec_.state_low, x_.options()));
     high_ = at::minimum(high_, at::tensor(spec_.state_high, x_.options()));

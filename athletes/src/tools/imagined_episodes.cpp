@@ -36,13 +36,6 @@ double rms(const at::Tensor& difference, const at::Tensor& mask) {
 
 }  // namespace
 
-StateRange widened_range(const at::Tensor& states, double margin) {
-  const at::Tensor x = states.to(at::kCPU, at::kDouble);
-  const at::Tensor lo = std::get<0>(x.min(0)), hi = std::get<0>(x.max(0));
-  const at::Tensor width = (hi - lo).clamp_min(1e-3) * margin;  // as the surrogate's data bounds
-  return {lo - width, hi + width};
-}
-
 std::vector<ImaginedEpisodeStep> compare_imagined_episodes(const WorldModel& model, const Physics& physics,
                                                            const EnvironmentSpec& spec, Agent& agent,
                                                            const at::Tensor& starts, std::int64_t horizon,

@@ -10,6 +10,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "athletes/state_range.hpp"
+
 namespace athletes {
 
 class Agent;
@@ -40,15 +42,6 @@ struct ImaginedEpisodeStep {
   // and the share of steps whose continue-head verdict (< 0.5) differs from the real rule.
   double reward_error = 0, continue_error = 0;
 };
-
-/// A box of states [2N] (Dyna's `data_bounds_margin` truncates imagined episodes leaving the replay
-/// data's, widened): where a model has seen data.
-struct StateRange {
-  at::Tensor low, high;
-};
-
-/// The range of `states` [R, 2N] per entry, widened by `margin` × its extent (Dyna's rule).
-StateRange widened_range(const at::Tensor& states, double margin);
 
 /// `starts` [K, 2N] float64 states of the environment `physics` steps; `model` is stepped with the
 /// agent's actor (a full-mode model's dynamics contain it). Imagined episodes are not ended on
