@@ -39,6 +39,12 @@ ATHLETES_ENUM(ContinueLoss, squared_error, cross_entropy)
 // along with them.
 ATHLETES_ENUM(HeadFeatures, model, base)
 
+// How a multi-step loss's gradient reaches the parameters (training.rollout_steps): through the
+// fed-back states too (backpropagation through the rollout), or at each step only (the state fed
+// back a constant: each step a one-step loss at a state the model's own errors led to, toward
+// the recorded next state — "data as demonstrator", Venkatraman et al. 2015).
+ATHLETES_ENUM(RolloutGradient, through_states, per_step)
+
 /// How a learned world model is fitted (Table C.1's world-model rows).
 struct WorldTraining {
   config::Bounded<std::int64_t, 0, 100000000> num_sgd_iters = 2000;  // per update
@@ -62,6 +68,21 @@ struct WorldTraining {
   // their change x' − x instead (Hopper's forward reward). Their velocities stay features. Gymnasium's
   // observations drop rootx for the same reason: a state 10 m down the floor is the same state.
   bool drop_invariant_coordinates = false;
+  // The dynamics loss over this many steps (1: the one-step loss). From each drawn row the model
+  // is rolled out on its own predictions through the recorded actions of the rows that follow it
+  // in its episode (transition_chains.hpp), and the normalised errors of every step reached are
+  // averaged. A one-step fit never sees the states its own errors lead to, and planning rolls out
+  // on exactly those (measured on Hopper, `athletes world eval`: an LNNc with a one-step error
+  // near the MLP's was 3× as far off after 10 imagined steps). Fitted by autograd, not the fused
+  // host step; a step costs about as many predictions as the rollouts reach.
+  config::Bounded<std::int64_t, 1, 1000> rollout_steps = 1;
+  RolloutGradient rollout_gradient = RolloutGradient::through_states;
+  // A rollout stops where its state leaves the fitted data's range widened by this share of its
+  // extent on each side (state_range.hpp, Dyna's data_bounds_margin rule): beyond it the errors
+  // measure nothing the model could have learned, and their gradients through a diverging rollout
+  // swamp the rest (measured on Hopper's LNNc, the first fit of 4-step rollouts without a bound:
+  // a loss of 3·10⁶, M indefinite on 84 % of the states).
+  config::Bounded<double, 0.0, 1000.0> rollout_range_margin = 0.5;
   bool normalize = true;
   // CPU float32: fit the dynamics with the model's hand-written host kernels where it has them
   // (LNNc, a plain-MLP Lagrangian: one fused kernel with a one-stage integrator, RK4's stages as
@@ -112,6 +133,10 @@ class LearnedWorld : public WorldModel {
   /// the host step gathers what it can from host_fit_rows() over the batch, as update() does.
   std::optional<std::pair<double, at::Tensor>> dynamics_gradient(const Transitions& batch, const Actor* actor, bool on_host,
                                                                  bool row_table = false);
+
+  /// The multi-step loss (training.rollout_steps) of one SGD step whose drawn rows are `starts`
+  /// of `data`, as update() computes it (nullopt: no rollout stayed finite). For tests.
+  std::optional<double> rollout_loss(const Transitions& data, const at::Tensor& starts, const Actor* actor = nullptr);
 
   /// Mean squared one-step error per state dimension on `data`, angles wrapped (no gradient).
   at::Tensor one_step_error(const Transitions& data, const Actor* actor = nullptr) const;
@@ -194,6 +219,15 @@ class LearnedWorld : public WorldModel {
   /// when no row is finite.
   at::Tensor autograd_dynamics_loss(Transitions& batch, const Actor* actor, TrainingDiagnostics& diagnostics, Metrics& extra,
                                     std::int64_t& non_finite_rows) const;
+  /// The multi-step loss (training.rollout_steps) of the rollouts from the rows `starts` of the
+  /// data along their successors; a rollout that meets a non-finite prediction is dropped from
+  /// the step (counted). Adds the mean rollout length to `extra`. Undefined when no rollout stays
+  /// finite.
+  struct RolloutData;
+  at::Tensor autograd_rollout_loss(const RolloutData& data, at::Tensor starts, const Actor* actor, TrainingDiagnostics& diagnostics,
+                                   Metrics& extra, std::int64_t& non_finite_rows) const;
+  /// What the rollouts of one update follow: the successors of its rows and the range they stay in.
+  RolloutData rollout_data(const Transitions& all) const;
   /// One SGD step of the reward and continue heads on the host kernels (HostMlp, PPO's): the
   /// autograd path's losses and AdamW step, without its graph; adds the losses to the sums.
   void host_heads_step(const Transitions& batch, double& reward_loss, double& continue_loss);
