@@ -3,8 +3,9 @@
 # §4.3.3: 256 hidden units and 1600 planning steps. PPO's settings are configs/ppo/hopper.yaml's,
 # with the same 8 environments, evaluation schedule and real-step budget; imagined rewards and
 # terminations come from the model's learned heads. Measured results: docs/results/README.md.
-# Measured in Fig. 4.7's protocol (seeds 0-4, 2026-12-24): this recipe reaches 2,000 on 1/5 and keeps
-# it on none; the same algorithm with Dyna-MLP's MLP in place of the LNNc
+# Measured in Fig. 4.7's protocol (seeds 0-4, 2026-12-25): this recipe reaches 2,000 on 3/5 (median
+# 122,880) and keeps it on 1/5 (finals 392-2,505, median 1,157); with the one-step fit (2026-12-24)
+# it reached 2,000 on 1/5 and kept it on none. The same algorithm with Dyna-MLP's MLP in place of the LNNc
 # (`athletes train lbpo/hopper agent/world_model=mlp ~agent.world_model.integrator`) reaches it on
 # 4/5 and keeps it on 3/5. Probed on seeds 0-2 (2026-12-25), neither reached 2,000: the LNNc's
 # heads on the base features (`agent.world_model.training.head_features=base`), and rootx left out
@@ -39,6 +40,14 @@ agent:
       # 100 SGD steps a fit (the LNNc default 300), as the Acrobot and InvertedPendulum recipes:
       # on the host stages a 300-step fit was 116 of an update's 274 s (2026-12-22, docs/algorithms.md).
       num_sgd_iters: 100
+      # A 4-step loss (the model rolled out on its own predictions along the recorded episodes,
+      # backpropagated through the rollout, cut where a state leaves the data's widened range) on
+      # 64 starts a step instead of the one-step loss on 256 rows. Measured in Fig. 4.7's protocol
+      # (seeds 0-4, 2026-12-25, `run.sh hopper_lbpo_rollout`): 2,000 reached on 3/5 against the
+      # one-step fit's 1/5, last policies a median 1,157 against 776, 1.13x the CPU time
+      # (docs/results/README.md, "LBPO at MuJoCo scale").
+      rollout_steps: 4
+      batch_size: 64
   model_free_agent:
     gamma: 0.99
     returns: gae
