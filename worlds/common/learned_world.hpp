@@ -223,10 +223,14 @@ class LearnedWorld : public WorldModel {
   /// data along their successors; a rollout that meets a non-finite prediction is dropped from
   /// the step (counted). Adds the mean rollout length to `extra`. Undefined when no rollout stays
   /// finite.
-  struct RolloutData;
+  /// What the rollouts of one update follow: the successors of its rows and the range they stay in.
+  struct RolloutData {
+    const Transitions& all;
+    at::Tensor successors;  // successor_rows(all)
+    at::Tensor low, high;   // [2N] in the model's options: the widened range of the data's states
+  };
   at::Tensor autograd_rollout_loss(const RolloutData& data, at::Tensor starts, const Actor* actor, TrainingDiagnostics& diagnostics,
                                    Metrics& extra, std::int64_t& non_finite_rows) const;
-  /// What the rollouts of one update follow: the successors of its rows and the range they stay in.
   RolloutData rollout_data(const Transitions& all) const;
   /// One SGD step of the reward and continue heads on the host kernels (HostMlp, PPO's): the
   /// autograd path's losses and AdamW step, without its graph; adds the losses to the sums.
