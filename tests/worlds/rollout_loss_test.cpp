@@ -41,7 +41,7 @@ at::Tensor pendulum_error(const at::Tensor& predicted, const at::Tensor& target,
 }  // namespace
 
 TEST_CASE("successor_rows links each recorded step to its episode's next one", "[worlds][rollout]") {
-  SECTION("terminations (CartPole), in another order of the rows, and a missing row") {
+  SECTION("terminations (CartPole), in other orders of the rows, and a missing row") {
     const std::int64_t B = 4, steps = 80;
     auto env = make_env("{type: CartPole-v1, num_envs: 4}");
     const Transitions d = random_transitions(*env, steps, 5);
@@ -64,6 +64,15 @@ TEST_CASE("successor_rows links each recorded step to its episode's next one", "
       const std::int64_t r = order[i].item<std::int64_t>(), s = next[r].item<std::int64_t>();
       const std::int64_t got = shuffled[i].item<std::int64_t>();
       CHECK(got == (s < 0 ? -1 : position[s].item<std::int64_t>()));
+    }
+    // Rows drawn at random (an ensemble member's bootstrap): each still finds its successor.
+    const at::Tensor drawn = at::randperm(d.size(), at::kLong);
+    const at::Tensor random = successor_rows(d.rows(drawn));
+    at::Tensor where = at::empty_like(drawn);
+    where.index_copy_(0, drawn, at::arange(d.size(), at::kLong));
+    for (std::int64_t i = 0; i < d.size(); ++i) {
+      const std::int64_t s = next[drawn[i].item<std::int64_t>()].item<std::int64_t>();
+      CHECK(random[i].item<std::int64_t>() == (s < 0 ? -1 : where[s].item<std::int64_t>()));
     }
     // A row that was not recorded (the buffer refuses non-finite ones) cuts its predecessor's link.
     const std::int64_t dropped = 2 * B + 1;

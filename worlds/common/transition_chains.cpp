@@ -33,6 +33,13 @@ at::Tensor successor_rows(const Transitions& data) {
     }
     later.insert_or_assign(std::string_view(xs + r * bytes, bytes), r);
   }
+  // Rows out of order (an ensemble member's bootstrap draws them at random): a successor recorded
+  // earlier in the table, where there is no later one. `later` now holds each state's first row.
+  for (std::int64_t r = 0; r < n; ++r) {
+    if (out[r] >= 0 || cont[r] < 0.5) continue;
+    const auto found = later.find(std::string_view(xns + r * bytes, bytes));
+    if (found != later.end()) out[r] = found->second;
+  }
   return next;
 }
 

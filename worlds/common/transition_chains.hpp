@@ -8,10 +8,10 @@
 namespace athletes {
 
 /// For each row r of `data`, the nearest later row whose x is the x' r reached (the episode's
-/// next step), or −1: r terminated, its episode was cut (truncation, an auto-reset, the end of the
+/// next step; an earlier one where no later row has it: rows drawn out of order), or −1: r terminated, its episode was cut (truncation, an auto-reset, the end of the
 /// data) or the next row was not recorded. States match where they agree in float32 (every digit
 /// a continuous state's next step could share with another by chance, none a recomputed step
-/// loses). The rows are in the order recorded; several environments' may interleave in any way. [n] long, on the host.
+/// loses). Several environments' rows may interleave in any way. [n] long, on the host.
 at::Tensor successor_rows(const Transitions& data);
 
 }  // namespace athletes
