@@ -344,6 +344,7 @@ class Dyna final : public Agent {
       m["planning.ends.terminated"] = static_cast<double>(ends.terminated);
       m["planning.ends.diverged"] = static_cast<double>(ends.diverged);
       m["planning.ends.uncertain"] = static_cast<double>(ends.uncertain);
+      if (config_.data_bounds_margin) report_bounds_exits(ends, m);
       if (ends.disagreement_count > 0) m["planning.disagreement"] = ends.mean_disagreement();
       m["planning.reward_outside_data"] = static_cast<double>(ends.rewards_outside_data) / static_cast<double>(rollout.size() * rollout.envs());
     }
@@ -355,6 +356,16 @@ class Dyna final : public Agent {
     m["planning.episodes"] = static_cast<double>(imagined_episodes);
     // Only the episodes that ended: earlier ends raise it by themselves (reward_per_step does not).
     if (imagined_episodes > 0) m["planning.return_mean"] = imagined_return / static_cast<double>(imagined_episodes);
+  }
+
+  // planning.ends.bounds_through.<entry>: which of the state's entries the bounds exits left through.
+  void report_bounds_exits(const ImaginedEnds& ends, Metrics& m) const {
+    const Coordinates& coordinates = spec_.coordinates;
+    const std::size_t n = coordinates.size();
+    for (std::size_t e = 0; e < 2 * n; ++e) {
+      const std::string name = e < n ? coordinates.names[e] : coordinates.names[e - n] + "_dot";
+      m["planning.ends.bounds_through." + name] = e < ends.bounds_through.size() ? static_cast<double>(ends.bounds_through[e]) : 0.0;
+    }
   }
 
   Config config_;

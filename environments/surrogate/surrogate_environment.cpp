@@ -252,11 +252,15 @@ StepResult SurrogateEnvironment::step(const at::Tensor& action) {
   returns_ += reward;
   const std::int64_t limit = spec_.max_episode_steps;
   const at::Tensor at_limit = limit > 0 ? elapsed_ >= limit : at::zeros_like(terminated);
-  const at::Tensor out_truncated = outside.logical_and(terminated.logical_not());
-  const at::Tensor unsure = uncertain.logical_and(terminated.logical_not()).logical_and(out_truncated.logical_not());
+  const at::Tensor out_of_bounds = outside.logical_and(terminated.logical_not());
+  const at::Tensor unsure = uncertain.logical_and(terminated.logical_not()).logical_and(out_of_bounds.logical_not());
+  count_ends(ends_, d, terminated, out_of_bounds, unsure, at_limit);
+  if (low_.defined() && out_of_bounds.any().item<bool>()) count_bounds_exits(x_next, out_of_bounds);
+  // A bounds exit truncates (the critic bootstraps there) or, with the guard, terminates.
+  const at::Tensor out_truncated = guards.bounds_terminate ? at::zeros_like(out_of_bounds) : out_of_bounds;
+  if (guards.bounds_terminate) terminated = terminated.logical_or(out_of_bounds);
   at::Tensor truncated = at_limit.logical_or(out_truncated).logical_or(unsure);
   const at::Tensor done = terminated.logical_or(truncated);
-  count_ends(ends_, d, terminated, out_truncated, unsure, at_limit);
   at::Tensor final_state = x_next;
   if (guards.clip_bootstrap && low_.defined() && out_truncated.any().item<bool>()) {
     const at::Tensor clipped = at::maximum(at::minimum(x_next, high_), low_);
@@ -268,6 +272,17 @@ StepResult SurrogateEnvironment::step(const at::Tensor& action) {
   x_ = x_next;
   const bool restarted = start_episodes(done);  // mostly none: then the final observation is the next one
   return result(final_obs, reward, terminated, truncated, ep_return, ep_length, final_state.to(at::kCPU, at::kDouble), !restarted);
+}
+
+void SurrogateEnvironment::count_bounds_exits(const at::Tensor& x_next, const at::Tensor& exited) {
+  const std::int64_t entries = x_next.size(1);
+  ends_.bounds_through.resize(static_cast<std::size_t>(entries), 0);
+  const at::Tensor rows = exited.nonzero().squeeze(1).to(x_next.device());
+  const at::Tensor x = x_next.index_select(0, rows);
+  const at::Tensor beyond = at::maximum(low_ - x, x - high_) / (high_ - low_).clamp_min(1e-12);
+  const at::Tensor through = beyond.nan_to_num(-1.0).argmax(1).to(at::kCPU);
+  const std::int64_t* e = through.data_ptr<std::int64_t>();
+  for (std::int64_t i = 0; i < through.numel(); ++i) ++ends_.bounds_through[static_cast<std::size_t>(e[i])];
 }
 
 at::Tensor SurrogateEnvironment::state() const { return x_.to(at::kCPU, at::kDouble); }

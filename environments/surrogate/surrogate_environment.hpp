@@ -8,6 +8,7 @@
 #include <cmath>
 #include <memory>
 #include <optional>
+#include <vector>
 
 #include "athletes/build_context.hpp"
 #include "athletes/config/types.hpp"
@@ -43,6 +44,11 @@ struct ImaginedEpisodeGuards {
   // A bounds exit bootstraps from the observation of the state clipped into the bounds, where the
   // critic has seen data, not from one it never saw.
   bool clip_bootstrap = false;
+  // A bounds exit ends the episode as a termination instead: nothing is bootstrapped from a state
+  // the data never held (MOReL's absorbing HALT state, here worth 0). Pessimistic where rewards are
+  // positive (Hopper's alive bonus: an imagined fall its continue head misses still costs the
+  // rest of the episode); where they are negative (Pendulum) it rewards leaving: not for them.
+  bool bounds_terminate = false;
   // Learned rewards are clamped to the range of the rewards in the data (set_data_ranges).
   bool bound_reward = false;
   // The continue head ends episodes only once the data holds a termination: where none was ever
@@ -64,6 +70,10 @@ struct ImaginedEpisodeGuards {
 struct ImaginedEnds {
   std::int64_t time_limit = 0, bounds = 0, terminated = 0, diverged = 0, uncertain = 0;
   std::int64_t rewards_outside_data = 0;
+  // Per state entry (q then q̇): the bounds exits through it (the entry furthest outside the
+  // range, in extents of the range). Which entry ends imagined episodes tells a model straying
+  // from one that merely travels: Hopper's rootx leaves the data's range by moving on.
+  std::vector<std::int64_t> bounds_through;
   double disagreement_sum = 0;
   std::int64_t disagreement_count = 0;
   double mean_disagreement() const { return disagreement_count ? disagreement_sum / static_cast<double>(disagreement_count) : NAN; }
@@ -140,6 +150,8 @@ class SurrogateEnvironment final : public Environment,
   /// Whether any episode started (x_ changed).
   bool start_episodes(const at::Tensor& mask);
   at::Tensor observe(const at::Tensor& x) const;
+  /// Counts the rows of `exited` (bounds exits) by the entry of x_next furthest outside the range.
+  void count_bounds_exits(const at::Tensor& x_next, const at::Tensor& exited);
   /// `unchanged`: whether x_ is still the state final_obs and final_state describe (no episode
   /// started), so that they serve as the next observation and state too.
   StepResult result(const at::Tensor& final_obs, const at::Tensor& reward, const at::Tensor& terminated,

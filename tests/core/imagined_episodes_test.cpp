@@ -117,6 +117,16 @@ TEST_CASE("a model's known error shows in the first step and grows along the epi
   const auto fast = compare_imagined_episodes(MisfitTruth(physics, 2.0, false), *physics, env->spec(), *agent, pendulum_starts(16), 12, range);
   CHECK(fast[0].left_range < 1.0);
   CHECK(fast.back().left_range == 1.0);
+  // Every episode left above θ̇'s range, the entry and the side the misfit pushes; none through θ.
+  REQUIRE(fast.back().left_above.size() == 2);
+  CHECK(fast.back().left_above[1] == 1.0);
+  CHECK(fast.back().left_below[1] == 0.0);
+  CHECK(fast.back().left_above[0] + fast.back().left_below[0] == 0.0);
+  CHECK(fast[0].left_above[1] == fast[0].left_range);
+  // Pushed the other way, every episode leaves below it.
+  const auto backwards = compare_imagined_episodes(MisfitTruth(physics, -2.0, false), *physics, env->spec(), *agent, pendulum_starts(16), 12, range);
+  CHECK(backwards.back().left_below[1] == 1.0);
+  CHECK(steps[0].left_below.empty());  // no range given
 }
 
 TEST_CASE("an ensemble's disagreement along the imagined episodes is reported, zero where its members agree", "[tools][imagined]") {

@@ -4,6 +4,7 @@
 // same start states (tools/imagined_episodes.hpp), as a table and optionally a CSV of every step.
 #include <ATen/ATen.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -80,18 +81,51 @@ void print_table(const std::vector<ImaginedEpisodeStep>& steps) {
   }
 }
 
-void write_csv(const std::vector<ImaginedEpisodeStep>& steps, const std::string& file) {
+// The state's entries by name: q's coordinates, then their velocities.
+std::vector<std::string> state_entry_names(const Coordinates& coordinates) {
+  std::vector<std::string> names = coordinates.names;
+  for (const std::string& q : coordinates.names) names.push_back(q + "_dot");
+  return names;
+}
+
+// Which entries (and sides) the imagined episodes left the range through by the last step, most first.
+void print_exits(const std::vector<ImaginedEpisodeStep>& steps, const Coordinates& coordinates) {
+  if (steps.empty() || steps.back().left_below.empty()) return;
+  const std::vector<std::string> names = state_entry_names(coordinates);
+  const ImaginedEpisodeStep& last = steps.back();
+  std::vector<std::pair<double, std::string>> exits;
+  for (std::size_t e = 0; e < names.size() && e < last.left_below.size(); ++e) {
+    if (last.left_below[e] > 0) exits.emplace_back(last.left_below[e], names[e] + " below");
+    if (last.left_above[e] > 0) exits.emplace_back(last.left_above[e], names[e] + " above");
+  }
+  std::sort(exits.begin(), exits.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::printf("left the range while running, first through (share of the imagined episodes by step %zu):", steps.size());
+  if (exits.empty()) std::printf(" none");
+  for (const auto& [share, name] : exits) std::printf(" %s %.3f", name.c_str(), share);
+  std::printf("\n");
+}
+
+void write_csv(const std::vector<ImaginedEpisodeStep>& steps, const Coordinates& coordinates, const std::string& file) {
   std::ofstream out(file);
   if (!out) throw std::runtime_error("cannot write " + file);
   out.precision(9);
   out << "step,real_alive,model_alive,diverged,left_range,open_loop_error,closed_loop_error,closed_loop_median,closed_loop_lost,"
-         "disagreement,constant_velocity_error,real_return,model_return,return_error,reward_error,continue_error\n";
+         "disagreement,constant_velocity_error,real_return,model_return,return_error,reward_error,continue_error";
+  const bool exits = !steps.empty() && !steps.front().left_below.empty();
+  if (exits)
+    for (const char* side : {"below", "above"})
+      for (const std::string& name : state_entry_names(coordinates)) out << ",left_" << side << "." << name;
+  out << "\n";
   std::int64_t t = 0;
-  for (const ImaginedEpisodeStep& s : steps)
+  for (const ImaginedEpisodeStep& s : steps) {
     out << ++t << "," << s.real_alive << "," << s.model_alive << "," << s.diverged << "," << s.left_range << ","
         << s.open_loop_error << "," << s.closed_loop_error << "," << s.closed_loop_median << "," << s.closed_loop_lost << ","
         << s.disagreement << "," << s.constant_velocity_error << "," << s.real_return << "," << s.model_return << ","
-        << s.return_error << "," << s.reward_error << "," << s.continue_error << "\n";
+        << s.return_error << "," << s.reward_error << "," << s.continue_error;
+    for (double share : s.left_below) out << "," << share;
+    for (double share : s.left_above) out << "," << share;
+    out << "\n";
+  }
   if (!out) throw std::runtime_error("could not write " + file);
 }
 
@@ -142,7 +176,8 @@ std::function<int()> add_world_eval(CLI::App& world, GlobalOptions& global) {
               << acting_dir.string() << " (" << acting.checkpoint.filename().string() << "), the world model of " << o->run_dir << " ("
               << modelled.checkpoint.filename().string() << ")\n";
     print_table(steps);
-    if (!o->csv.empty()) write_csv(steps, o->csv);
+    print_exits(steps, spec.coordinates);
+    if (!o->csv.empty()) write_csv(steps, spec.coordinates, o->csv);
     return int(kOk);
   };
 }

@@ -62,6 +62,8 @@ std::vector<ImaginedEpisodeStep> compare_imagined_episodes(const WorldModel& mod
   at::Tensor real_alive = at::ones({K}, at::kBool), model_alive = at::ones({K}, at::kBool);
   at::Tensor diverged = at::zeros({K}, at::kBool), open_finite = at::ones({K}, at::kBool);
   at::Tensor left = at::zeros({K}, at::kBool);
+  // The entry each imagined episode first left the range through, and whether below its low end.
+  at::Tensor exit_entry = at::full({K}, -1, at::kLong), exit_below = at::zeros({K}, at::kBool);
   const bool ranged = range.low.defined();
   if (ranged && (range.low.numel() != 2 * N || range.high.numel() != 2 * N))
     throw std::invalid_argument(spec.id + ": a state range needs " + std::to_string(2 * N) + " entries");
@@ -112,7 +114,24 @@ std::vector<ImaginedEpisodeStep> compare_imagined_episodes(const WorldModel& mod
     real_return += at::where(real_alive, reward, at::zeros_like(reward));
     model_return += at::where(model_alive.logical_and(finite), imagined_reward, at::zeros_like(imagined_reward));
     diverged = diverged.logical_or(model_alive.logical_and(finite.logical_not()));
-    if (ranged) left = left.logical_or(finite.logical_not()).logical_or((imagined_next < low).logical_or(imagined_next > high).any(1));
+    if (ranged) {
+      const at::Tensor outside = (imagined_next < low).logical_or(imagined_next > high);
+      // Only episodes still running (not ended by the continue head): the exits planning meets.
+      const at::Tensor leaving = outside.any(1).logical_and(finite).logical_and(left.logical_not()).logical_and(model_alive).logical_and(imagined_continues);
+      // How far outside, in extents of the range: the entry furthest out is the one it left through.
+      const at::Tensor beyond = at::maximum(low - imagined_next, imagined_next - high) / (high - low).clamp_min(1e-12);
+      const at::Tensor entry = beyond.nan_to_num(-1.0).argmax(1);
+      exit_entry = at::where(leaving, entry, exit_entry);
+      exit_below = at::where(leaving, (imagined_next < low).gather(1, entry.unsqueeze(1)).squeeze(1), exit_below);
+      left = left.logical_or(finite.logical_not()).logical_or(outside.any(1));
+      s.left_below.resize(static_cast<std::size_t>(2 * N));
+      s.left_above.resize(static_cast<std::size_t>(2 * N));
+      for (std::int64_t e = 0; e < 2 * N; ++e) {
+        const at::Tensor through = exit_entry == e;
+        s.left_below[static_cast<std::size_t>(e)] = mean_of(through.logical_and(exit_below));
+        s.left_above[static_cast<std::size_t>(e)] = mean_of(through.logical_and(exit_below.logical_not()));
+      }
+    }
     real_alive = real_alive.logical_and(terminated.logical_not());
     model_alive = model_alive.logical_and(finite).logical_and(imagined_continues);
     s.real_alive = mean_of(real_alive);

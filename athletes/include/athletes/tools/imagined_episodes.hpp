@@ -27,6 +27,12 @@ struct ImaginedEpisodeStep {
   double model_alive = 0;   // share of the imagined (closed-loop) ones not ended by t: continue head < 0.5 or a non-finite state
   double diverged = 0;      // share of imagined episodes whose state became non-finite by t
   double left_range = 0;    // share of imagined episodes (running or not) that have left `range` by t
+  // Per state entry (q then q̇): the share of imagined episodes that first left `range` through it
+  // by t, below its low end or above its high one, while still running (the entry furthest
+  // outside, relative to its range's extent; a non-finite state or an episode the continue head
+  // ended counts for none): which entry and side end planning's episodes as bounds exits — a
+  // model straying, one merely travelling on, or a fall its continue head missed.
+  std::vector<double> left_below, left_above;
   double open_loop_error = 0;          // the model fed the real episode's inputs
   double closed_loop_error = 0;        // the policy acting on the model's own states, as in planning
   // The same rows' median error (an RMS is one exploding row's), and the share of them whose
