@@ -11,4 +11,9 @@ StateRange widened_range(const at::Tensor& states, double margin) {
   return {lo - width, hi + width};
 }
 
+at::Tensor furthest_outside(const at::Tensor& x, const at::Tensor& low, const at::Tensor& high) {
+  const at::Tensor beyond = at::maximum(low - x, x - high) / (high - low).clamp_min(1e-12);
+  return beyond.nan_to_num(-1.0).argmax(1);
+}
+
 }  // namespace athletes

@@ -255,10 +255,12 @@ StepResult SurrogateEnvironment::step(const at::Tensor& action) {
   const at::Tensor out_of_bounds = outside.logical_and(terminated.logical_not());
   const at::Tensor unsure = uncertain.logical_and(terminated.logical_not()).logical_and(out_of_bounds.logical_not());
   count_ends(ends_, d, terminated, out_of_bounds, unsure, at_limit);
-  if (low_.defined() && out_of_bounds.any().item<bool>()) count_bounds_exits(x_next, out_of_bounds);
-  // A bounds exit truncates (the critic bootstraps there) or, with the guard, terminates.
-  const at::Tensor out_truncated = guards.bounds_terminate ? at::zeros_like(out_of_bounds) : out_of_bounds;
-  if (guards.bounds_terminate) terminated = terminated.logical_or(out_of_bounds);
+  // A bounds exit truncates (the critic bootstraps there) or, with the guard, terminates; a
+  // divergence that `divergence_truncates` made one stays a truncation.
+  const at::Tensor state_exits = out_of_bounds.logical_and(d.logical_not());
+  if (low_.defined() && state_exits.any().item<bool>()) count_bounds_exits(x_next, state_exits);
+  const at::Tensor out_truncated = guards.bounds_terminate ? out_of_bounds.logical_and(d) : out_of_bounds;
+  if (guards.bounds_terminate) terminated = terminated.logical_or(state_exits);
   at::Tensor truncated = at_limit.logical_or(out_truncated).logical_or(unsure);
   const at::Tensor done = terminated.logical_or(truncated);
   at::Tensor final_state = x_next;
@@ -278,9 +280,7 @@ void SurrogateEnvironment::count_bounds_exits(const at::Tensor& x_next, const at
   const std::int64_t entries = x_next.size(1);
   ends_.bounds_through.resize(static_cast<std::size_t>(entries), 0);
   const at::Tensor rows = exited.nonzero().squeeze(1).to(x_next.device());
-  const at::Tensor x = x_next.index_select(0, rows);
-  const at::Tensor beyond = at::maximum(low_ - x, x - high_) / (high_ - low_).clamp_min(1e-12);
-  const at::Tensor through = beyond.nan_to_num(-1.0).argmax(1).to(at::kCPU);
+  const at::Tensor through = furthest_outside(x_next.index_select(0, rows), low_, high_).to(at::kCPU);
   const std::int64_t* e = through.data_ptr<std::int64_t>();
   for (std::int64_t i = 0; i < through.numel(); ++i) ++ends_.bounds_through[static_cast<std::size_t>(e[i])];
 }

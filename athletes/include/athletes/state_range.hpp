@@ -14,4 +14,8 @@ struct StateRange {
 /// extent of 0 still leaves a band of margin × 1e-3).
 StateRange widened_range(const at::Tensor& states, double margin);
 
+/// Per row of `x` [R, 2N], the entry furthest outside [low, high] in extents of its range (the
+/// entry a state left the range through; for a row inside, the one nearest an end) [R] int64.
+at::Tensor furthest_outside(const at::Tensor& x, const at::Tensor& low, const at::Tensor& high);
+
 }  // namespace athletes

@@ -118,9 +118,7 @@ std::vector<ImaginedEpisodeStep> compare_imagined_episodes(const WorldModel& mod
       const at::Tensor outside = (imagined_next < low).logical_or(imagined_next > high);
       // Only episodes still running (not ended by the continue head): the exits planning meets.
       const at::Tensor leaving = outside.any(1).logical_and(finite).logical_and(left.logical_not()).logical_and(model_alive).logical_and(imagined_continues);
-      // How far outside, in extents of the range: the entry furthest out is the one it left through.
-      const at::Tensor beyond = at::maximum(low - imagined_next, imagined_next - high) / (high - low).clamp_min(1e-12);
-      const at::Tensor entry = beyond.nan_to_num(-1.0).argmax(1);
+      const at::Tensor entry = furthest_outside(imagined_next, low, high);
       exit_entry = at::where(leaving, entry, exit_entry);
       exit_below = at::where(leaving, (imagined_next < low).gather(1, entry.unsqueeze(1)).squeeze(1), exit_below);
       left = left.logical_or(finite.logical_not()).logical_or(outside.any(1));
