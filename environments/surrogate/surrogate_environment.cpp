@@ -254,13 +254,20 @@ StepResult SurrogateEnvironment::step(const at::Tensor& action) {
   const at::Tensor at_limit = limit > 0 ? elapsed_ >= limit : at::zeros_like(terminated);
   const at::Tensor out_of_bounds = outside.logical_and(terminated.logical_not());
   const at::Tensor unsure = uncertain.logical_and(terminated.logical_not()).logical_and(out_of_bounds.logical_not());
+  const std::int64_t exits_before = ends_.bounds;
   count_ends(ends_, d, terminated, out_of_bounds, unsure, at_limit);
-  // A bounds exit truncates (the critic bootstraps there) or, with the guard, terminates; a
-  // divergence that `divergence_truncates` made one stays a truncation.
-  const at::Tensor state_exits = out_of_bounds.logical_and(d.logical_not());
-  if (low_.defined() && state_exits.any().item<bool>()) count_bounds_exits(x_next, state_exits);
-  const at::Tensor out_truncated = guards.bounds_terminate ? out_of_bounds.logical_and(d) : out_of_bounds;
-  if (guards.bounds_terminate) terminated = terminated.logical_or(state_exits);
+  // A state's bounds exit (count_ends' `bounds`: not a divergence) truncates, the critic
+  // bootstrapping there, or with the guard terminates; a divergence that `divergence_truncates`
+  // made a truncation stays one. Most steps have no exit: nothing more to compute then.
+  at::Tensor out_truncated = out_of_bounds;
+  if (ends_.bounds > exits_before) {
+    const at::Tensor state_exits = out_of_bounds.logical_and(d.logical_not());
+    count_bounds_exits(x_next, state_exits);
+    if (guards.bounds_terminate) {
+      terminated = terminated.logical_or(state_exits);
+      out_truncated = out_of_bounds.logical_and(d);
+    }
+  }
   at::Tensor truncated = at_limit.logical_or(out_truncated).logical_or(unsure);
   const at::Tensor done = terminated.logical_or(truncated);
   at::Tensor final_state = x_next;
