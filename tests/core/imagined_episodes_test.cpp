@@ -49,6 +49,24 @@ class MisfitTruth final : public WorldModel {
   bool never_ends_;
 };
 
+// The true equations, declaring their own physics broken wherever the first velocity is not positive.
+class BrokenWhereBackwards final : public WorldModel {
+ public:
+  explicit BrokenWhereBackwards(std::shared_ptr<const Physics> physics)
+      : truth_(physics), n_(static_cast<std::int64_t>(physics->coordinates().size())) {}
+  at::Tensor dynamics(const at::Tensor& x, const at::Tensor& u, const Actor* actor) const override { return truth_.dynamics(x, u, actor); }
+  at::Tensor reward(const at::Tensor& x, const at::Tensor& u, const at::Tensor& n) const override { return truth_.reward(x, u, n); }
+  at::Tensor continues(const at::Tensor& x_next) const override { return truth_.continues(x_next); }
+  at::Tensor physical_margin(const at::Tensor& x, const at::Tensor&, const Actor*) const override { return x.select(1, n_).to(at::kDouble); }
+  Metrics update(const TransitionBuffer&, const Actor*) override { return {}; }
+  void save(TensorMap&, const std::string&) const override {}
+  void load(const TensorMap&, const std::string&) override {}
+
+ private:
+  GroundTruth truth_;
+  std::int64_t n_;
+};
+
 std::unique_ptr<Agent> ppo_for(const Environment& env) {
   torch::manual_seed(11);  // its initial weights: the same policy in every run of the tests
   BuildContext ctx;
@@ -142,6 +160,23 @@ TEST_CASE("an ensemble's disagreement along the imagined episodes is reported, z
   CHECK(std::isfinite(steps[0].disagreement));
 }
 
+TEST_CASE("the share of imagined and real states that break a model's own physics is reported", "[tools][imagined]") {
+  auto env = make_env("{type: Pendulum-v1}");
+  const auto physics = physics_of(*env);
+  auto agent = ppo_for(*env);
+  const at::Tensor starts = pendulum_starts(16);
+  const auto steps = compare_imagined_episodes(BrokenWhereBackwards(physics), *physics, env->spec(), *agent, starts, 20);
+  // Step 1 steps from the starts themselves.
+  CHECK(steps[0].unphysical == Approx((starts.select(1, 1) <= 0).to(at::kDouble).mean().item<double>()));
+  bool some = false;
+  for (const ImaginedEpisodeStep& s : steps) {
+    CHECK(s.unphysical == s.unphysical_real);  // the model's states are the simulator's
+    some = some || (s.unphysical > 0 && s.unphysical < 1);
+  }
+  CHECK(some);
+  CHECK(std::isnan(compare_imagined_episodes(GroundTruth(physics), *physics, env->spec(), *agent, starts, 2)[0].unphysical));
+}
+
 TEST_CASE("a state range is the data's widened by a multiple of its extent, as Dyna's data bounds", "[tools][imagined]") {
   const StateRange r = widened_range(at::tensor({0.0, 1.0, 2.0, 1.0}, at::kDouble).reshape({2, 2}), 0.5);
   CHECK(r.low[0].item<double>() == -1.0);
@@ -170,6 +205,10 @@ TEST_CASE("imagined ends follow the model's continue head, real ones the task's 
     CHECK(s.return_error <= 1e-6);
     CHECK(e.model_alive == 1.0);
     CHECK(e.real_alive == s.real_alive);
+    CHECK(s.fallen_running == 0.0);  // the true continue rule ends every fall
+    // The endless model's hoppers that fell at this step (its states are the simulator's) run on.
+    CHECK(e.fallen_running >= alive_before - s.real_alive - 1e-12);
+    CHECK(std::isnan(s.unphysical));  // the simulator's equations have no margin to report
     if (alive_before > 0) {
       CHECK(s.continue_error == 0.0);
       CHECK(s.closed_loop_error <= 1e-9);

@@ -125,6 +125,47 @@ TEST_CASE("LNNc starts from the sign of L under which the mass matrix is positiv
   }
 }
 
+TEST_CASE("LNNc's physical margin reads its mass matrix plus εI, the same through both derivative paths", "[worlds][lnnc]") {
+  // One coordinate: M + εI is a number and the margin its sign. A random L's M is negative on
+  // most states for some seeds; the first fit orients L so that it is positive on most (the test
+  // above); an ε far above |M| makes it positive everywhere.
+  auto env = make_env("{type: Pendulum-v1, num_envs: 32}");
+  TransitionBuffer data;
+  data.append(random_transitions(*env, 8, 1));
+  const Transitions all = data.all();
+  const std::string lnnc = "{type: LNNc, architecture: mlp, hidden: [32, 32], num_lagrangians: 4, training: {num_sgd_iters: 1, lr: 1.0e-9}";
+  int negative_at_first = 0;
+  for (std::uint64_t seed = 0; seed < 8; ++seed) {
+    INFO("seed " << seed);
+    auto model = make_model(lnnc + "}", *env, seed);
+    const at::Tensor before = model->physical_margin(all.x, all.u);
+    REQUIRE(before.defined());
+    REQUIRE(before.size(0) == all.size());
+    CHECK(before.abs().sub(1.0).abs().max().item<double>() < 1e-12);  // ±1: a 1 × 1 matrix
+    negative_at_first += (before <= 0).to(at::kDouble).mean().item<double>() > 0.5;
+    model->update(data, nullptr);
+    CHECK((model->physical_margin(all.x, all.u) > 0).to(at::kDouble).mean().item<double>() >= 0.5);
+    auto stiff = make_model(lnnc + ", mass_regularizer: 1.0e6}", *env, seed);
+    CHECK((stiff->physical_margin(all.x, all.u) > 0).all().item<bool>());
+  }
+  CHECK(negative_at_first > 0);
+
+  // Two coordinates: an eigenvalue ratio in [-1, 1], the same through autograd's Hessian, → 1
+  // as εI dominates.
+  auto acrobot = make_env("{type: Acrobot-v1, num_envs: 16}");
+  const Transitions a = random_transitions(*acrobot, 4, 2);
+  const std::string two = "{type: LNNc, architecture: mlp, hidden: [16, 16], num_lagrangians: 2, ";
+  const at::Tensor closed = make_model(two + "derivatives: closed_form}", *acrobot, 3)->physical_margin(a.x, a.u);
+  const at::Tensor reference = make_model(two + "derivatives: autograd}", *acrobot, 3)->physical_margin(a.x, a.u);
+  CHECK(closed.abs().max().item<double>() <= 1.0 + 1e-12);
+  CHECK((closed - reference).abs().max().item<double>() < 1e-5);
+  CHECK(closed.std().item<double>() > 0.0);  // a state-dependent M
+  const at::Tensor stiff = make_model(two + "mass_regularizer: 1.0e6}", *acrobot, 3)->physical_margin(a.x, a.u);
+  CHECK(stiff.min().item<double>() > 0.99);
+  // A model with no physics of its own to break says nothing.
+  CHECK_FALSE(make_model("{type: MLP, hidden: [8]}", *acrobot)->physical_margin(a.x, a.u).defined());
+}
+
 TEST_CASE("transition buffers refuse non-finite rows and keep the newest up to their capacity", "[worlds][buffer]") {
   TransitionBuffer buffer(5);
   auto x = at::arange(8, at::kDouble).reshape({4, 2});

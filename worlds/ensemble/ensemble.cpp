@@ -67,6 +67,16 @@ class Ensemble final : public WorldModel {
     return p;
   }
 
+  // The members' smallest: the ensemble's physics breaks where any member's does.
+  at::Tensor physical_margin(const at::Tensor& x, const at::Tensor& u, const Actor* actor) const override {
+    at::Tensor lowest;
+    for (const auto& m : members_) {
+      const at::Tensor margin = m->physical_margin(x, u, actor);
+      if (margin.defined()) lowest = lowest.defined() ? at::minimum(lowest, margin) : margin;
+    }
+    return lowest;
+  }
+
   at::Tensor reward(const at::Tensor& x, const at::Tensor& u, const at::Tensor& x_next) const override {
     at::Tensor sum;
     for (const auto& m : members_) sum = sum.defined() ? sum + m->reward(x, u, x_next) : m->reward(x, u, x_next);

@@ -117,6 +117,19 @@ at::Tensor LNNc::predict(const at::Tensor& x, const at::Tensor& u, const Actor* 
   return integrate(x, dt_, integrator_, [&](const at::Tensor& s) { return accelerations(s, u, actor, mode); });
 }
 
+at::Tensor LNNc::physical_margin(const at::Tensor& x, const at::Tensor& u, const Actor* actor) const {
+  if (full_mode() && !actor)
+    throw std::invalid_argument(spec_.id + ": LNNc in full mode needs the acting policy (the actor is inside its Lagrangian), and none was handed to it");
+  // The reference path's M, derivatives and all: the actor's jet and the autograd path
+  // differentiate with autograd even where the caller runs without gradients.
+  at::AutoGradMode with_gradients(true);
+  const at::Tensor xs = x.to(options_), us = u.to(options_).reshape({x.size(0), u_dim_});
+  const LagrangianTerms terms = euler_lagrange_terms(xs, us, full_mode() ? actor : nullptr, ForwardMode{});
+  const at::Tensor M = 0.5 * (terms.mass + terms.mass.transpose(1, 2)).detach() + config_.mass_regularizer.value * at::eye(n_, xs.options());
+  const at::Tensor eigenvalues = at::linalg_eigvalsh(M);  // ascending
+  return (eigenvalues.select(1, 0) / eigenvalues.abs().amax(1).clamp_min(1e-300)).to(at::kDouble);
+}
+
 void LNNc::fit_normalization(const Transitions& all) {
   LearnedWorld::fit_normalization(all);
   orient_kinetic_energy(all);

@@ -68,6 +68,15 @@ class WorldModel {
   virtual void save(TensorMap& out, const std::string& prefix) const = 0;
   virtual void load(const TensorMap& in, const std::string& prefix) = 0;
 
+  /// How far from breaking its own physics the model is at (x, u): [B] float64, > 0 where its
+  /// equations hold, <= 0 where they do not (a Lagrangian model: its mass matrix ∂²L/∂q̇² no
+  /// longer positive definite, so its accelerations mean nothing); undefined for a model with no
+  /// such notion. A diagnostic (`athletes world eval`), off the hot path.
+  virtual at::Tensor physical_margin(const at::Tensor& x, const at::Tensor& u, const Actor* actor = nullptr) const {
+    (void)x, (void)u, (void)actor;
+    return {};
+  }
+
   /// Whether dynamics() evaluates the actor's jet at x itself (a full-mode LNNc: the actor inside
   /// its Lagrangian), so that a caller needing the policy at x too can evaluate both at once.
   virtual bool takes_actor_jet() const { return false; }

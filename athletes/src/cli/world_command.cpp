@@ -63,10 +63,11 @@ PolicyStates policy_start_states(TrainedRun& acting, const std::filesystem::path
 }
 
 void print_table(const std::vector<ImaginedEpisodeStep>& steps) {
-  std::printf("%6s %6s %6s %8s %6s %10s %11s %8s %6s %9s %10s %10s %10s %10s %8s %8s\n", "step", "real", "model", "diverged", "left",
-              "open-loop", "closed-loop", "median", "lost", "disagree-", "const-vel", "real", "model", "|return", "reward", "continue");
-  std::printf("%6s %6s %6s %8s %6s %10s %11s %8s %6s %9s %10s %10s %10s %10s %8s %8s\n", "", "alive", "alive", "", "range", "error", "error", "",
-              "", "ment", "error", "return", "return", "error|", "error", "error");
+  std::printf("%6s %6s %6s %8s %6s %10s %11s %8s %6s %9s %10s %10s %10s %10s %8s %8s %7s %7s %7s\n", "step", "real", "model", "diverged", "left",
+              "open-loop", "closed-loop", "median", "lost", "disagree-", "const-vel", "real", "model", "|return", "reward", "continue",
+              "fallen", "unphys", "unphys");
+  std::printf("%6s %6s %6s %8s %6s %10s %11s %8s %6s %9s %10s %10s %10s %10s %8s %8s %7s %7s %7s\n", "", "alive", "alive", "", "range", "error", "error", "",
+              "", "ment", "error", "return", "return", "error|", "error", "error", "running", "model", "real");
   const std::int64_t H = static_cast<std::int64_t>(steps.size());
   std::vector<std::int64_t> shown;
   for (std::int64_t t : {1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000})
@@ -74,10 +75,10 @@ void print_table(const std::vector<ImaginedEpisodeStep>& steps) {
   shown.push_back(H);
   for (std::int64_t t : shown) {
     const ImaginedEpisodeStep& s = steps[static_cast<std::size_t>(t - 1)];
-    std::printf("%6lld %6.3f %6.3f %8.3f %6.3f %10.4g %11.4g %8.4g %6.3f %9.3g %10.4g %10.5g %10.5g %10.5g %8.3g %8.3f\n",
+    std::printf("%6lld %6.3f %6.3f %8.3f %6.3f %10.4g %11.4g %8.4g %6.3f %9.3g %10.4g %10.5g %10.5g %10.5g %8.3g %8.3f %7.3f %7.3f %7.3f\n",
                 static_cast<long long>(t), s.real_alive, s.model_alive, s.diverged, s.left_range, s.open_loop_error, s.closed_loop_error,
                 s.closed_loop_median, s.closed_loop_lost, s.disagreement, s.constant_velocity_error, s.real_return, s.model_return, s.return_error,
-                s.reward_error, s.continue_error);
+                s.reward_error, s.continue_error, s.fallen_running, s.unphysical, s.unphysical_real);
   }
 }
 
@@ -110,7 +111,8 @@ void write_csv(const std::vector<ImaginedEpisodeStep>& steps, const Coordinates&
   if (!out) throw std::runtime_error("cannot write " + file);
   out.precision(9);
   out << "step,real_alive,model_alive,diverged,left_range,open_loop_error,closed_loop_error,closed_loop_median,closed_loop_lost,"
-         "disagreement,constant_velocity_error,real_return,model_return,return_error,reward_error,continue_error";
+         "disagreement,constant_velocity_error,real_return,model_return,return_error,reward_error,continue_error,fallen_running,"
+         "unphysical,unphysical_real";
   const bool exits = !steps.empty() && !steps.front().left_below.empty();
   if (exits)
     for (const char* side : {"below", "above"})
@@ -121,7 +123,8 @@ void write_csv(const std::vector<ImaginedEpisodeStep>& steps, const Coordinates&
     out << ++t << "," << s.real_alive << "," << s.model_alive << "," << s.diverged << "," << s.left_range << ","
         << s.open_loop_error << "," << s.closed_loop_error << "," << s.closed_loop_median << "," << s.closed_loop_lost << ","
         << s.disagreement << "," << s.constant_velocity_error << "," << s.real_return << "," << s.model_return << ","
-        << s.return_error << "," << s.reward_error << "," << s.continue_error;
+        << s.return_error << "," << s.reward_error << "," << s.continue_error << "," << s.fallen_running << "," << s.unphysical << ","
+        << s.unphysical_real;
     for (double share : s.left_below) out << "," << share;
     for (double share : s.left_above) out << "," << share;
     out << "\n";

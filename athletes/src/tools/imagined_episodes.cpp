@@ -108,6 +108,14 @@ std::vector<ImaginedEpisodeStep> compare_imagined_episodes(const WorldModel& mod
     s.disagreement = predicted.disagreement.defined() && model_alive.any().item<bool>()
                          ? host(predicted.disagreement).reshape({K}).index({model_alive}).median().item<double>()
                          : NAN;
+    const at::Tensor margin_imagined = model.physical_margin(imagined, u_imagined, actor);
+    if (margin_imagined.defined()) {
+      const at::Tensor running = model_alive.logical_and(imagined.isfinite().all(1));
+      s.unphysical = running.any().item<bool>() ? mean_of((host(margin_imagined).reshape({K}) <= 0).index({running})) : NAN;
+      s.unphysical_real = mean_of((host(model.physical_margin(x, u, actor)).reshape({K}) <= 0).index({real_alive}));
+    } else {
+      s.unphysical = s.unphysical_real = NAN;
+    }
     s.reward_error = rms(forced_reward - reward, real_alive);
     s.continue_error = real_alive.any().item<bool>() ? mean_of(forced_ends.ne(terminated).index({real_alive})) : NAN;
 
@@ -132,6 +140,7 @@ std::vector<ImaginedEpisodeStep> compare_imagined_episodes(const WorldModel& mod
     }
     real_alive = real_alive.logical_and(terminated.logical_not());
     model_alive = model_alive.logical_and(finite).logical_and(imagined_continues);
+    s.fallen_running = mean_of(model_alive.logical_and(physics.terminated(imagined_next).to(at::kCPU).reshape({K})));
     s.real_alive = mean_of(real_alive);
     s.model_alive = mean_of(model_alive);
     s.diverged = mean_of(diverged);

@@ -41,6 +41,15 @@ struct ImaginedEpisodeStep {
   // An ensemble's disagreement on the closed loop's step (WorldModel::predict), the median over
   // the imagined episodes still running: what `guards.max_disagreement` reads. NaN for one model.
   double disagreement = 0;
+  // The model's own physics (WorldModel::physical_margin <= 0, e.g. a Lagrangian model's mass
+  // matrix not positive definite) broken at the state it steps from: the share of the imagined
+  // episodes still running, and of the real episodes' states still running. NaN for a model with
+  // no such notion.
+  double unphysical = 0, unphysical_real = 0;
+  // The task's own rule on the imagined states: the share of the imagined episodes that still run
+  // after step t in a state the real environment would have ended them in — falls the continue
+  // head missed.
+  double fallen_running = 0;
   double constant_velocity_error = 0;  // q₀ + t·dt·q̇₀, q̇₀: a model above it knows less than that
   double real_return = 0, model_return = 0;  // mean reward summed to t, each until its episode ended
   double return_error = 0;                   // mean |model's − real| of those sums, per start
