@@ -162,6 +162,11 @@ TEST_CASE("LNNc's physical margin reads its mass matrix plus εI, the same throu
   CHECK(closed.std().item<double>() > 0.0);  // a state-dependent M
   const at::Tensor stiff = make_model(two + "mass_regularizer: 1.0e6}", *acrobot, 3)->physical_margin(a.x, a.u);
   CHECK(stiff.min().item<double>() > 0.99);
+  at::Tensor blown = a.x.narrow(0, 0, 2).clone();
+  blown[0][2] = INFINITY;  // a state the model blew up to: no kinetic energy, and no solver error
+  const at::Tensor margins = make_model(two + "derivatives: closed_form}", *acrobot, 3)->physical_margin(blown, a.u.narrow(0, 0, 2));
+  CHECK(margins[0].item<double>() == -INFINITY);
+  CHECK(std::isfinite(margins[1].item<double>()));
   // A model with no physics of its own to break says nothing.
   CHECK_FALSE(make_model("{type: MLP, hidden: [8]}", *acrobot)->physical_margin(a.x, a.u).defined());
 }

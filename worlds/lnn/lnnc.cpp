@@ -6,6 +6,7 @@
 #include <ATen/ATen.h>
 #include <torch/torch.h>
 
+#include <cmath>
 #include <optional>
 
 #include "athletes/numerics/derivatives.hpp"
@@ -125,9 +126,16 @@ at::Tensor LNNc::physical_margin(const at::Tensor& x, const at::Tensor& u, const
   at::AutoGradMode with_gradients(true);
   const at::Tensor xs = x.to(options_), us = u.to(options_).reshape({x.size(0), u_dim_});
   const LagrangianTerms terms = euler_lagrange_terms(xs, us, full_mode() ? actor : nullptr, ForwardMode{});
-  const at::Tensor M = 0.5 * (terms.mass + terms.mass.transpose(1, 2)).detach() + config_.mass_regularizer.value * at::eye(n_, xs.options());
-  const at::Tensor eigenvalues = at::linalg_eigvalsh(M);  // ascending
-  return (eigenvalues.select(1, 0) / eigenvalues.abs().amax(1).clamp_min(1e-300)).to(at::kDouble);
+  const at::Tensor M = (0.5 * (terms.mass + terms.mass.transpose(1, 2))).detach().to(at::kDouble) +
+                       config_.mass_regularizer.value * at::eye(n_, xs.options().dtype(at::kDouble));
+  // A non-finite M (a state the model has blown up at) has no kinetic energy either.
+  at::Tensor margin = at::full({x.size(0)}, -INFINITY, M.options());
+  const at::Tensor finite = M.isfinite().flatten(1).all(1).nonzero().squeeze(1);
+  if (finite.numel() > 0) {
+    const at::Tensor eigenvalues = at::linalg_eigvalsh(M.index_select(0, finite));  // ascending
+    margin.index_put_({finite}, eigenvalues.select(1, 0) / eigenvalues.abs().amax(1).clamp_min(1e-300));
+  }
+  return margin;
 }
 
 void LNNc::fit_normalization(const Transitions& all) {

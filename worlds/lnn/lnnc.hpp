@@ -59,7 +59,8 @@ class LNNc final : public LearnedWorld {
   LNNc(const Config& c, BuildContext& ctx);
   bool takes_actor_jet() const override { return full_mode() && config_.derivatives == DerivativePath::closed_form; }
   /// λ_min / |λ|_max of M + εI (the matrix its accelerations solve with) at (x, u): scale-free,
-  /// 1 for a multiple of the identity, <= 0 where no kinetic energy fits the learned L.
+  /// 1 for a multiple of the identity, <= 0 where no kinetic energy fits the learned L (−∞
+  /// where M is not finite).
   at::Tensor physical_margin(const at::Tensor& x, const at::Tensor& u, const Actor* actor) const override;
 
  private:
