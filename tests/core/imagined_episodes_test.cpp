@@ -177,6 +177,45 @@ TEST_CASE("the share of imagined and real states that break a model's own physic
   CHECK(std::isnan(compare_imagined_episodes(GroundTruth(physics), *physics, env->spec(), *agent, starts, 2)[0].unphysical));
 }
 
+namespace {
+
+// The true equations with the action's effect scaled by `gain` (the action itself scaled).
+class ScaledAction final : public WorldModel {
+ public:
+  ScaledAction(std::shared_ptr<const Physics> physics, double gain) : truth_(physics), gain_(gain) {}
+  at::Tensor dynamics(const at::Tensor& x, const at::Tensor& u, const Actor* actor) const override { return truth_.dynamics(x, gain_ * u, actor); }
+  at::Tensor reward(const at::Tensor& x, const at::Tensor& u, const at::Tensor& n) const override { return truth_.reward(x, u, n); }
+  at::Tensor continues(const at::Tensor& x_next) const override { return truth_.continues(x_next); }
+  Metrics update(const TransitionBuffer&, const Actor*) override { return {}; }
+  void save(TensorMap&, const std::string&) const override {}
+  void load(const TensorMap&, const std::string&) override {}
+
+ private:
+  GroundTruth truth_;
+  double gain_;
+};
+
+}  // namespace
+
+TEST_CASE("the model's response to the action is compared with the simulator's", "[tools][imagined]") {
+  auto env = make_env("{type: Pendulum-v1}");
+  const auto physics = physics_of(*env);
+  auto agent = ppo_for(*env);
+  const at::Tensor starts = pendulum_starts(16);
+  const ActionJacobianAgreement exact = compare_action_jacobians(GroundTruth(physics), *physics, env->spec(), *agent, starts);
+  CHECK(exact.states == 16);
+  CHECK(exact.relative_error < 1e-9);
+  CHECK(exact.cosine == Approx(1.0));
+  // An offset in the velocity leaves the response alone; half the action's effect is 50 % off, in
+  // the same direction (half, not twice: Pendulum clips its torque); the opposite effect points
+  // the other way.
+  CHECK(compare_action_jacobians(MisfitTruth(physics, 0.3, false), *physics, env->spec(), *agent, starts).relative_error < 1e-9);
+  const ActionJacobianAgreement half = compare_action_jacobians(ScaledAction(physics, 0.5), *physics, env->spec(), *agent, starts);
+  CHECK(half.relative_error == Approx(0.5).epsilon(1e-6));
+  CHECK(half.cosine == Approx(1.0));
+  CHECK(compare_action_jacobians(ScaledAction(physics, -1.0), *physics, env->spec(), *agent, starts).cosine == Approx(-1.0));
+}
+
 TEST_CASE("a state range is the data's widened by a multiple of its extent, as Dyna's data bounds", "[tools][imagined]") {
   const StateRange r = widened_range(at::tensor({0.0, 1.0, 2.0, 1.0}, at::kDouble).reshape({2, 2}), 0.5);
   CHECK(r.low[0].item<double>() == -1.0);
@@ -236,10 +275,12 @@ TEST_CASE("athletes world eval compares a run's model with the simulator and ref
   REQUIRE(eval.exit_code == 0);
   CHECK_THAT(eval.output, Catch::Matchers::Contains("imagined episodes of Pendulum-v1 against the simulator: 8 start states"));
   CHECK_THAT(eval.output, Catch::Matchers::Contains("closed-loop"));
+  CHECK_THAT(eval.output, Catch::Matchers::Contains("dx'/du, at the 8 start states (8 usable)"));
   std::ifstream in(csv);
   std::string header, line;
   std::getline(in, header);
   CHECK(header.rfind("step,real_alive,model_alive,diverged,left_range,open_loop_error,closed_loop_error", 0) == 0);
+  CHECK_THAT(header, Catch::Matchers::Contains("continue_error,fallen_running,unphysical,unphysical_real"));
   int rows = 0;
   while (std::getline(in, line)) ++rows;
   CHECK(rows == 25);

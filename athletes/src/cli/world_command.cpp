@@ -180,6 +180,10 @@ std::function<int()> add_world_eval(CLI::App& world, GlobalOptions& global) {
               << modelled.checkpoint.filename().string() << ")\n";
     print_table(steps);
     print_exits(steps, spec.coordinates);
+    const ActionJacobianAgreement jacobians = compare_action_jacobians(world, *physics, spec, acting.session->agent(), states.starts);
+    std::printf("the next state's response to the action, dx'/du, at the %lld start states (%lld usable): the model's a median "
+                "%.3g off the simulator's (relative), cosine %.3f\n",
+                static_cast<long long>(o->starts), static_cast<long long>(jacobians.states), jacobians.relative_error, jacobians.cosine);
     if (!o->csv.empty()) write_csv(steps, spec.coordinates, o->csv);
     return int(kOk);
   };

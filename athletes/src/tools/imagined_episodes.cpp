@@ -5,6 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "athletes/agent.hpp"
 #include "athletes/environment.hpp"
@@ -155,6 +156,50 @@ std::vector<ImaginedEpisodeStep> compare_imagined_episodes(const WorldModel& mod
     imagined = at::where(finite.unsqueeze(1), imagined_next, imagined);
   }
   return steps;
+}
+
+ActionJacobianAgreement compare_action_jacobians(const WorldModel& model, const Physics& physics, const EnvironmentSpec& spec,
+                                                 Agent& agent, const at::Tensor& states) {
+  at::NoGradGuard no_grad;
+  const at::Tensor x = states.to(at::kCPU, at::kDouble).contiguous();
+  const std::int64_t K = x.size(0);
+  const at::Tensor obs = spec.layout == ObservationLayout::gymnasium ? physics.observe(x).to(at::kFloat) : x.to(at::kFloat);
+  at::Tensor u = physical_input(spec, agent.act_deterministic(obs)).to(at::kCPU, at::kDouble).reshape({K, -1});
+  const std::int64_t U = u.size(1);
+  std::vector<double> step(static_cast<std::size_t>(U), 0.01);
+  const Space& box = spec.action_space;
+  if (!box.is_discrete() && static_cast<std::int64_t>(box.low.size()) == U) {
+    for (std::int64_t j = 0; j < U; ++j) {
+      const double low = box.low[static_cast<std::size_t>(j)], high = box.high[static_cast<std::size_t>(j)];
+      if (!std::isfinite(low) || !std::isfinite(high)) continue;
+      const double h = 0.01 * (high - low) / 2;
+      step[static_cast<std::size_t>(j)] = h;
+      u.select(1, j).clamp_(low + 2 * h, high - 2 * h);  // both sides of the difference inside the box
+    }
+  }
+  const Actor* actor = agent.actor();
+  std::vector<at::Tensor> sim_columns, model_columns;
+  for (std::int64_t j = 0; j < U; ++j) {
+    const double h = step[static_cast<std::size_t>(j)];
+    at::Tensor up = u.clone(), down = u.clone();
+    up.select(1, j) += h;
+    down.select(1, j) -= h;
+    sim_columns.push_back((physics.step(x, up).to(at::kCPU, at::kDouble) - physics.step(x, down).to(at::kCPU, at::kDouble)) / (2 * h));
+    model_columns.push_back((model.dynamics(x, up, actor).to(at::kCPU, at::kDouble) - model.dynamics(x, down, actor).to(at::kCPU, at::kDouble)) /
+                            (2 * h));
+  }
+  const at::Tensor J_sim = at::cat(sim_columns, 1), J_model = at::cat(model_columns, 1);  // [K, 2N·U]
+  const at::Tensor sim_norm = J_sim.norm(2, 1), model_norm = J_model.norm(2, 1);
+  const at::Tensor usable = sim_norm.isfinite().logical_and(sim_norm > 0).logical_and(J_model.isfinite().all(1));
+  ActionJacobianAgreement a;
+  a.states = usable.sum().item<std::int64_t>();
+  if (a.states == 0) {
+    a.relative_error = a.cosine = NAN;
+    return a;
+  }
+  a.relative_error = ((J_model - J_sim).norm(2, 1) / sim_norm).index({usable}).median().item<double>();
+  a.cosine = ((J_model * J_sim).sum(1) / (sim_norm * model_norm).clamp_min(1e-300)).index({usable}).median().item<double>();
+  return a;
 }
 
 }  // namespace athletes

@@ -66,4 +66,18 @@ std::vector<ImaginedEpisodeStep> compare_imagined_episodes(const WorldModel& mod
                                                            const at::Tensor& starts, std::int64_t horizon,
                                                            const StateRange& range = {});
 
+/// How the model's next state responds to the action, against the simulator's, at K states: the
+/// Jacobians ∂x'/∂u [2N, U] by central differences of both (steps of 1 % of the action box's
+/// half-width, or 0.01 without finite bounds, at the agent's deterministic action moved that far
+/// inside the box). What a dreaming update climbs along is the model's; these figures say whether
+/// it points where the simulator's does.
+struct ActionJacobianAgreement {
+  double relative_error = 0;  // median over the states of ‖J_model − J_sim‖_F / ‖J_sim‖_F
+  double cosine = 0;          // median over the states of the flattened Jacobians' cosine
+  std::int64_t states = 0;    // states with a finite, non-zero simulator Jacobian
+};
+
+ActionJacobianAgreement compare_action_jacobians(const WorldModel& model, const Physics& physics, const EnvironmentSpec& spec,
+                                                 Agent& agent, const at::Tensor& states);
+
 }  // namespace athletes
