@@ -35,6 +35,13 @@ double rms(const at::Tensor& difference, const at::Tensor& mask) {
   return difference.index({mask}).pow(2).mean().sqrt().item<double>();
 }
 
+// The physical input [K, U] float64 of the agent's deterministic action in each state, seeing
+// what the environment would show it there.
+at::Tensor deterministic_input(const Physics& physics, const EnvironmentSpec& spec, Agent& agent, const at::Tensor& x) {
+  const at::Tensor obs = spec.layout == ObservationLayout::gymnasium ? physics.observe(x).to(at::kFloat) : x.to(at::kFloat);
+  return physical_input(spec, agent.act_deterministic(obs)).to(at::kCPU, at::kDouble).reshape({x.size(0), -1});
+}
+
 }  // namespace
 
 std::vector<ImaginedEpisodeStep> compare_imagined_episodes(const WorldModel& model, const Physics& physics,
@@ -50,11 +57,7 @@ std::vector<ImaginedEpisodeStep> compare_imagined_episodes(const WorldModel& mod
   if (horizon < 1) throw std::invalid_argument("the horizon must be at least one step");
   const std::int64_t K = starts.size(0);
   const Actor* actor = agent.actor();
-  // The agent sees what the environment would show it in that state.
-  auto act = [&](const at::Tensor& x) {
-    const at::Tensor obs = spec.layout == ObservationLayout::gymnasium ? physics.observe(x).to(at::kFloat) : x.to(at::kFloat);
-    return physical_input(spec, agent.act_deterministic(obs)).to(at::kCPU, at::kDouble).reshape({K, -1});
-  };
+  auto act = [&](const at::Tensor& x) { return deterministic_input(physics, spec, agent, x); };
   auto host = [](const at::Tensor& t) { return t.to(at::kCPU, at::kDouble); };
 
   const at::Tensor x0 = starts.to(at::kCPU, at::kDouble).contiguous();
@@ -162,9 +165,7 @@ ActionJacobianAgreement compare_action_jacobians(const WorldModel& model, const 
                                                  Agent& agent, const at::Tensor& states) {
   at::NoGradGuard no_grad;
   const at::Tensor x = states.to(at::kCPU, at::kDouble).contiguous();
-  const std::int64_t K = x.size(0);
-  const at::Tensor obs = spec.layout == ObservationLayout::gymnasium ? physics.observe(x).to(at::kFloat) : x.to(at::kFloat);
-  at::Tensor u = physical_input(spec, agent.act_deterministic(obs)).to(at::kCPU, at::kDouble).reshape({K, -1});
+  at::Tensor u = deterministic_input(physics, spec, agent, x);
   const std::int64_t U = u.size(1);
   std::vector<double> step(static_cast<std::size_t>(U), 0.01);
   const Space& box = spec.action_space;
