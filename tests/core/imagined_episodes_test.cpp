@@ -25,46 +25,39 @@ using namespace athletes::testing;
 namespace {
 
 // The true step with the first velocity `push` faster, or an episode that never ends.
-class MisfitTruth final : public WorldModel {
+class MisfitTruth final : public AlteredTruth {
  public:
   MisfitTruth(std::shared_ptr<const Physics> physics, double push, bool never_ends)
-      : truth_(physics), n_(static_cast<std::int64_t>(physics->coordinates().size())), push_(push), never_ends_(never_ends) {}
+      : AlteredTruth(physics), push_(push), never_ends_(never_ends) {}
   at::Tensor dynamics(const at::Tensor& x, const at::Tensor& u, const Actor* actor) const override {
     at::Tensor next = truth_.dynamics(x, u, actor).clone();
     next.select(1, n_) += push_;
     return next;
   }
-  at::Tensor reward(const at::Tensor& x, const at::Tensor& u, const at::Tensor& n) const override { return truth_.reward(x, u, n); }
   at::Tensor continues(const at::Tensor& x_next) const override {
     return never_ends_ ? at::ones({x_next.size(0)}, x_next.options()) : truth_.continues(x_next);
   }
-  Metrics update(const TransitionBuffer&, const Actor*) override { return {}; }
-  void save(TensorMap&, const std::string&) const override {}
-  void load(const TensorMap&, const std::string&) override {}
 
  private:
-  GroundTruth truth_;
-  std::int64_t n_;
   double push_;
   bool never_ends_;
 };
 
 // The true equations, declaring their own physics broken wherever the first velocity is not positive.
-class BrokenWhereBackwards final : public WorldModel {
+class BrokenWhereBackwards final : public AlteredTruth {
  public:
-  explicit BrokenWhereBackwards(std::shared_ptr<const Physics> physics)
-      : truth_(physics), n_(static_cast<std::int64_t>(physics->coordinates().size())) {}
-  at::Tensor dynamics(const at::Tensor& x, const at::Tensor& u, const Actor* actor) const override { return truth_.dynamics(x, u, actor); }
-  at::Tensor reward(const at::Tensor& x, const at::Tensor& u, const at::Tensor& n) const override { return truth_.reward(x, u, n); }
-  at::Tensor continues(const at::Tensor& x_next) const override { return truth_.continues(x_next); }
+  using AlteredTruth::AlteredTruth;
   at::Tensor physical_margin(const at::Tensor& x, const at::Tensor&, const Actor*) const override { return x.select(1, n_).to(at::kDouble); }
-  Metrics update(const TransitionBuffer&, const Actor*) override { return {}; }
-  void save(TensorMap&, const std::string&) const override {}
-  void load(const TensorMap&, const std::string&) override {}
+};
+
+// The true equations with the action's effect scaled by `gain` (the action itself scaled).
+class ScaledAction final : public AlteredTruth {
+ public:
+  ScaledAction(std::shared_ptr<const Physics> physics, double gain) : AlteredTruth(physics), gain_(gain) {}
+  at::Tensor dynamics(const at::Tensor& x, const at::Tensor& u, const Actor* actor) const override { return truth_.dynamics(x, gain_ * u, actor); }
 
  private:
-  GroundTruth truth_;
-  std::int64_t n_;
+  double gain_;
 };
 
 std::unique_ptr<Agent> ppo_for(const Environment& env) {
@@ -176,26 +169,6 @@ TEST_CASE("the share of imagined and real states that break a model's own physic
   CHECK(some);
   CHECK(std::isnan(compare_imagined_episodes(GroundTruth(physics), *physics, env->spec(), *agent, starts, 2)[0].unphysical));
 }
-
-namespace {
-
-// The true equations with the action's effect scaled by `gain` (the action itself scaled).
-class ScaledAction final : public WorldModel {
- public:
-  ScaledAction(std::shared_ptr<const Physics> physics, double gain) : truth_(physics), gain_(gain) {}
-  at::Tensor dynamics(const at::Tensor& x, const at::Tensor& u, const Actor* actor) const override { return truth_.dynamics(x, gain_ * u, actor); }
-  at::Tensor reward(const at::Tensor& x, const at::Tensor& u, const at::Tensor& n) const override { return truth_.reward(x, u, n); }
-  at::Tensor continues(const at::Tensor& x_next) const override { return truth_.continues(x_next); }
-  Metrics update(const TransitionBuffer&, const Actor*) override { return {}; }
-  void save(TensorMap&, const std::string&) const override {}
-  void load(const TensorMap&, const std::string&) override {}
-
- private:
-  GroundTruth truth_;
-  double gain_;
-};
-
-}  // namespace
 
 TEST_CASE("the model's response to the action is compared with the simulator's", "[tools][imagined]") {
   auto env = make_env("{type: Pendulum-v1}");
