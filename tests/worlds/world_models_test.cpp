@@ -167,8 +167,18 @@ TEST_CASE("LNNc's physical margin reads its mass matrix plus εI, the same throu
   const at::Tensor margins = make_model(two + "derivatives: closed_form}", *acrobot, 3)->physical_margin(blown, a.u.narrow(0, 0, 2));
   CHECK(margins[0].item<double>() == -INFINITY);
   CHECK(std::isfinite(margins[1].item<double>()));
-  // A model with no physics of its own to break says nothing.
+  // A model with no physics of its own to break says nothing, nor does an ensemble of them; an
+  // ensemble of LNNc says where its members' smallest is.
   CHECK_FALSE(make_model("{type: MLP, hidden: [8]}", *acrobot)->physical_margin(a.x, a.u).defined());
+  CHECK_FALSE(make_model("{type: Ensemble, members: 2, member: {type: MLP, hidden: [8]}}", *acrobot)->physical_margin(a.x, a.u).defined());
+  const at::Tensor members = make_model("{type: Ensemble, members: 3, member: " + two + "derivatives: closed_form}}", *acrobot, 3)
+                                 ->physical_margin(a.x, a.u);
+  REQUIRE(members.defined());
+  CHECK(members.size(0) == a.x.size(0));
+  CHECK(members.abs().max().item<double>() <= 1.0 + 1e-12);
+  const at::Tensor stiff_members =
+      make_model("{type: Ensemble, members: 3, member: " + two + "mass_regularizer: 1.0e6}}", *acrobot, 3)->physical_margin(a.x, a.u);
+  CHECK(stiff_members.min().item<double>() > 0.99);
 }
 
 TEST_CASE("transition buffers refuse non-finite rows and keep the newest up to their capacity", "[worlds][buffer]") {
